@@ -1,0 +1,1 @@
+//! `elm-core`: work in progress.

@@ -1,0 +1,1 @@
+//! `hysteresis-experiments`: work in progress.

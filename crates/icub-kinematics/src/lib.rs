@@ -1,0 +1,1 @@
+//! `icub-kinematics`: work in progress.

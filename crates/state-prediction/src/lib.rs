@@ -1,0 +1,1 @@
+//! `state-prediction`: work in progress.

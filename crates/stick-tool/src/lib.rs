@@ -1,0 +1,1 @@
+//! `stick-tool`: work in progress.
