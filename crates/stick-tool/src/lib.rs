@@ -1,1 +1,152 @@
-//! `stick-tool`: work in progress.
+//! `stick-tool`: the geometry of a hand-held tool, and the paper's 1 m stick.
+//!
+//! A tool is a rigid body placed by a *tool configuration* p = (s, θ) (paper Sect. 3.1): a
+//! translation `s` and a roll-pitch-yaw rotation `θ` about the *nominal tool frame's* x, y, z
+//! axes. A tool defines which hand configurations e = (position, grasp axis) are valid grasps
+//! (the constraint C(p) of Eq. 6), how to sample one, and how far a hand configuration is from
+//! the nearest valid one. The [`Tool`] trait holds exactly that, so that another tool (a steering
+//! wheel, a hammer) needs no change elsewhere.
+//!
+//! [`Stick`] is the paper's tool (Sect. 4.1): a segment of length 1 m on the tool frame's x axis,
+//! from -0.5 m (its *left end*) to +0.5 m (its *right end*), with the grasp *morphology* of the
+//! paper: at the left end the thumb must point toward the right end (grasp axis d = +x), at the
+//! right end toward the left end (d = -x), and in the *range of indifference* in between both
+//! directions are valid.
+//!
+//! Deliberately ignored: robots, joint angles, neural networks, the robot's root frame. Pairing
+//! a grasp with an arm happens where tool and robot meet (`hysteresis-experiments`).
+//!
+//! # Example
+//! ```
+//! use glam::DVec3;
+//! use rand::SeedableRng;
+//! use rand_chacha::ChaCha8Rng;
+//! use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
+//!
+//! let stick = Stick::paper();
+//! let mut rng = ChaCha8Rng::seed_from_u64(7);
+//! // Move the stick 5 cm to the left and roll it by 20 degrees about its own axis.
+//! let p = ToolConfig::new(DVec3::new(-0.05, 0.0, 0.0), DVec3::new(20f64.to_radians(), 0.0, 0.0));
+//! let grasp = stick.sample_grasp(&p, &mut rng);
+//! assert!(stick.position_error(&p, &grasp) < 1e-12);
+//! assert!(stick.orientation_error(&p, &grasp) < 1e-12);
+//!
+//! // A hand 2 cm above the stick centre, thumb toward the left end.
+//! let hand = Grasp::new(DVec3::new(-0.05, 0.0, 0.02), DVec3::NEG_X);
+//! assert!((stick.position_error(&p, &hand) - 0.02).abs() < 1e-12);
+//! assert_eq!(stick.solution_of(&p, &hand), Solution::Left);
+//! ```
+//!
+//! # Features
+//! None. Every type that a config or a result record holds is `serde`-serialisable.
+
+mod config;
+mod stick;
+
+pub use config::{ToolConfig, ToolConfigRange};
+pub use stick::{Allowed, GraspMorphology, Solution, Stick};
+
+use glam::DVec3;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// A hand configuration e = (p, d) of one hand (paper Eq. 5): the hand's centre point and the
+/// unit grasp axis (its sign is the thumb's direction).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grasp {
+    /// Hand centre point p^L [m].
+    pub position: DVec3,
+    /// Unit grasp axis d^L (thumb direction).
+    pub axis: DVec3,
+}
+
+impl Grasp {
+    /// A grasp from a position and an axis; the axis is used as given (not normalised).
+    pub fn new(position: DVec3, axis: DVec3) -> Self {
+        Self { position, axis }
+    }
+
+    /// The six numbers (p1, p2, p3, d1, d2, d3), the layout of the tool ELM's state.
+    pub fn to_array(&self) -> [f64; 6] {
+        let (p, d) = (self.position, self.axis);
+        [p.x, p.y, p.z, d.x, d.y, d.z]
+    }
+
+    /// The inverse of [`Grasp::to_array`].
+    ///
+    /// # Errors
+    /// [`ToolError::WrongLength`] unless `v` has six entries, [`ToolError::NonFinite`] if one is
+    /// NaN or infinite.
+    pub fn from_slice(v: &[f64]) -> Result<Self, ToolError> {
+        let v = finite6(v, "grasp")?;
+        Ok(Self::new(
+            DVec3::new(v[0], v[1], v[2]),
+            DVec3::new(v[3], v[4], v[5]),
+        ))
+    }
+}
+
+/// A rigid tool whose valid grasps depend on its configuration p.
+///
+/// Implementors define the constraint set C(p) of the paper's Eq. 6 for one hand: how to draw a
+/// valid grasp and how far a hand configuration is from being one.
+pub trait Tool {
+    /// Draws one valid grasp for configuration `config`, in the nominal tool frame.
+    fn sample_grasp<R: Rng + ?Sized>(&self, config: &ToolConfig, rng: &mut R) -> Grasp;
+
+    /// Distance [m] from the grasp's position to the nearest point a hand may hold.
+    fn position_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64;
+
+    /// Angle [rad] between the grasp axis and the nearest valid grasp direction, ignoring the
+    /// thumb's sign where the tool allows both.
+    fn orientation_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64;
+}
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ToolError {
+    /// A slice had the wrong number of entries.
+    #[error("{what}: expected {expected} numbers, found {found}")]
+    WrongLength {
+        /// What was being read.
+        what: &'static str,
+        /// The required length.
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
+    /// A number was NaN or infinite.
+    #[error("{what}: entry {index} is not finite ({value})")]
+    NonFinite {
+        /// What was being read.
+        what: &'static str,
+        /// The index of the offending entry.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A geometric parameter is out of its valid domain.
+    #[error("invalid {field}: {reason}")]
+    Invalid {
+        /// The field's name.
+        field: &'static str,
+        /// Why it is invalid.
+        reason: String,
+    },
+}
+
+/// Checks that `v` has six finite entries.
+fn finite6<'a>(v: &'a [f64], what: &'static str) -> Result<&'a [f64], ToolError> {
+    if v.len() != 6 {
+        return Err(ToolError::WrongLength {
+            what,
+            expected: 6,
+            found: v.len(),
+        });
+    }
+    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(ToolError::NonFinite { what, index, value });
+    }
+    Ok(v)
+}

@@ -1,0 +1,212 @@
+//! The paper's stick (Sect. 4.1): a 1 m segment on the tool frame's x axis with a grasp
+//! morphology at its ends.
+
+use glam::DVec3;
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use crate::{Grasp, Tool, ToolConfig, ToolError};
+
+/// Which thumb directions the morphology allows at a point of the stick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Allowed {
+    /// Only d = +x (thumb toward the right end): the left end zone.
+    TowardRight,
+    /// Only d = -x (thumb toward the left end): the right end zone.
+    TowardLeft,
+    /// Both directions: the range of indifference.
+    Both,
+}
+
+/// Which of the two grasp solutions a grasp axis is: the side its thumb points to
+/// (the split of paper Fig. 7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solution {
+    /// Thumb toward the stick's left end (d · axis < 0), the solution of the right end zone.
+    Left,
+    /// Thumb toward the stick's right end (d · axis >= 0), the solution of the left end zone.
+    Right,
+}
+
+/// The grasp morphology of Sect. 4.1 (e.g. an ergonomic handle at each end).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspMorphology {
+    /// Half-width [m] of the central range of indifference where both thumb directions are
+    /// valid; the paper's is 0.25 (both axes in -0.25 m to 0.25 m). Beyond it, toward the left
+    /// end only d = +x is valid, toward the right end only d = -x.
+    pub indifference_half_width_m: f64,
+}
+
+impl GraspMorphology {
+    /// The paper's morphology: indifference in [-0.25, 0.25] m.
+    pub fn paper() -> Self {
+        Self {
+            indifference_half_width_m: 0.25,
+        }
+    }
+
+    /// The thumb directions allowed at coordinate `t` [m] along the stick (boundaries belong to
+    /// the range of indifference).
+    pub fn allowed_at(&self, t: f64) -> Allowed {
+        let w = self.indifference_half_width_m;
+        if t < -w {
+            Allowed::TowardRight
+        } else if t > w {
+            Allowed::TowardLeft
+        } else {
+            Allowed::Both
+        }
+    }
+}
+
+/// A straight stick of length `length_m` centred on the tool frame's origin, along its x axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stick {
+    /// Length [m]; the paper's is 1 m.
+    pub length_m: f64,
+    /// Which thumb direction is valid where.
+    pub morphology: GraspMorphology,
+}
+
+impl Stick {
+    /// The paper's 1 m stick with its end morphology (Sect. 4.1).
+    ///
+    /// ```
+    /// let stick = stick_tool::Stick::paper();
+    /// assert_eq!(stick.length_m, 1.0);
+    /// assert_eq!(stick.morphology.indifference_half_width_m, 0.25);
+    /// ```
+    pub fn paper() -> Self {
+        Self {
+            length_m: 1.0,
+            morphology: GraspMorphology::paper(),
+        }
+    }
+
+    /// Checks that the length is positive and the range of indifference fits in the stick.
+    ///
+    /// # Errors
+    /// [`ToolError::Invalid`] naming the offending field.
+    pub fn validate(&self) -> Result<(), ToolError> {
+        if !(self.length_m.is_finite() && self.length_m > 0.0) {
+            return Err(ToolError::Invalid {
+                field: "length_m",
+                reason: format!("must be finite and > 0, got {}", self.length_m),
+            });
+        }
+        let w = self.morphology.indifference_half_width_m;
+        if !(w.is_finite() && (0.0..=self.half_length()).contains(&w)) {
+            return Err(ToolError::Invalid {
+                field: "morphology.indifference_half_width_m",
+                reason: format!(
+                    "must lie in [0, length/2 = {}], got {w}",
+                    self.half_length()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Half the length [m].
+    pub fn half_length(&self) -> f64 {
+        0.5 * self.length_m
+    }
+
+    /// The unit stick axis (from the left end to the right end) placed by `config`.
+    pub fn axis(&self, config: &ToolConfig) -> DVec3 {
+        config.rotation().x_axis
+    }
+
+    /// The point at coordinate `t` [m] along the stick placed by `config`.
+    pub fn point_at(&self, config: &ToolConfig, t: f64) -> DVec3 {
+        config.s + t * self.axis(config)
+    }
+
+    /// The end points (left, right) of the stick placed by `config`.
+    pub fn ends(&self, config: &ToolConfig) -> (DVec3, DVec3) {
+        let h = self.half_length();
+        (self.point_at(config, -h), self.point_at(config, h))
+    }
+
+    /// The coordinate along the stick of the point nearest to `point`, clamped to the stick.
+    pub fn coordinate_of(&self, config: &ToolConfig, point: DVec3) -> f64 {
+        let h = self.half_length();
+        (point - config.s).dot(self.axis(config)).clamp(-h, h)
+    }
+
+    /// Which solution a grasp axis is: the side its thumb points to.
+    pub fn solution_of(&self, config: &ToolConfig, grasp: &Grasp) -> Solution {
+        if grasp.axis.dot(self.axis(config)) < 0.0 {
+            Solution::Left
+        } else {
+            Solution::Right
+        }
+    }
+
+    /// Whether the grasp's thumb direction is allowed by the morphology at the grasp's nearest
+    /// point of the stick.
+    pub fn respects_morphology(&self, config: &ToolConfig, grasp: &Grasp) -> bool {
+        let t = self.coordinate_of(config, grasp.position);
+        match (
+            self.morphology.allowed_at(t),
+            self.solution_of(config, grasp),
+        ) {
+            (Allowed::Both, _) => true,
+            (Allowed::TowardRight, s) => s == Solution::Right,
+            (Allowed::TowardLeft, s) => s == Solution::Left,
+        }
+    }
+
+    /// A valid grasp at coordinate `t` [m] with the given solution, placed by `config`.
+    pub fn grasp_at(&self, config: &ToolConfig, t: f64, solution: Solution) -> Grasp {
+        let axis = self.axis(config);
+        let d = match solution {
+            Solution::Right => axis,
+            Solution::Left => -axis,
+        };
+        Grasp::new(self.point_at(config, t), d)
+    }
+}
+
+impl Tool for Stick {
+    /// The coordinate along the stick is uniform over its length; the thumb direction is the one
+    /// the morphology allows there, or either with probability 1/2 in the range of indifference.
+    fn sample_grasp<R: Rng + ?Sized>(&self, config: &ToolConfig, rng: &mut R) -> Grasp {
+        let h = self.half_length();
+        let t = rng.random_range(-h..=h);
+        let solution = match self.morphology.allowed_at(t) {
+            Allowed::TowardRight => Solution::Right,
+            Allowed::TowardLeft => Solution::Left,
+            Allowed::Both => {
+                if rng.random_bool(0.5) {
+                    Solution::Right
+                } else {
+                    Solution::Left
+                }
+            }
+        };
+        self.grasp_at(config, t, solution)
+    }
+
+    /// Distance from the grasp's position to the stick segment.
+    fn position_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64 {
+        let t = self.coordinate_of(config, grasp.position);
+        grasp.position.distance(self.point_at(config, t))
+    }
+
+    /// Angle between the grasp axis and the stick's axis line (either sign), in [0, π/2].
+    /// A zero grasp axis gives π/2.
+    fn orientation_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64 {
+        let n = grasp.axis.length();
+        if n == 0.0 || !n.is_finite() {
+            return std::f64::consts::FRAC_PI_2;
+        }
+        let c = (grasp.axis.dot(self.axis(config)).abs() / n).min(1.0);
+        // atan2 of (|cross|, dot) is accurate near 0, unlike acos.
+        let s = grasp.axis.cross(self.axis(config)).length() / n;
+        s.atan2(c)
+    }
+}
