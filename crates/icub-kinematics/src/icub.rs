@@ -1,0 +1,440 @@
+//! The iCub preset: iKin's left arm, hardware version 2 (`iCubArm("left_v2")`), with the torso
+//! blocked at zero, as a URDF fixture plus link names, constraints, hand axes and the two
+//! solution families of Sect. 4.2. iCub is a preset, not a code path: everything here is data fed
+//! to the generic [`Chain`] and [`crate::solve`].
+//!
+//! Frames (see `docs/frames.md`): the root frame has x backward, y to the robot's right, z up;
+//! the hand frame is iKin's end-effector frame (`l_hand_dh_frame`), with
+//! [`POINT_AXIS`] = hand x, [`GRASP_AXIS`] = hand y and [`PALM_NORMAL`] = hand z.
+
+use std::fmt::Write as _;
+
+use glam::{DMat3, DVec3};
+
+use crate::{Chain, KinematicsError, LinearConstraints, SolverConfig};
+
+/// The base link of the preset.
+pub const BASE_LINK: &str = "root_link";
+/// The tip link of the preset: iKin's hand frame.
+pub const TIP_LINK: &str = "l_hand_dh_frame";
+/// Path of the fixture relative to the workspace root (written by `cargo xtask gen-urdf`).
+pub const LEFT_ARM_V2_FIXTURE_PATH: &str = "fixtures/icub/icub_left_arm_v2.urdf";
+/// The fixture's text, embedded at compile time; equal to [`left_arm_v2_urdf`] (tested).
+pub const LEFT_ARM_V2_URDF: &str = include_str!("../../../fixtures/icub/icub_left_arm_v2.urdf");
+/// The 7 movable joints in chain order (names as in the official iCub URDFs).
+pub const LEFT_ARM_JOINTS: [&str; 7] = [
+    "l_shoulder_pitch",
+    "l_shoulder_roll",
+    "l_shoulder_yaw",
+    "l_elbow",
+    "l_wrist_prosup",
+    "l_wrist_pitch",
+    "l_wrist_yaw",
+];
+
+/// Point axis (finger direction) in the hand frame: hand x, along the last DH link a_9 from the
+/// wrist to the palm.
+pub const POINT_AXIS: DVec3 = DVec3::X;
+/// Grasp axis d (across the palm, the axis a stick lies along in a power grasp) in the hand
+/// frame: hand y.
+pub const GRASP_AXIS: DVec3 = DVec3::Y;
+/// Palm normal in the hand frame: hand z, the wrist-yaw axis.
+pub const PALM_NORMAL: DVec3 = DVec3::Z;
+
+/// One row of a standard DH table, `H = Rz(q + offset) Tz(d) Tx(a) Rx(alpha)`, with iKin's
+/// joint limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DhRow {
+    /// Joint name (official iCub URDF name).
+    pub joint: &'static str,
+    /// Name of the link this joint moves (its child).
+    pub child_link: &'static str,
+    /// a (m).
+    pub a_m: f64,
+    /// d (m).
+    pub d_m: f64,
+    /// alpha (deg).
+    pub alpha_deg: f64,
+    /// offset added to q (deg).
+    pub offset_deg: f64,
+    /// Lower limit of q (deg).
+    pub min_deg: f64,
+    /// Upper limit of q (deg).
+    pub max_deg: f64,
+    /// False for the torso joints, which the preset blocks at q = 0.
+    pub movable: bool,
+}
+
+/// The fixed transform before the first DH row: `H0 = [[0,-1,0],[0,0,-1],[1,0,0]]` (rows), no
+/// translation.
+pub const LEFT_ARM_V2_H0: [[f64; 3]; 3] = [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]];
+
+/// iKin's `iCubArm("left_v2")` DH table (`robotology/icub-main`, `iKinFwd.cpp`): torso pitch,
+/// roll, yaw (blocked), then the 7 arm joints. The single copy of these numbers in the code.
+pub const LEFT_ARM_V2_DH: [DhRow; 10] = [
+    dh(
+        "torso_pitch",
+        "torso_1",
+        0.032,
+        0.0,
+        90.0,
+        0.0,
+        -22.0,
+        84.0,
+        false,
+    ),
+    dh(
+        "torso_roll",
+        "torso_2",
+        0.0,
+        -0.0055,
+        90.0,
+        -90.0,
+        -39.0,
+        39.0,
+        false,
+    ),
+    dh(
+        "torso_yaw",
+        "chest",
+        0.0233647,
+        -0.1433,
+        -90.0,
+        105.0,
+        -59.0,
+        59.0,
+        false,
+    ),
+    dh(
+        "l_shoulder_pitch",
+        "l_shoulder_1",
+        0.0,
+        0.10774,
+        -90.0,
+        90.0,
+        -95.5,
+        5.0,
+        true,
+    ),
+    dh(
+        "l_shoulder_roll",
+        "l_shoulder_2",
+        0.0,
+        0.0,
+        90.0,
+        -90.0,
+        0.0,
+        160.8,
+        true,
+    ),
+    dh(
+        "l_shoulder_yaw",
+        "l_upper_arm",
+        0.015,
+        0.15228,
+        -90.0,
+        75.0,
+        -37.0,
+        100.0,
+        true,
+    ),
+    dh(
+        "l_elbow",
+        "l_elbow_1",
+        -0.015,
+        0.0,
+        90.0,
+        0.0,
+        5.5,
+        106.0,
+        true,
+    ),
+    dh(
+        "l_wrist_prosup",
+        "l_forearm",
+        0.0,
+        0.1413,
+        90.0,
+        -90.0,
+        -50.0,
+        50.0,
+        true,
+    ),
+    dh(
+        "l_wrist_pitch",
+        "l_wrist_1",
+        0.0,
+        0.0,
+        90.0,
+        90.0,
+        -65.0,
+        10.0,
+        true,
+    ),
+    dh(
+        "l_wrist_yaw",
+        "l_hand",
+        0.0625,
+        -0.02598,
+        0.0,
+        0.0,
+        -25.0,
+        25.0,
+        true,
+    ),
+];
+
+#[allow(clippy::too_many_arguments)]
+const fn dh(
+    joint: &'static str,
+    child_link: &'static str,
+    a_m: f64,
+    d_m: f64,
+    alpha_deg: f64,
+    offset_deg: f64,
+    min_deg: f64,
+    max_deg: f64,
+    movable: bool,
+) -> DhRow {
+    DhRow {
+        joint,
+        child_link,
+        a_m,
+        d_m,
+        alpha_deg,
+        offset_deg,
+        min_deg,
+        max_deg,
+        movable,
+    }
+}
+
+fn number(value: f64) -> String {
+    // Snap rounding noise such as cos(90 deg) * a to an exact zero; keep all other digits.
+    let value = if value.abs() < 1e-15 { 0.0 } else { value };
+    format!("{value}")
+}
+
+fn triple(v: [f64; 3]) -> String {
+    format!("{} {} {}", number(v[0]), number(v[1]), number(v[2]))
+}
+
+/// The URDF text of the left arm v2, generated from [`LEFT_ARM_V2_DH`]: the content of
+/// `fixtures/icub/icub_left_arm_v2.urdf` byte for byte (`cargo xtask gen-urdf` writes it).
+///
+/// Each DH row becomes a joint whose origin is the *previous* row's fixed part
+/// `Rz(offset) Tz(d) Tx(a) Rx(alpha)` (URDF xyz = (a cos offset, a sin offset, d),
+/// rpy = (alpha, 0, offset)) and whose axis is z, so the URDF joint angle is iKin's q; the first
+/// origin is `H0` (rpy = (pi/2, -pi/2, 0)) and the last row's fixed part becomes the fixed joint
+/// to `l_hand_dh_frame`. Torso joints are `fixed` (blocked at 0). No inertia or geometry.
+#[must_use]
+pub fn left_arm_v2_urdf() -> String {
+    let mut out = String::new();
+    let w = &mut out;
+    // Writing to a String cannot fail.
+    let _ = writeln!(w, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        w,
+        "<!-- iCub left arm, hardware v2: iKin's iCubArm(\"left_v2\") DH model, torso blocked at 0."
+    );
+    let _ = writeln!(
+        w,
+        "     Generated by icub_kinematics::icub::left_arm_v2_urdf(); do not edit, run `cargo xtask gen-urdf`. -->"
+    );
+    let _ = writeln!(w, "<robot name=\"icub_left_arm_v2\">");
+    let _ = writeln!(w, "  <link name=\"{BASE_LINK}\"/>");
+    for row in &LEFT_ARM_V2_DH {
+        let _ = writeln!(w, "  <link name=\"{}\"/>", row.child_link);
+    }
+    let _ = writeln!(w, "  <link name=\"{TIP_LINK}\"/>");
+    let mut parent = BASE_LINK;
+    // Origin of the next joint: H0 first, then each row's fixed part.
+    let mut origin_xyz = [0.0, 0.0, 0.0];
+    let mut origin_rpy = [
+        std::f64::consts::FRAC_PI_2,
+        -std::f64::consts::FRAC_PI_2,
+        0.0,
+    ];
+    for row in &LEFT_ARM_V2_DH {
+        let kind = if row.movable { "revolute" } else { "fixed" };
+        let _ = writeln!(w, "  <joint name=\"{}\" type=\"{kind}\">", row.joint);
+        let _ = writeln!(
+            w,
+            "    <origin xyz=\"{}\" rpy=\"{}\"/>",
+            triple(origin_xyz),
+            triple(origin_rpy)
+        );
+        let _ = writeln!(w, "    <parent link=\"{parent}\"/>");
+        let _ = writeln!(w, "    <child link=\"{}\"/>", row.child_link);
+        if row.movable {
+            let _ = writeln!(w, "    <axis xyz=\"0 0 1\"/>");
+            let _ = writeln!(
+                w,
+                "    <limit lower=\"{}\" upper=\"{}\" effort=\"0\" velocity=\"0\"/>",
+                number(row.min_deg.to_radians()),
+                number(row.max_deg.to_radians())
+            );
+        }
+        let _ = writeln!(w, "  </joint>");
+        let offset = row.offset_deg.to_radians();
+        origin_xyz = [row.a_m * offset.cos(), row.a_m * offset.sin(), row.d_m];
+        origin_rpy = [row.alpha_deg.to_radians(), 0.0, offset];
+        parent = row.child_link;
+    }
+    let _ = writeln!(
+        w,
+        "  <joint name=\"{TIP_LINK}_fixed_joint\" type=\"fixed\">"
+    );
+    let _ = writeln!(
+        w,
+        "    <origin xyz=\"{}\" rpy=\"{}\"/>",
+        triple(origin_xyz),
+        triple(origin_rpy)
+    );
+    let _ = writeln!(w, "    <parent link=\"{parent}\"/>");
+    let _ = writeln!(w, "    <child link=\"{TIP_LINK}\"/>");
+    let _ = writeln!(w, "  </joint>");
+    let _ = writeln!(w, "</robot>");
+    out
+}
+
+/// The left arm v2 chain from `root_link` to `l_hand_dh_frame`, loaded from the embedded
+/// fixture: 7 joints, [`LEFT_ARM_JOINTS`].
+///
+/// # Errors
+/// None in practice (the fixture is tested); the `Result` is the loader's.
+pub fn left_arm_v2() -> Result<Chain, KinematicsError> {
+    Chain::from_urdf_str(LEFT_ARM_V2_URDF, BASE_LINK, TIP_LINK)
+}
+
+/// iKin's extra linear joint constraints of the arm (`iCubShoulderConstr` and the
+/// elbow/pronosupination coupling), in radians over the 7 arm joints
+/// (sp, sr, sy, el, wps, wp, wy). In degrees:
+///
+/// - cable lengths: `1.71 (sp - sr) >= -347`, `-366.57 <= 1.71 (sp - sr - sy) <= 112.42`,
+///   `-66.6 <= sr + sy <= 213.3`;
+/// - upper arm off the torso: `sr >= n + m sy` with the line through (sy, sr) = (-37, 28) and
+///   (80, 23): m = -5/117 (-0.0427), n = 28 + 37 m (26.42);
+/// - shoulder abduction: `sr <= 100`;
+/// - forearm: `2.5 el + wps <= 302.5`, `-2.5 el + wps >= -302.5`.
+///
+/// Every row is homogeneous-linear in the angles, so the radian form divides each bound by
+/// 180/pi.
+#[must_use]
+pub fn left_arm_v2_constraints() -> LinearConstraints {
+    let slope = (23.0 - 28.0) / (80.0 - (-37.0));
+    let intercept = 28.0 - slope * -37.0;
+    let deg = |b: f64| b.to_radians();
+    let row = |c: [f64; 7]| c.to_vec();
+    LinearConstraints::new()
+        .with_row(row([-1.71, 1.71, 0.0, 0.0, 0.0, 0.0, 0.0]), deg(347.0))
+        .with_row(row([-1.71, 1.71, 1.71, 0.0, 0.0, 0.0, 0.0]), deg(366.57))
+        .with_row(row([1.71, -1.71, -1.71, 0.0, 0.0, 0.0, 0.0]), deg(112.42))
+        .with_row(row([0.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0]), deg(66.6))
+        .with_row(row([0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0]), deg(213.3))
+        .with_row(row([0.0, -1.0, slope, 0.0, 0.0, 0.0, 0.0]), deg(-intercept))
+        .with_row(row([0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]), deg(100.0))
+        .with_row(row([0.0, 0.0, 0.0, 2.5, 1.0, 0.0, 0.0]), deg(302.5))
+        .with_row(row([0.0, 0.0, 0.0, 2.5, -1.0, 0.0, 0.0]), deg(302.5))
+}
+
+/// [`SolverConfig::default`] plus [`left_arm_v2_constraints`]: how the real iCub solver keeps
+/// the arm.
+#[must_use]
+pub fn left_arm_v2_solver_config() -> SolverConfig {
+    SolverConfig::default().with_constraints(left_arm_v2_constraints())
+}
+
+/// The two solution families of Sect. 4.2: the point axis tilted up or down by pi/4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// psi = +pi/4: fingers tilted up (point axis z > 0).
+    Upper,
+    /// psi = -pi/4: fingers tilted down (point axis z < 0).
+    Lower,
+}
+
+impl Family {
+    /// The tilt psi of the point axis out of the horizontal (rad): +pi/4 or -pi/4.
+    #[must_use]
+    pub fn psi_rad(self) -> f64 {
+        match self {
+            Self::Upper => std::f64::consts::FRAC_PI_4,
+            Self::Lower => -std::f64::consts::FRAC_PI_4,
+        }
+    }
+}
+
+/// The hand orientation (hand-frame vectors to root-frame vectors) whose grasp axis is
+/// `grasp_axis` (root frame, normalised here) and whose point axis is tilted by `psi_rad`:
+/// with v = root +z projected onto the plane normal to d (normalised) and h the unit vector
+/// normal to d and v on the root -x side (away from the body), the point axis is
+/// a = cos(psi) h + sin(psi) v; the columns are hand x = a, hand y = d, hand z = a x d.
+///
+/// # Errors
+/// [`KinematicsError::InvalidTarget`] if `grasp_axis` is zero, not finite or vertical (v is
+/// then undefined), or lies in the root x-z plane (h is then along y and "away from the body"
+/// is undefined).
+pub fn grasp_orientation_with_psi(
+    grasp_axis: DVec3,
+    psi_rad: f64,
+) -> Result<DMat3, KinematicsError> {
+    let invalid = |message: String| KinematicsError::InvalidTarget { message };
+    if !grasp_axis.is_finite() || !psi_rad.is_finite() {
+        return Err(invalid(format!(
+            "grasp axis {grasp_axis} or psi {psi_rad} not finite"
+        )));
+    }
+    let d = grasp_axis
+        .try_normalize()
+        .ok_or_else(|| invalid("grasp axis is zero".to_owned()))?;
+    let vertical = DVec3::Z - d * d.z;
+    if vertical.length() < 1e-9 {
+        return Err(invalid(format!("grasp axis {d} is vertical")));
+    }
+    let v = vertical.normalize();
+    let mut h = d.cross(v);
+    if h.x.abs() < 1e-12 {
+        return Err(invalid(format!(
+            "grasp axis {d}: the horizontal normal has no x component, so 'away from the body' is undefined"
+        )));
+    }
+    if h.x > 0.0 {
+        h = -h;
+    }
+    let a = h * psi_rad.cos() + v * psi_rad.sin();
+    Ok(DMat3::from_cols(a, d, a.cross(d)))
+}
+
+/// [`grasp_orientation_with_psi`] with the family's psi.
+///
+/// ```
+/// use glam::DVec3;
+/// use icub_kinematics::icub::{family_of, grasp_orientation, Family};
+/// let r = grasp_orientation(-DVec3::Y, Family::Upper)?;
+/// assert_eq!(family_of(&r), Some(Family::Upper));
+/// assert!((r.x_axis.z - (0.5_f64).sqrt()).abs() < 1e-12); // fingers 45 deg up
+/// # Ok::<(), icub_kinematics::KinematicsError>(())
+/// ```
+///
+/// # Errors
+/// As [`grasp_orientation_with_psi`].
+pub fn grasp_orientation(grasp_axis: DVec3, family: Family) -> Result<DMat3, KinematicsError> {
+    grasp_orientation_with_psi(grasp_axis, family.psi_rad())
+}
+
+/// The family of a hand orientation from the sign of its point axis' root z component (the
+/// "z-value of the hand orientation" of Fig. 9 right); `None` when it is exactly horizontal or
+/// not finite.
+#[must_use]
+pub fn family_of(rotation: &DMat3) -> Option<Family> {
+    let z = (*rotation * POINT_AXIS).z;
+    if z > 0.0 {
+        Some(Family::Upper)
+    } else if z < 0.0 {
+        Some(Family::Lower)
+    } else {
+        None
+    }
+}

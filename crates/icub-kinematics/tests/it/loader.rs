@@ -1,0 +1,1 @@
+//! URDF loading and its errors.

@@ -1,0 +1,69 @@
+//! API tests of `icub-kinematics`.
+
+mod fk;
+mod icub_preset;
+mod ik;
+mod loader;
+
+use glam::{DAffine3, DMat3, DVec3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The workspace root (two levels above this crate's manifest).
+pub fn workspace_root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
+}
+
+/// The committed iCub fixture.
+pub fn fixture_path() -> std::path::PathBuf {
+    workspace_root().join(icub_kinematics::icub::LEFT_ARM_V2_FIXTURE_PATH)
+}
+
+/// A uniformly random q inside the chain's limits and, if given, the constraints.
+pub fn random_q(
+    rng: &mut ChaCha8Rng,
+    limits: &[icub_kinematics::JointLimits],
+    constraints: Option<&icub_kinematics::LinearConstraints>,
+) -> Vec<f64> {
+    loop {
+        let q: Vec<f64> = limits
+            .iter()
+            .map(|l| rng.random_range(l.lower..l.upper))
+            .collect();
+        if constraints.is_none_or(|c| c.is_satisfied(&q, 0.0)) {
+            return q;
+        }
+    }
+}
+
+/// A seeded generator.
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// Angle of the rotation between two rotation matrices (rad).
+pub fn rotation_angle(a: &DMat3, b: &DMat3) -> f64 {
+    let r = *a * b.transpose();
+    let cos = ((r.x_axis.x + r.y_axis.y + r.z_axis.z - 1.0) / 2.0).clamp(-1.0, 1.0);
+    let sin = 0.5
+        * DVec3::new(
+            r.y_axis.z - r.z_axis.y,
+            r.z_axis.x - r.x_axis.z,
+            r.x_axis.y - r.y_axis.x,
+        )
+        .length();
+    sin.atan2(cos)
+}
+
+/// Largest absolute difference of the 12 affine entries.
+pub fn max_abs_diff(a: &DAffine3, b: &DAffine3) -> f64 {
+    let da = a.to_cols_array();
+    let db = b.to_cols_array();
+    da.iter()
+        .zip(&db)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
