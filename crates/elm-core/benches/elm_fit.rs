@@ -1,0 +1,37 @@
+//! `elm_fit/28000x500`: full training (scaling, hidden layer, normal equations, solve) of an
+//! ELM with I = 12, R = 500, O = 6 on 28,000 seeded rows.
+
+#![allow(missing_docs)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use elm_core::{Elm, ElmConfig};
+use faer::Mat;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn data(rows: usize, n_in: usize, n_out: usize) -> (Mat<f64>, Mat<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    let x = Mat::from_fn(rows, n_in, |_, _| rng.random_range(-1.0_f64..1.0));
+    let y = Mat::from_fn(rows, n_out, |i, o| {
+        let v: f64 = x[(i, o)] * 2.0 + x[(i, o + n_out)];
+        v.sin()
+    });
+    (x, y)
+}
+
+fn bench_fit(c: &mut Criterion) {
+    let (x, y) = data(28_000, 12, 6);
+    let cfg = ElmConfig::paper().with_n_hidden(500);
+    let mut group = c.benchmark_group("elm_fit");
+    group.sample_size(10);
+    group.bench_function("28000x500", |b| {
+        b.iter(|| {
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            Elm::fit(&cfg, x.as_ref(), y.as_ref(), &mut rng).unwrap()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_fit);
+criterion_main!(benches);

@@ -1,0 +1,69 @@
+use super::*;
+
+fn rel_err(approx: f64, exact: f64) -> f64 {
+    ((approx - exact) / exact).abs()
+}
+
+#[test]
+fn exp_matches_libm_to_1e_15_relative() {
+    let mut worst = 0.0_f64;
+    let n = 2_000_001;
+    for i in 0..n {
+        let x = -700.0 + 1400.0 * (i as f64) / ((n - 1) as f64);
+        worst = worst.max(rel_err(exp_fast(x), x.exp()));
+    }
+    // Dense near zero, where the reduction does nothing.
+    for i in 0..200_001 {
+        let x = -1.0 + 2.0 * (i as f64) / 200_000.0;
+        worst = worst.max(rel_err(exp_fast(x), x.exp()));
+    }
+    assert!(worst < 1e-15, "worst relative error {worst:e}");
+}
+
+#[test]
+fn fermi_matches_libm_to_1e_15_relative() {
+    let mut worst = 0.0_f64;
+    for i in 0..2_000_001 {
+        let x = -700.0 + 1400.0 * (i as f64) / 2_000_000.0;
+        let exact = 1.0 / (1.0 + (-x).exp());
+        worst = worst.max(rel_err(fermi(x), exact));
+    }
+    assert!(worst < 1e-15, "worst relative error {worst:e}");
+}
+
+#[test]
+fn special_values() {
+    let cases: &[(f64, f64)] = &[
+        (0.0, 0.5),
+        (f64::INFINITY, 1.0),
+        (f64::NEG_INFINITY, 0.0),
+        (800.0, 1.0),
+    ];
+    for &(x, want) in cases {
+        let got = fermi(x);
+        assert!(
+            (got - want).abs() <= 1e-300,
+            "fermi({x}) = {got}, want {want}"
+        );
+    }
+    assert!(fermi(f64::NAN).is_nan());
+    assert!(exp_fast(f64::NAN).is_nan());
+    assert_eq!(exp_fast(0.0), 1.0);
+    // Deep negative arguments stay tiny and non-negative, never NaN.
+    let tiny = fermi(-1000.0);
+    assert!((0.0..1e-300).contains(&tiny), "fermi(-1000) = {tiny:e}");
+}
+
+#[test]
+fn slice_versions_agree_with_scalar() {
+    let xs: Vec<f64> = (0..1037).map(|i| (i as f64) * 0.037 - 19.0).collect();
+    let offs: Vec<f64> = (0..1037).map(|i| (i as f64) * -0.001).collect();
+    let mut a = xs.clone();
+    fermi_in_place(&mut a);
+    let mut b = xs.clone();
+    fermi_with_offset_in_place(&mut b, &offs);
+    for i in 0..xs.len() {
+        assert_eq!(a[i].to_bits(), fermi(xs[i]).to_bits());
+        assert_eq!(b[i].to_bits(), fermi(xs[i] + offs[i]).to_bits());
+    }
+}
