@@ -361,10 +361,25 @@ impl Chain {
     /// [`KinematicsError::WrongJointCount`] or [`KinematicsError::NonFinite`] for a bad `q`.
     pub fn forward(&self, q: &[f64]) -> Result<DAffine3, KinematicsError> {
         self.check_q(q)?;
+        // Pairs of joint transforms are multiplied first: the pair products do not depend on
+        // the running frame, so they overlap with it (half the serial depth).
+        let n = self.pre.len();
         let mut frame = DAffine3::IDENTITY;
-        for ((pre, kind), value) in self.pre.iter().zip(&self.kinds).zip(q) {
-            frame *= *pre;
-            apply_motion(&mut frame, *kind, *value);
+        let mut joint_idx = 0;
+        while joint_idx + 1 < n {
+            let mut a = self.pre[joint_idx];
+            apply_motion(&mut a, self.kinds[joint_idx], q[joint_idx]);
+            let mut b = self.pre[joint_idx + 1];
+            apply_motion(&mut b, self.kinds[joint_idx + 1], q[joint_idx + 1]);
+            let pair = a * b;
+            frame = if joint_idx == 0 { pair } else { frame * pair };
+            joint_idx += 2;
+        }
+        if joint_idx < n {
+            let mut a = self.pre[joint_idx];
+            apply_motion(&mut a, self.kinds[joint_idx], q[joint_idx]);
+            a *= self.tip_offset;
+            return Ok(if joint_idx == 0 { a } else { frame * a });
         }
         Ok(frame * self.tip_offset)
     }
@@ -431,14 +446,15 @@ impl Chain {
             });
         }
         let mut frame = DAffine3::IDENTITY;
-        for (((pre, kind), value), column) in self
+        for (joint_idx, (((pre, kind), value), column)) in self
             .pre
             .iter()
             .zip(&self.kinds)
             .zip(q)
             .zip(jacobian.iter_mut())
+            .enumerate()
         {
-            frame *= *pre;
+            frame = if joint_idx == 0 { *pre } else { frame * *pre };
             apply_motion(&mut frame, *kind, *value);
             let p = frame.translation;
             let z = frame.matrix3.z_axis;
@@ -468,7 +484,7 @@ impl Chain {
 fn apply_motion(frame: &mut DAffine3, kind: JointKind, value: f64) {
     match kind {
         JointKind::Revolute => {
-            let (s, c) = value.sin_cos();
+            let (s, c) = crate::trig::sin_cos(value);
             let x = frame.matrix3.x_axis;
             let y = frame.matrix3.y_axis;
             frame.matrix3.x_axis = x * c + y * s;

@@ -48,6 +48,7 @@ mod constraints;
 mod error;
 pub mod icub;
 mod solver;
+mod trig;
 mod urdf_text;
 
 pub use chain::{Chain, JointKind, JointLimits};
