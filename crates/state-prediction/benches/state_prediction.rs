@@ -1,0 +1,71 @@
+//! `sp_train/1000`: SP synthesis plus training, N = 1000 samples (28,000 rows), P = X = 6,
+//! R = 500. `elm_step/500`: one closed-loop step of Eq. 2 (6 parameters + 6 state, R = 500,
+//! O = 6) through a per-trial context.
+
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use elm_core::ElmConfig;
+use faer::Mat;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use state_prediction::{SpConfig, train};
+
+fn samples(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let p = Mat::from_fn(n, 6, |_, _| rng.random_range(-1.0_f64..1.0));
+    let x = Mat::from_fn(n, 6, |i, j| {
+        let v: f64 = p[(i, j)] + 0.5 * p[(i, (j + 1) % 6)];
+        v.sin()
+    });
+    (p, x)
+}
+
+fn cfg() -> SpConfig {
+    SpConfig::paper().with_elm(ElmConfig::paper().with_n_hidden(500))
+}
+
+fn bench_train(c: &mut Criterion) {
+    let (p, x) = samples(1000, 11);
+    let cfg = cfg();
+    let mut group = c.benchmark_group("sp_train");
+    group.sample_size(10);
+    group.bench_function("1000", |b| {
+        b.iter(|| {
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            train(&cfg, p.as_ref(), x.as_ref(), &mut rng).unwrap()
+        })
+    });
+    group.finish();
+}
+
+fn bench_step(c: &mut Criterion) {
+    let (p, x) = samples(200, 12);
+    let net = train(
+        &cfg(),
+        p.as_ref(),
+        x.as_ref(),
+        &mut ChaCha8Rng::seed_from_u64(2),
+    )
+    .unwrap();
+    let params: Vec<f64> = (0..6).map(|j| p[(0, j)]).collect();
+    let start: Vec<f64> = (0..6).map(|j| x[(0, j)] + 0.03).collect();
+    let mut trial = net.trial(&params);
+    let mut state = start.clone();
+    let mut group = c.benchmark_group("elm_step");
+    group.bench_function("500", |b| {
+        b.iter(|| {
+            let norm = trial.step(black_box(&mut state));
+            if norm < 1e-12 {
+                state.copy_from_slice(&start);
+            }
+            norm
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_train, bench_step);
+criterion_main!(benches);

@@ -1,0 +1,291 @@
+//! The dynamic ELM of Eq. 2: `x^(k+1) = x^k + dt y(p, x^k)`.
+
+use std::ops::Range;
+
+use elm_core::{Elm, ElmScratch, PartialInput};
+
+use crate::SpError;
+
+/// A trained ELM run as a discrete dynamical system (Eq. 2).
+///
+/// The ELM's input is `u = (p, x)`: P parameters, then X state components; its output has X
+/// components. Optional unit blocks are renormalised after every step (e.g. a direction
+/// vector in the state, Eq. 7-8).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DynamicElm {
+    pub(crate) elm: Elm,
+    pub(crate) n_params: usize,
+    pub(crate) dt: f64,
+    pub(crate) unit_blocks: Vec<Range<usize>>,
+}
+
+/// Work space of [`DynamicElm::step`].
+#[derive(Clone, Debug)]
+pub struct StepScratch {
+    elm: ElmScratch,
+    input: Vec<f64>,
+    velocity: Vec<f64>,
+    previous: Vec<f64>,
+}
+
+/// Outcome of [`Trial::run`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunReport {
+    /// Steps taken.
+    pub steps: usize,
+    /// Whether the step norm fell below the tolerance.
+    pub converged: bool,
+    /// Euclidean norm of the state change over the last step (after projection and imposed
+    /// components); infinite if no step was taken.
+    pub final_step_norm: f64,
+}
+
+impl DynamicElm {
+    /// Wraps a trained ELM with `n_params` leading parameter inputs and time step `dt`.
+    pub fn new(elm: Elm, n_params: usize, dt: f64) -> Result<Self, SpError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SpError::InvalidConfig {
+                field: "dt",
+                reason: format!("must be finite and > 0, got {dt}"),
+            });
+        }
+        if n_params >= elm.n_inputs() {
+            return Err(SpError::DimensionMismatch {
+                what: "parameters (P must be below the ELM's input count)",
+                expected: elm.n_inputs().saturating_sub(1),
+                found: n_params,
+            });
+        }
+        let n_state = elm.n_inputs() - n_params;
+        if elm.n_outputs() != n_state {
+            return Err(SpError::DimensionMismatch {
+                what: "ELM outputs (must equal the state size X)",
+                expected: n_state,
+                found: elm.n_outputs(),
+            });
+        }
+        Ok(Self {
+            elm,
+            n_params,
+            dt,
+            unit_blocks: Vec::new(),
+        })
+    }
+
+    /// Builder-lite: renormalise state components `block` to unit Euclidean norm after every
+    /// step (a zero block is left as is).
+    pub fn with_unit_block(mut self, block: Range<usize>) -> Result<Self, SpError> {
+        if block.start >= block.end || block.end > self.n_state() {
+            return Err(SpError::InvalidConfig {
+                field: "unit_blocks",
+                reason: format!("block {block:?} is empty or outside 0..{}", self.n_state()),
+            });
+        }
+        self.unit_blocks.push(block);
+        Ok(self)
+    }
+
+    /// The underlying ELM.
+    pub fn elm(&self) -> &Elm {
+        &self.elm
+    }
+
+    /// P, the number of parameters.
+    pub fn n_params(&self) -> usize {
+        self.n_params
+    }
+
+    /// X, the state size.
+    pub fn n_state(&self) -> usize {
+        self.elm.n_outputs()
+    }
+
+    /// Δt of Eq. 2.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The blocks renormalised after each step.
+    pub fn unit_blocks(&self) -> &[Range<usize>] {
+        &self.unit_blocks
+    }
+
+    /// A work space for [`DynamicElm::step`].
+    pub fn scratch(&self) -> StepScratch {
+        StepScratch {
+            elm: self.elm.scratch(),
+            input: vec![0.0; self.elm.n_inputs()],
+            velocity: vec![0.0; self.n_state()],
+            previous: vec![0.0; self.n_state()],
+        }
+    }
+
+    /// One step of Eq. 2 followed by the projection, without allocating. It evaluates the
+    /// full input each time; for many steps with the same `p` use [`DynamicElm::trial`].
+    ///
+    /// # Panics
+    /// If `p.len() != P` or `x.len() != X`.
+    #[track_caller]
+    pub fn step(&self, p: &[f64], x: &mut [f64], scratch: &mut StepScratch) {
+        assert_eq!(p.len(), self.n_params, "step: parameter length");
+        assert_eq!(x.len(), self.n_state(), "step: state length");
+        scratch.input[..self.n_params].copy_from_slice(p);
+        scratch.input[self.n_params..].copy_from_slice(x);
+        self.elm
+            .predict_into(&scratch.input, &mut scratch.velocity, &mut scratch.elm);
+        for (xi, v) in x.iter_mut().zip(&scratch.velocity) {
+            *xi += self.dt * v;
+        }
+        self.project(x);
+    }
+
+    /// Renormalises the unit blocks of `x`.
+    pub fn project(&self, x: &mut [f64]) {
+        for b in &self.unit_blocks {
+            let block = &mut x[b.clone()];
+            let norm = block.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm > 0.0 {
+                for v in block {
+                    *v /= norm;
+                }
+            }
+        }
+    }
+
+    /// A trial with parameters `p`: the parameter part of the hidden pre-activations is
+    /// computed here, once.
+    ///
+    /// # Panics
+    /// If `p.len() != P`.
+    #[track_caller]
+    pub fn trial(&self, p: &[f64]) -> Trial<'_> {
+        assert_eq!(p.len(), self.n_params, "trial: parameter length");
+        Trial {
+            net: self,
+            partial: self.elm.partial_input(p),
+            scratch: self.scratch(),
+            imposed: Vec::new(),
+        }
+    }
+
+    /// Runs a trial with parameters `p` from state `x` (updated in place); see [`Trial::run`].
+    ///
+    /// # Panics
+    /// If `p.len() != P` or `x.len() != X`.
+    #[track_caller]
+    pub fn run(&self, p: &[f64], x: &mut [f64], max_steps: usize, tol: f64) -> RunReport {
+        self.trial(p).run(x, max_steps, tol)
+    }
+}
+
+/// One trial of a [`DynamicElm`]: fixed (or explicitly updated) parameters, optional imposed
+/// state components, and its own work space. Steps do not allocate.
+#[derive(Clone, Debug)]
+pub struct Trial<'a> {
+    net: &'a DynamicElm,
+    partial: PartialInput,
+    scratch: StepScratch,
+    imposed: Vec<(usize, f64)>,
+}
+
+impl Trial<'_> {
+    /// The network of this trial.
+    pub fn net(&self) -> &DynamicElm {
+        self.net
+    }
+
+    /// New parameters (for a time-dependent `p^k`): recomputes the parameter part.
+    ///
+    /// # Panics
+    /// If `p.len() != P`.
+    #[track_caller]
+    pub fn set_params(&mut self, p: &[f64]) {
+        assert_eq!(p.len(), self.net.n_params, "set_params: parameter length");
+        self.net.elm.partial_input_into(p, &mut self.partial);
+    }
+
+    /// Imposes `x[index] = value` after every step (and at the start of [`Trial::run`]);
+    /// imposing an index again replaces its value.
+    ///
+    /// # Panics
+    /// If `index >= X`.
+    #[track_caller]
+    pub fn impose(&mut self, index: usize, value: f64) {
+        assert!(index < self.net.n_state(), "impose: index out of range");
+        match self.imposed.iter_mut().find(|(i, _)| *i == index) {
+            Some(slot) => slot.1 = value,
+            None => self.imposed.push((index, value)),
+        }
+    }
+
+    /// Lets component `index` evolve freely again.
+    pub fn release(&mut self, index: usize) {
+        self.imposed.retain(|(i, _)| *i != index);
+    }
+
+    /// The imposed components and their values.
+    pub fn imposed(&self) -> &[(usize, f64)] {
+        &self.imposed
+    }
+
+    fn apply_imposed(&self, x: &mut [f64]) {
+        for &(i, v) in &self.imposed {
+            x[i] = v;
+        }
+    }
+
+    /// One step: `x += dt y(p, x)` (Eq. 2), then the unit-block projection, then the imposed
+    /// components. Returns the Euclidean norm of the change of `x`. Same bits as
+    /// [`DynamicElm::step`] when nothing is imposed.
+    ///
+    /// # Panics
+    /// If `x.len() != X`.
+    #[track_caller]
+    pub fn step(&mut self, x: &mut [f64]) -> f64 {
+        assert_eq!(x.len(), self.net.n_state(), "step: state length");
+        let s = &mut self.scratch;
+        s.previous.copy_from_slice(x);
+        self.net
+            .elm
+            .predict_with_partial_into(&self.partial, x, &mut s.velocity, &mut s.elm);
+        let dt = self.net.dt;
+        for (xi, v) in x.iter_mut().zip(&s.velocity) {
+            *xi += dt * v;
+        }
+        self.net.project(x);
+        self.apply_imposed(x);
+        x.iter()
+            .zip(&self.scratch.previous)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Iterates from `x` (updated in place) for at most `max_steps` steps.
+    ///
+    /// Convergence criterion: the run stops as converged after the first step whose state
+    /// change `||x^(k+1) - x^k||_2` (after projection and imposed components) is below `tol`.
+    /// Imposed components are written into `x` before the first step.
+    ///
+    /// # Panics
+    /// If `x.len() != X`.
+    #[track_caller]
+    pub fn run(&mut self, x: &mut [f64], max_steps: usize, tol: f64) -> RunReport {
+        assert_eq!(x.len(), self.net.n_state(), "run: state length");
+        self.apply_imposed(x);
+        let mut report = RunReport {
+            steps: 0,
+            converged: false,
+            final_step_norm: f64::INFINITY,
+        };
+        while report.steps < max_steps {
+            report.final_step_norm = self.step(x);
+            report.steps += 1;
+            if report.final_step_norm < tol {
+                report.converged = true;
+                break;
+            }
+        }
+        report
+    }
+}
