@@ -59,6 +59,101 @@ pub struct Chain {
     /// From the z-aligned frame of the last movable joint (or the base) to the tip link.
     tip_offset: DAffine3,
     links: Vec<LinkFrame>,
+    /// The same transforms factored for the fast path: `head` = joint 0's `pre` without its
+    /// trailing z rotation, `steps[i]` (i >= 1) = `pre[i]`, `tip_step` = `tip_offset`.
+    head: DAffine3,
+    head_gamma: f64,
+    steps: Vec<Step>,
+    tip_step: Step,
+}
+
+/// A rigid transform factored as `Rz(theta) Tr(translation) Rx(alpha) Rz(gamma)` (ZXZ Euler
+/// angles, the translation expressed after the first z rotation). Between two joints whose axes
+/// are local z, the leading `Rz(theta)` merges with the previous joint's rotation and the
+/// trailing `Rz(gamma)` with the next one's, so a joint costs one z rotation, one translation and
+/// one x rotation of the running frame: a generalised DH step, exact for any URDF transform.
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    theta: f64,
+    translation: DVec3,
+    cos_alpha: f64,
+    sin_alpha: f64,
+    gamma: f64,
+}
+
+impl Step {
+    fn of(transform: &DAffine3) -> Self {
+        let r = transform.matrix3;
+        // Row-major entries r_ij = row i, column j. With R = Rz(theta) Rx(alpha) Rz(gamma) the z
+        // column is (sin theta sin alpha, -cos theta sin alpha, cos alpha), and
+        // r00 + r11 = (1 + cos alpha) cos(theta + gamma), r10 - r01 = (1 + cos alpha) sin(..),
+        // r00 - r11 = (1 - cos alpha) cos(theta - gamma), r10 + r01 = (1 - cos alpha) sin(..).
+        // theta comes from the z column; gamma from whichever of the sum or the difference is
+        // well conditioned. For a tiny sin alpha theta is poorly determined, but its error then
+        // only moves R by sin alpha times that error.
+        let (r00, r01, r02) = (r.x_axis.x, r.y_axis.x, r.z_axis.x);
+        let (r10, r11, r12) = (r.x_axis.y, r.y_axis.y, r.z_axis.y);
+        let r22 = r.z_axis.z;
+        let theta = if r02 == 0.0 && r12 == 0.0 {
+            0.0
+        } else {
+            r02.atan2(-r12)
+        };
+        let gamma = if r22 >= 0.0 {
+            (r10 - r01).atan2(r00 + r11) - theta
+        } else {
+            theta - (r10 + r01).atan2(r00 - r11)
+        };
+        let (st, ct) = theta.sin_cos();
+        let alpha = (st * r02 - ct * r12).atan2(r22);
+        let (sin_theta, cos_theta) = theta.sin_cos();
+        let t = transform.translation;
+        let translation = DVec3::new(
+            cos_theta * t.x + sin_theta * t.y,
+            -sin_theta * t.x + cos_theta * t.y,
+            t.z,
+        );
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        Self {
+            theta,
+            translation,
+            cos_alpha,
+            sin_alpha,
+            gamma,
+        }
+    }
+
+    /// `frame * Rz(angle) Tr(translation) Rx(alpha)`, where `angle` includes `theta`.
+    #[inline(always)]
+    fn apply(&self, frame: &mut DAffine3, angle: f64) {
+        let (s, c) = crate::trig::sin_cos(angle);
+        self.apply_sin_cos(frame, s, c);
+    }
+
+    /// [`Step::apply`] with the sine and cosine of the angle given.
+    #[inline(always)]
+    fn apply_sin_cos(&self, frame: &mut DAffine3, s: f64, c: f64) {
+        let x = frame.matrix3.x_axis;
+        let y = frame.matrix3.y_axis;
+        let z = frame.matrix3.z_axis;
+        let x1 = x * c + y * s;
+        let y1 = y * c - x * s;
+        frame.translation +=
+            x1 * self.translation.x + y1 * self.translation.y + z * self.translation.z;
+        frame.matrix3.x_axis = x1;
+        frame.matrix3.y_axis = y1 * self.cos_alpha + z * self.sin_alpha;
+        frame.matrix3.z_axis = z * self.cos_alpha - y1 * self.sin_alpha;
+    }
+}
+
+/// `frame * Rz(angle)`.
+#[inline(always)]
+fn rotate_z(frame: &mut DAffine3, angle: f64) {
+    let (s, c) = crate::trig::sin_cos(angle);
+    let x = frame.matrix3.x_axis;
+    let y = frame.matrix3.y_axis;
+    frame.matrix3.x_axis = x * c + y * s;
+    frame.matrix3.y_axis = y * c - x * s;
 }
 
 /// Where a link on the path sits relative to the z-aligned frame of the last movable joint
@@ -274,6 +369,16 @@ impl Chain {
                 offset: acc,
             });
         }
+        let (head, head_gamma, steps) = match pre.first() {
+            None => (DAffine3::IDENTITY, 0.0, Vec::new()),
+            Some(first) => {
+                let s0 = Step::of(first);
+                let mut head = DAffine3::from_rotation_z(s0.theta);
+                s0.apply(&mut head, 0.0);
+                let steps = pre.iter().map(Step::of).collect();
+                (head, s0.gamma, steps)
+            }
+        };
         Ok(Self {
             base: base.to_owned(),
             tip: tip.to_owned(),
@@ -283,6 +388,10 @@ impl Chain {
             pre,
             tip_offset: acc,
             links,
+            head,
+            head_gamma,
+            steps,
+            tip_step: Step::of(&acc),
         })
     }
 
@@ -334,6 +443,34 @@ impl Chain {
         self.links.len()
     }
 
+    /// For chains of at most `trig::BATCH` joints: the sines and cosines of every step angle
+    /// (angle i belongs to step i + 1, the last one to the tip), computed in one batch.
+    #[inline(always)]
+    fn batch_sin_cos(
+        &self,
+        q: &[f64],
+    ) -> Option<([f64; crate::trig::BATCH], [f64; crate::trig::BATCH])> {
+        let n = self.steps.len();
+        if n > crate::trig::BATCH {
+            return None;
+        }
+        let mut angles = [0.0; crate::trig::BATCH];
+        let mut pending = self.head_gamma;
+        for joint_idx in 0..n {
+            if self.kinds[joint_idx] == JointKind::Revolute {
+                pending += q[joint_idx];
+            }
+            let next = if joint_idx + 1 < n {
+                &self.steps[joint_idx + 1]
+            } else {
+                &self.tip_step
+            };
+            angles[joint_idx] = pending + next.theta;
+            pending = next.gamma;
+        }
+        Some(crate::trig::sin_cos_batch(&angles))
+    }
+
     fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.names.len() {
             return Err(KinematicsError::WrongJointCount {
@@ -361,27 +498,48 @@ impl Chain {
     /// [`KinematicsError::WrongJointCount`] or [`KinematicsError::NonFinite`] for a bad `q`.
     pub fn forward(&self, q: &[f64]) -> Result<DAffine3, KinematicsError> {
         self.check_q(q)?;
-        // Pairs of joint transforms are multiplied first: the pair products do not depend on
-        // the running frame, so they overlap with it (half the serial depth).
-        let n = self.pre.len();
-        let mut frame = DAffine3::IDENTITY;
-        let mut joint_idx = 0;
-        while joint_idx + 1 < n {
-            let mut a = self.pre[joint_idx];
-            apply_motion(&mut a, self.kinds[joint_idx], q[joint_idx]);
-            let mut b = self.pre[joint_idx + 1];
-            apply_motion(&mut b, self.kinds[joint_idx + 1], q[joint_idx + 1]);
-            let pair = a * b;
-            frame = if joint_idx == 0 { pair } else { frame * pair };
-            joint_idx += 2;
+        if self.steps.is_empty() {
+            return Ok(self.tip_offset);
         }
-        if joint_idx < n {
-            let mut a = self.pre[joint_idx];
-            apply_motion(&mut a, self.kinds[joint_idx], q[joint_idx]);
-            a *= self.tip_offset;
-            return Ok(if joint_idx == 0 { a } else { frame * a });
+        if let Some((sin, cos)) = self.batch_sin_cos(q) {
+            let n = self.steps.len();
+            let mut frame = self.head;
+            for (joint_idx, (kind, value)) in self.kinds.iter().zip(q).enumerate() {
+                if joint_idx > 0 {
+                    self.steps[joint_idx].apply_sin_cos(
+                        &mut frame,
+                        sin[joint_idx - 1],
+                        cos[joint_idx - 1],
+                    );
+                }
+                if *kind == JointKind::Prismatic {
+                    frame.translation += frame.matrix3.z_axis * *value;
+                }
+            }
+            self.tip_step
+                .apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
+            rotate_z(&mut frame, self.tip_step.gamma);
+            return Ok(frame);
         }
-        Ok(frame * self.tip_offset)
+        // The running frame carries a pending rotation about its z axis (`pending`), applied
+        // together with the next step's leading rotation.
+        let mut frame = self.head;
+        let mut pending = self.head_gamma;
+        for (joint_idx, (kind, value)) in self.kinds.iter().zip(q).enumerate() {
+            if joint_idx > 0 {
+                let step = &self.steps[joint_idx];
+                step.apply(&mut frame, pending + step.theta);
+                pending = step.gamma;
+            }
+            match kind {
+                JointKind::Revolute => pending += value,
+                JointKind::Prismatic => frame.translation += frame.matrix3.z_axis * *value,
+            }
+        }
+        let tip = &self.tip_step;
+        tip.apply(&mut frame, pending + tip.theta);
+        rotate_z(&mut frame, tip.gamma);
+        Ok(frame)
     }
 
     /// Every link frame on the path into `frames` (in [`Chain::link_names`] order, tip last),
@@ -445,22 +603,48 @@ impl Chain {
                 got: jacobian.len(),
             });
         }
-        let mut frame = DAffine3::IDENTITY;
-        for (joint_idx, (((pre, kind), value), column)) in self
-            .pre
+        if self.steps.is_empty() {
+            return Ok(self.tip_offset);
+        }
+        let batch = self.batch_sin_cos(q);
+        let mut frame = self.head;
+        let mut pending = self.head_gamma;
+        for (joint_idx, ((kind, value), column)) in self
+            .kinds
             .iter()
-            .zip(&self.kinds)
             .zip(q)
             .zip(jacobian.iter_mut())
             .enumerate()
         {
-            frame = if joint_idx == 0 { *pre } else { frame * *pre };
-            apply_motion(&mut frame, *kind, *value);
+            if joint_idx > 0 {
+                let step = &self.steps[joint_idx];
+                match &batch {
+                    Some((sin, cos)) => {
+                        step.apply_sin_cos(&mut frame, sin[joint_idx - 1], cos[joint_idx - 1]);
+                    }
+                    None => step.apply(&mut frame, pending + step.theta),
+                }
+                pending = step.gamma;
+            }
+            // The joint axis and origin do not depend on the pending z rotation.
             let p = frame.translation;
             let z = frame.matrix3.z_axis;
             *column = [p.x, p.y, p.z, z.x, z.y, z.z];
+            match kind {
+                JointKind::Revolute => pending += value,
+                JointKind::Prismatic => frame.translation += z * *value,
+            }
         }
-        let tip = frame * self.tip_offset;
+        let tip_step = &self.tip_step;
+        match &batch {
+            Some((sin, cos)) => {
+                let n = self.steps.len();
+                tip_step.apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
+            }
+            None => tip_step.apply(&mut frame, pending + tip_step.theta),
+        }
+        rotate_z(&mut frame, tip_step.gamma);
+        let tip = frame;
         for (column, kind) in jacobian.iter_mut().zip(&self.kinds) {
             let z = DVec3::new(column[3], column[4], column[5]);
             match kind {
@@ -511,5 +695,69 @@ impl crate::Kinematics for Chain {
 
     fn jacobian(&self, q: &[f64], jacobian: &mut [[f64; 6]]) -> Result<DAffine3, KinematicsError> {
         Chain::jacobian(self, q, jacobian)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn recompose(step: &Step) -> DAffine3 {
+        let mut frame = DAffine3::from_rotation_z(0.0);
+        step.apply(&mut frame, step.theta);
+        rotate_z(&mut frame, step.gamma);
+        frame
+    }
+
+    #[test]
+    fn steps_reproduce_any_rigid_transform() {
+        let t = DVec3::new(0.1, -0.2, 0.3);
+        let cases = [
+            DAffine3::IDENTITY,
+            DAffine3::from_translation(t),
+            DAffine3::from_rotation_translation(glam::DQuat::from_rotation_z(2.0), t),
+            DAffine3::from_rotation_translation(
+                glam::DQuat::from_rotation_x(std::f64::consts::PI),
+                t,
+            ),
+            DAffine3::from_mat3_translation(
+                DMat3::from_rotation_z(0.4) * DMat3::from_rotation_x(std::f64::consts::PI),
+                t,
+            ),
+            DAffine3::from_rotation_translation(glam::DQuat::from_rotation_y(1e-14), t),
+            DAffine3::from_rotation_translation(
+                glam::DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 2.5),
+                t,
+            ),
+            crate::chain::origin_transform(
+                [0.0, 0.0, 0.0],
+                [
+                    std::f64::consts::FRAC_PI_2,
+                    -std::f64::consts::FRAC_PI_2,
+                    0.0,
+                ],
+            ),
+        ];
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let random = (0..2000).map(|_| {
+            let axis = DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
+            let angle = rng.random_range(-4.0..4.0);
+            DAffine3::from_rotation_translation(glam::DQuat::from_axis_angle(axis, angle), t)
+        });
+        for transform in cases.into_iter().chain(random) {
+            let step = Step::of(&transform);
+            let back = recompose(&step);
+            let diff = (back.to_cols_array().iter())
+                .zip(transform.to_cols_array().iter())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(diff < 1e-14, "{transform:?}: {diff:e}");
+        }
     }
 }

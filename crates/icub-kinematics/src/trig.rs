@@ -76,6 +76,50 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// Number of angles [`sin_cos_batch`] takes at once.
+pub(crate) const BATCH: usize = 8;
+
+/// `sin_cos` of `BATCH` angles at once. Branch-free over the batch, so the compiler vectorises
+/// it and the polynomial latencies of the angles overlap (a joint chain needs all its angles,
+/// which do not depend on each other).
+#[inline]
+pub(crate) fn sin_cos_batch(x: &[f64; BATCH]) -> ([f64; BATCH], [f64; BATCH]) {
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let mut sin = [0.0; BATCH];
+    let mut cos = [0.0; BATCH];
+    for i in 0..BATCH {
+        let shifted = x[i] * std::f64::consts::FRAC_2_PI + SHIFT;
+        let k = shifted - SHIFT;
+        let r = ((x[i] - k * P1) - k * P2) - k * P3;
+        let r2 = r * r;
+        let mut ps = S[7];
+        for c in S[..7].iter().rev() {
+            ps = ps * r2 + c;
+        }
+        let s = r + r * r2 * ps;
+        let mut pc = C[8];
+        for c in C[..8].iter().rev() {
+            pc = pc * r2 + c;
+        }
+        let c = 1.0 + r2 * pc;
+        // Quadrant k mod 4 without branches: odd k swaps sin and cos, k = 2, 3 negates sin,
+        // k = 1, 2 negates cos.
+        let bits = shifted.to_bits();
+        let swap = 0_u64.wrapping_sub(bits & 1);
+        let (s_bits, c_bits) = (s.to_bits(), c.to_bits());
+        let sin_bits = (c_bits & swap) | (s_bits & !swap);
+        let cos_bits = (s_bits & swap) | (c_bits & !swap);
+        sin[i] = f64::from_bits(sin_bits ^ ((bits & 2) << 62));
+        cos[i] = f64::from_bits(cos_bits ^ ((bits.wrapping_add(1) & 2) << 62));
+    }
+    for i in 0..BATCH {
+        if x[i].is_nan() || x[i].abs() >= 1e5 {
+            (sin[i], cos[i]) = x[i].sin_cos();
+        }
+    }
+    (sin, cos)
+}
+
 #[cfg(test)]
 mod tests {
     use rand::{RngExt, SeedableRng};
@@ -98,12 +142,30 @@ mod tests {
         ]);
         xs.extend((0..=16).map(|i| f64::from(i) * std::f64::consts::FRAC_PI_4));
         let mut worst = 0.0_f64;
-        for x in xs {
-            let (s, c) = super::sin_cos(x);
+        for x in &xs {
+            let (s, c) = super::sin_cos(*x);
             let (s_ref, c_ref) = x.sin_cos();
             worst = worst.max((s - s_ref).abs()).max((c - c_ref).abs());
         }
+        for chunk in xs.chunks_exact(super::BATCH) {
+            let batch: [f64; super::BATCH] = chunk.try_into().unwrap();
+            let (sin, cos) = super::sin_cos_batch(&batch);
+            for i in 0..super::BATCH {
+                let (s_ref, c_ref) = batch[i].sin_cos();
+                worst = worst
+                    .max((sin[i] - s_ref).abs())
+                    .max((cos[i] - c_ref).abs());
+            }
+        }
         assert!(worst <= 2.0 * f64::EPSILON, "worst {worst:e}");
         assert!(super::sin_cos(f64::NAN).0.is_nan());
+        let mut odd = [0.5; super::BATCH];
+        odd[1] = f64::NAN;
+        odd[2] = 1e9;
+        odd[3] = f64::INFINITY;
+        let (sin, cos) = super::sin_cos_batch(&odd);
+        assert!(sin[1].is_nan() && cos[3].is_nan());
+        assert_eq!((sin[2], cos[2]), 1e9_f64.sin_cos());
+        assert_eq!((sin[0], cos[0]), super::sin_cos(0.5));
     }
 }
