@@ -1,5 +1,5 @@
-//! A fast `sin_cos` for joint angles: Cody-Waite reduction by pi/2, then Taylor polynomials on
-//! [-pi/4, pi/4] (truncation error below 1e-19). About a fifth of the cost of libm's `sin` plus
+//! A fast `sin_cos` for joint angles: Cody-Waite reduction by pi/2, then fdlibm's minimax
+//! polynomials on [-pi/4, pi/4]. About a fifth of the cost of libm's `sin` plus
 //! `cos`, which dominate forward kinematics otherwise. Agreement with `f64::sin_cos` is tested
 //! to 2 ulp of 1.
 
@@ -12,38 +12,39 @@ const P1: f64 = f64::from_bits(FRAC_PI_2.to_bits() & !((1_u64 << 21) - 1));
 const P2: f64 = FRAC_PI_2 - P1;
 const P3: f64 = 6.123_233_995_736_766e-17;
 
-/// Taylor coefficients 1/n! with alternating signs.
-const fn inv_factorial(n: u32) -> f64 {
-    let mut f = 1.0;
-    let mut i = 2;
-    while i <= n {
-        f *= i as f64;
-        i += 1;
-    }
-    1.0 / f
-}
+/// Minimax polynomial coefficients on [-pi/4, pi/4] from fdlibm's `__kernel_sin` and
+/// `__kernel_cos` (Sun Microsystems, freely redistributable): sin r = r + r^3 (S1 + r^2 (S2 ..)),
+/// cos r = 1 - r^2 / 2 + r^4 (C1 + r^2 (C2 ..)). Their error is below 1 ulp; the agreement with
+/// libm is tested.
+const S: [f64; 6] = [
+    -1.666_666_666_666_663_243_48e-1,
+    8.333_333_333_322_489_461_24e-3,
+    -1.984_126_982_985_794_931_34e-4,
+    2.755_731_370_707_006_767_89e-6,
+    -2.505_076_025_340_686_341_95e-8,
+    1.589_690_995_211_550_102_21e-10,
+];
+const C: [f64; 6] = [
+    4.166_666_666_666_660_190_37e-2,
+    -1.388_888_888_887_410_957_49e-3,
+    2.480_158_728_947_672_941_78e-5,
+    -2.755_731_435_139_066_330_35e-7,
+    2.087_572_321_298_174_827_90e-9,
+    -1.135_964_755_778_819_482_65e-11,
+];
 
-const S: [f64; 8] = [
-    -inv_factorial(3),
-    inv_factorial(5),
-    -inv_factorial(7),
-    inv_factorial(9),
-    -inv_factorial(11),
-    inv_factorial(13),
-    -inv_factorial(15),
-    inv_factorial(17),
-];
-const C: [f64; 9] = [
-    -inv_factorial(2),
-    inv_factorial(4),
-    -inv_factorial(6),
-    inv_factorial(8),
-    -inv_factorial(10),
-    inv_factorial(12),
-    -inv_factorial(14),
-    inv_factorial(16),
-    -inv_factorial(18),
-];
+/// sin r and cos r for |r| <= pi/4 (about), with fdlibm's compensated `1 - r^2 / 2`.
+#[inline(always)]
+fn kernel(r: f64) -> (f64, f64) {
+    let z = r * r;
+    let ps = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
+    let s = r + r * z * (S[0] + z * ps);
+    let pc = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let c = w + (((1.0 - w) - hz) + z * pc);
+    (s, c)
+}
 
 /// `(sin x, cos x)`; falls back to `f64::sin_cos` for |x| >= 1e5 and non-finite x.
 #[inline]
@@ -57,17 +58,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let shifted = x * std::f64::consts::FRAC_2_PI + SHIFT;
     let k = shifted - SHIFT;
     let r = ((x - k * P1) - k * P2) - k * P3;
-    let r2 = r * r;
-    let mut ps = S[7];
-    for c in S[..7].iter().rev() {
-        ps = ps * r2 + c;
-    }
-    let s = r + r * r2 * ps;
-    let mut pc = C[8];
-    for c in C[..8].iter().rev() {
-        pc = pc * r2 + c;
-    }
-    let c = 1.0 + r2 * pc;
+    let (s, c) = kernel(r);
     match shifted.to_bits() & 3 {
         0 => (s, c),
         1 => (c, -s),
@@ -91,17 +82,7 @@ pub(crate) fn sin_cos_batch(x: &[f64; BATCH]) -> ([f64; BATCH], [f64; BATCH]) {
         let shifted = x[i] * std::f64::consts::FRAC_2_PI + SHIFT;
         let k = shifted - SHIFT;
         let r = ((x[i] - k * P1) - k * P2) - k * P3;
-        let r2 = r * r;
-        let mut ps = S[7];
-        for c in S[..7].iter().rev() {
-            ps = ps * r2 + c;
-        }
-        let s = r + r * r2 * ps;
-        let mut pc = C[8];
-        for c in C[..8].iter().rev() {
-            pc = pc * r2 + c;
-        }
-        let c = 1.0 + r2 * pc;
+        let (s, c) = kernel(r);
         // Quadrant k mod 4 without branches: odd k swaps sin and cos, k = 2, 3 negates sin,
         // k = 1, 2 negates cos.
         let bits = shifted.to_bits();

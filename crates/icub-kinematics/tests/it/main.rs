@@ -1,5 +1,6 @@
 //! API tests of `icub-kinematics`.
 
+mod examples;
 mod fk;
 mod icub_preset;
 mod ik;
