@@ -65,6 +65,8 @@ pub struct Chain {
     head_gamma: f64,
     steps: Vec<Step>,
     tip_step: Step,
+    /// `None` when the tip step's trailing z rotation is exactly zero.
+    tip_gamma_sin_cos: Option<(f64, f64)>,
 }
 
 /// A rigid transform factored as `Rz(theta) Tr(translation) Rx(alpha) Rz(gamma)` (ZXZ Euler
@@ -146,14 +148,15 @@ impl Step {
     }
 }
 
-/// `frame * Rz(angle)`.
+/// `frame * Rz(angle)` for a precomputed `(sin, cos)`; nothing for `None` (angle 0).
 #[inline(always)]
-fn rotate_z(frame: &mut DAffine3, angle: f64) {
-    let (s, c) = crate::trig::sin_cos(angle);
-    let x = frame.matrix3.x_axis;
-    let y = frame.matrix3.y_axis;
-    frame.matrix3.x_axis = x * c + y * s;
-    frame.matrix3.y_axis = y * c - x * s;
+fn rotate_z_sin_cos(frame: &mut DAffine3, sin_cos: Option<(f64, f64)>) {
+    if let Some((s, c)) = sin_cos {
+        let x = frame.matrix3.x_axis;
+        let y = frame.matrix3.y_axis;
+        frame.matrix3.x_axis = x * c + y * s;
+        frame.matrix3.y_axis = y * c - x * s;
+    }
 }
 
 /// Where a link on the path sits relative to the z-aligned frame of the last movable joint
@@ -392,6 +395,10 @@ impl Chain {
             head_gamma,
             steps,
             tip_step: Step::of(&acc),
+            tip_gamma_sin_cos: {
+                let gamma = Step::of(&acc).gamma;
+                (gamma != 0.0).then(|| gamma.sin_cos())
+            },
         })
     }
 
@@ -518,7 +525,7 @@ impl Chain {
             }
             self.tip_step
                 .apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
-            rotate_z(&mut frame, self.tip_step.gamma);
+            rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
             return Ok(frame);
         }
         // The running frame carries a pending rotation about its z axis (`pending`), applied
@@ -538,7 +545,7 @@ impl Chain {
         }
         let tip = &self.tip_step;
         tip.apply(&mut frame, pending + tip.theta);
-        rotate_z(&mut frame, tip.gamma);
+        rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
         Ok(frame)
     }
 
@@ -643,7 +650,7 @@ impl Chain {
             }
             None => tip_step.apply(&mut frame, pending + tip_step.theta),
         }
-        rotate_z(&mut frame, tip_step.gamma);
+        rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
         let tip = frame;
         for (column, kind) in jacobian.iter_mut().zip(&self.kinds) {
             let z = DVec3::new(column[3], column[4], column[5]);
@@ -705,7 +712,7 @@ mod tests {
     fn recompose(step: &Step) -> DAffine3 {
         let mut frame = DAffine3::from_rotation_z(0.0);
         step.apply(&mut frame, step.theta);
-        rotate_z(&mut frame, step.gamma);
+        rotate_z_sin_cos(&mut frame, Some(step.gamma.sin_cos()));
         frame
     }
 
