@@ -424,6 +424,10 @@ struct Work {
     locked: Vec<bool>,
     dq: Vec<f64>,
     q_trial: Vec<f64>,
+    /// Position-first scratch: `A1^-1 J1` per joint, the projected rest pull, the secondary step.
+    inv_j1: Vec<[f64; 3]>,
+    z_projected: Vec<f64>,
+    dq2: Vec<f64>,
 }
 
 /// Builds the task rows at the current pose: rows 0..3 position, then 0, 2 or 3 orientation
@@ -536,7 +540,7 @@ fn priority_step(work: &mut Work, m: usize, mu1: f64, mu2: f64, z: Option<&[f64]
         work.dq[j] = (0..3).map(|i| work.rows[i * n + j] * y1[i]).sum();
     }
     // N1 = I - J1^T A1^-1 J1: column c of A1^-1 J1 solved per joint.
-    let mut inv_j1 = vec![[0.0; 3]; n];
+    let inv_j1 = &mut work.inv_j1;
     for (j, col) in inv_j1.iter_mut().enumerate() {
         let mut c = [work.rows[j], work.rows[n + j], work.rows[2 * n + j]];
         cholesky_solve(&a1, 3, &mut c);
@@ -548,16 +552,19 @@ fn priority_step(work: &mut Work, m: usize, mu1: f64, mu2: f64, z: Option<&[f64]
             work.null[r * n + c] = if r == c { 1.0 - s } else { -s };
         }
     }
-    let mut z_projected = vec![0.0; n];
+    let mut z_projected = std::mem::take(&mut work.z_projected);
     if let Some(z) = z {
         for (r, zp) in z_projected.iter_mut().enumerate() {
             *zp = (0..n).map(|c| work.null[r * n + c] * z[c]).sum();
         }
     }
     if m2 == 0 {
-        for (d, zp) in work.dq.iter_mut().zip(&z_projected) {
-            *d += zp;
+        if z.is_some() {
+            for (d, zp) in work.dq.iter_mut().zip(&z_projected) {
+                *d += zp;
+            }
         }
+        work.z_projected = z_projected;
         return true;
     }
     // J2N = J2 N1 and r2 = e2 - J2 dq1.
@@ -569,15 +576,17 @@ fn priority_step(work: &mut Work, m: usize, mu1: f64, mu2: f64, z: Option<&[f64]
             work.rows2[k * n + c] = (0..n).map(|j| row[j] * work.null[j * n + c]).sum();
         }
     }
-    let mut dq2 = vec![0.0; n];
+    let mut dq2 = std::mem::take(&mut work.dq2);
     let z_opt = z.map(|_| z_projected.as_slice());
-    if !damped_step(&work.rows2, n, m2, &r2, mu2, z_opt, &mut dq2) {
-        return false;
+    let ok = damped_step(&work.rows2, n, m2, &r2, mu2, z_opt, &mut dq2);
+    if ok {
+        for (d, d2) in work.dq.iter_mut().zip(&dq2) {
+            *d += d2;
+        }
     }
-    for (d, d2) in work.dq.iter_mut().zip(&dq2) {
-        *d += d2;
-    }
-    true
+    work.z_projected = z_projected;
+    work.dq2 = dq2;
+    ok
 }
 
 fn sample_seed(
@@ -689,6 +698,9 @@ pub fn solve<K: Kinematics + ?Sized>(
         locked: vec![false; n],
         dq: vec![0.0; n],
         q_trial: vec![0.0; n],
+        inv_j1: vec![[0.0; 3]; n],
+        z_projected: vec![0.0; n],
+        dq2: vec![0.0; n],
     };
     let mut rng = ChaCha8Rng::seed_from_u64(config.rng_seed);
     let mut q = seed.to_vec();
