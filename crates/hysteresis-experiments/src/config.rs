@@ -1,0 +1,96 @@
+//! The experiment config: every hyperparameter and seed of a reproduction, in one serde struct.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use state_prediction::SpConfig;
+
+use crate::ExperimentError;
+use crate::dataset::ToolDataConfig;
+use crate::fig7::Fig7Config;
+use crate::io::read_text;
+use crate::placement::Placement;
+use crate::robot_data::RobotDataConfig;
+use crate::table1::Table1Config;
+
+/// Everything `cargo xtask reproduce` uses. [`ExperimentConfig::paper`] is the paper's setting
+/// where the paper states it and the project's documented reading where it does not
+/// (`docs/REPRODUCTION.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "ExperimentConfig::paper", deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// D1, the tool dataset (Sect. 4.1).
+    pub tool_data: ToolDataConfig,
+    /// D2, the robot dataset and its test set (Sect. 4.2).
+    pub robot_data: RobotDataConfig,
+    /// The nominal stick pose in the root frame (where the two ELMs meet).
+    pub placement: Placement,
+    /// The tool ELM: state prediction and ELM hyperparameters (S, K, Sigma, dt, R, alpha, ...).
+    pub tool_net: SpConfig,
+    /// The IK ELM: state prediction and ELM hyperparameters.
+    pub ik_net: SpConfig,
+    /// Network seeds: the first is "the single network" of the paper's tables, all of them
+    /// give the statistics across seeds.
+    pub network_seeds: Vec<u64>,
+    /// The protocol of Fig. 7.
+    pub fig7: Fig7Config,
+    /// The protocol of Table 1.
+    pub table1: Table1Config,
+}
+
+impl ExperimentConfig {
+    /// The reproduction's preset.
+    pub fn paper() -> Self {
+        let mut tool_net = SpConfig::paper().with_dt(1.0);
+        tool_net.elm = tool_net.elm.with_input_weight_scale(0.2);
+        let ik_net = SpConfig::paper().with_dt(1.0);
+        Self {
+            tool_data: ToolDataConfig::paper(),
+            robot_data: RobotDataConfig::paper(),
+            placement: Placement::paper(),
+            tool_net,
+            ik_net,
+            network_seeds: vec![1, 2, 3, 4, 5],
+            fig7: Fig7Config::paper(),
+            table1: Table1Config::paper(),
+        }
+    }
+
+    /// Checks every field; the error names the first bad one.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`].
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        self.tool_data.validate("tool_data")?;
+        self.robot_data.validate("robot_data")?;
+        self.placement.validate("placement")?;
+        for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
+            sp.validate()
+                .map_err(|e| ExperimentError::config(name, e.to_string()))?;
+        }
+        if self.network_seeds.is_empty() {
+            return Err(ExperimentError::config(
+                "network_seeds",
+                "needs at least one seed",
+            ));
+        }
+        self.fig7.validate("fig7")?;
+        self.table1.validate("table1")
+    }
+
+    /// Reads and validates a config file (JSON; unknown fields are errors, missing ones take
+    /// the preset's values).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Io`], [`ExperimentError::Json`] naming the file (and the field, line
+    /// and column serde reports), or [`ExperimentError::Config`].
+    pub fn from_file(path: &Path) -> Result<Self, ExperimentError> {
+        let text = read_text(path)?;
+        let cfg: Self = serde_json::from_str(&text).map_err(|source| ExperimentError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}

@@ -1,0 +1,73 @@
+//! The error type of the experiments.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in an experiment: bad files, bad configs, and the errors of the
+/// crates it composes.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A dataset file is malformed.
+    #[error("{}:{line}: {reason}", path.display())]
+    Dataset {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line (1 is the header).
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A JSON file (config, sidecar, model) is malformed.
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A config field has an invalid value.
+    #[error("config field `{field}`: {reason}")]
+    Config {
+        /// The dotted path of the field, e.g. `robot_data.n_train`.
+        field: String,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// Data generation failed.
+    #[error("generating {what}: {reason}")]
+    Generation {
+        /// What was being generated.
+        what: String,
+        /// Why it failed.
+        reason: String,
+    },
+    /// The kinematics (loader, FK or solver) rejected its input.
+    #[error(transparent)]
+    Kinematics(#[from] icub_kinematics::KinematicsError),
+    /// Training or running a state-prediction network failed.
+    #[error(transparent)]
+    StatePrediction(#[from] state_prediction::SpError),
+    /// The tool geometry rejected its input.
+    #[error(transparent)]
+    Tool(#[from] stick_tool::ToolError),
+}
+
+impl ExperimentError {
+    /// A config error for `field`.
+    pub fn config(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Config {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}

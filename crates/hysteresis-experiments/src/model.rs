@@ -1,0 +1,76 @@
+//! The coupled model of Eq. 7-8: the tool ELM and the inverse-kinematics ELM, both trained by
+//! state prediction, and the map between them.
+//!
+//! - Tool ELM: parameters p = (s, θ) (6), state e = (position, grasp axis) (6) in the nominal
+//!   tool frame; the grasp axis (state components 3..6) is renormalised after every step.
+//! - IK ELM: parameters e in the root frame (6), state q (7 joint angles).
+//! - Between them: the nominal stick pose ([`Placement`]) maps the tool ELM's state to the IK
+//!   ELM's parameters.
+
+use faer::Mat;
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use state_prediction::{DynamicElm, SpConfig, train};
+use stick_tool::Grasp;
+
+use crate::ExperimentError;
+use crate::dataset::ToolSample;
+use crate::placement::Placement;
+use crate::robot_data::RobotSample;
+
+/// ChaCha8 stream of a network seed that draws the tool ELM (hidden layer, perturbations).
+pub const TOOL_NET_STREAM: u64 = 1;
+/// ChaCha8 stream of a network seed that draws the IK ELM.
+pub const IK_NET_STREAM: u64 = 2;
+
+/// The generator for one purpose of one seed.
+pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+fn matrix<const N: usize>(rows: impl ExactSizeIterator<Item = [f64; N]>) -> Mat<f64> {
+    let rows: Vec<[f64; N]> = rows.collect();
+    Mat::from_fn(rows.len(), N, |i, j| rows[i][j])
+}
+
+/// Trains the tool ELM on D1 with network seed `seed`.
+///
+/// # Errors
+/// The state-prediction errors (config, non-finite data, a singular system).
+pub fn train_tool_net(
+    cfg: &SpConfig,
+    data: &[ToolSample],
+    seed: u64,
+) -> Result<DynamicElm, ExperimentError> {
+    let p = matrix(data.iter().map(|s| s.config.to_array()));
+    let e = matrix(data.iter().map(|s| s.grasp.to_array()));
+    let mut rng = rng_for(seed, TOOL_NET_STREAM);
+    Ok(train(cfg, p.as_ref(), e.as_ref(), &mut rng)?.with_unit_block(3..6)?)
+}
+
+/// Trains the IK ELM on D2 with network seed `seed`.
+///
+/// # Errors
+/// The state-prediction errors (config, non-finite data, a singular system).
+pub fn train_ik_net(
+    cfg: &SpConfig,
+    data: &[RobotSample],
+    seed: u64,
+) -> Result<DynamicElm, ExperimentError> {
+    let e = matrix(data.iter().map(RobotSample::e));
+    let q = matrix(data.iter().map(|s| s.q));
+    let mut rng = rng_for(seed, IK_NET_STREAM);
+    Ok(train(cfg, e.as_ref(), q.as_ref(), &mut rng)?)
+}
+
+/// The parameter map of the cascade: the tool ELM's state (nominal tool frame) to the IK ELM's
+/// parameters (root frame).
+pub fn tool_to_root_map(placement: Placement) -> impl Fn(&[f64], &mut [f64]) {
+    move |e: &[f64], out: &mut [f64]| {
+        let g = Grasp::new(DVec3::new(e[0], e[1], e[2]), DVec3::new(e[3], e[4], e[5]));
+        out.copy_from_slice(&placement.grasp_to_root(&g).to_array());
+    }
+}

@@ -1,0 +1,512 @@
+//! `cargo xtask reproduce`: regenerate the datasets, train the networks for every seed,
+//! evaluate Fig. 7 and Table 1, and write `results.json` and `report.md`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use icub_kinematics::icub::{self, Family};
+use serde::{Deserialize, Serialize};
+use stick_tool::Stick;
+
+use crate::ExperimentError;
+use crate::config::ExperimentConfig;
+use crate::dataset::{self, Sidecar, ToolSample};
+use crate::fig7::{self, Fig7Result};
+use crate::io::write_atomic;
+use crate::model;
+use crate::report::{self, PAPER_FIG7, PAPER_TABLE1, Row};
+use crate::robot_data::{self, RobotDataStats, RobotSample};
+use crate::stats::MeanStd;
+use crate::table1::{self, CellStats};
+
+/// What to do.
+#[derive(Clone, Debug)]
+pub struct ReproduceOptions {
+    /// Where the committed datasets live (`fixtures/datasets`).
+    pub fixtures_dir: PathBuf,
+    /// Where the report goes (`target/reproduce`).
+    pub out_dir: PathBuf,
+    /// A config file replacing [`ExperimentConfig::paper`].
+    pub config_path: Option<PathBuf>,
+    /// Compare the regenerated datasets with the committed ones byte for byte instead of
+    /// writing them; any difference is an error.
+    pub check: bool,
+}
+
+/// Progress events, for a caller's display.
+#[derive(Clone, Copy, Debug)]
+pub enum Event<'a> {
+    /// A phase starts.
+    Start {
+        /// Its name.
+        phase: &'a str,
+    },
+    /// A phase ended.
+    Done {
+        /// Its name.
+        phase: &'a str,
+        /// Its wall time [s].
+        seconds: f64,
+    },
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// The side-by-side table, as text.
+    pub table: String,
+    /// `results.json`.
+    pub results_path: PathBuf,
+    /// `report.md`.
+    pub report_path: PathBuf,
+    /// Everything measured.
+    pub results: Results,
+}
+
+/// Table 1 for one family: training and test set.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Table1Family {
+    /// On D2.
+    pub train: CellStats,
+    /// On the test set.
+    pub test: CellStats,
+}
+
+/// Table 1.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Table1Result {
+    /// Upper solution family.
+    pub upper: Table1Family,
+    /// Lower solution family.
+    pub lower: Table1Family,
+}
+
+/// The results of one network seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedResult {
+    /// The network seed.
+    pub seed: u64,
+    /// Fig. 7.
+    pub fig7: Fig7Result,
+    /// Table 1.
+    pub table1: Table1Result,
+}
+
+/// The seeds of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Seeds {
+    /// D1's generator.
+    pub tool_data: u64,
+    /// D2's generator.
+    pub robot_train: u64,
+    /// The test set's generator.
+    pub robot_test: u64,
+    /// Fig. 7's trials.
+    pub fig7: u64,
+    /// The networks (the first is the single network of the tables).
+    pub networks: Vec<u64>,
+}
+
+/// Generation statistics of the datasets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DatasetStats {
+    /// D1 rows.
+    pub tool_train_rows: usize,
+    /// D2.
+    pub robot_train: RobotDataStats,
+    /// The test set.
+    pub robot_test: RobotDataStats,
+}
+
+/// `results.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    /// Fig. 7 of the first network seed.
+    pub fig7: Fig7Result,
+    /// Table 1 of the first network seed.
+    pub table1: Table1Result,
+    /// Every seed's results.
+    pub per_seed: Vec<SeedResult>,
+    /// The side-by-side rows (paper, first seed, across seeds).
+    pub comparison: Vec<Row>,
+    /// Dataset generation statistics (acceptance per family, where each survives).
+    pub datasets: DatasetStats,
+    /// All seeds used.
+    pub seeds: Seeds,
+    /// Wall time of each phase [s], in order.
+    pub timing_s: Vec<(String, f64)>,
+    /// Every hyperparameter used.
+    pub config: ExperimentConfig,
+}
+
+struct Clock<'a, 'b> {
+    observer: &'a mut dyn FnMut(Event<'_>),
+    timing: &'b mut Vec<(String, f64)>,
+}
+
+impl Clock<'_, '_> {
+    fn phase<T>(
+        &mut self,
+        name: &str,
+        f: impl FnOnce() -> Result<T, ExperimentError>,
+    ) -> Result<T, ExperimentError> {
+        (self.observer)(Event::Start { phase: name });
+        let t = Instant::now();
+        let out = f()?;
+        let seconds = t.elapsed().as_secs_f64();
+        (self.observer)(Event::Done {
+            phase: name,
+            seconds,
+        });
+        self.timing.push((name.to_owned(), seconds));
+        Ok(out)
+    }
+}
+
+/// Writes (or, with `check`, compares) one dataset and its sidecar.
+fn emit_dataset(
+    opts: &ReproduceOptions,
+    name: &str,
+    csv: &str,
+    sidecar: &Sidecar,
+) -> Result<(), ExperimentError> {
+    if !opts.check {
+        return dataset::write_dataset(&opts.fixtures_dir, name, csv, sidecar);
+    }
+    let mut json = serde_json::to_string_pretty(sidecar).expect("a sidecar always serialises");
+    json.push('\n');
+    for (file, fresh) in [
+        (format!("{name}.csv"), csv),
+        (format!("{name}.json"), &json),
+    ] {
+        let path = opts.fixtures_dir.join(&file);
+        let old = crate::io::read_text(&path)?;
+        if old != fresh {
+            let line = old
+                .lines()
+                .zip(fresh.lines())
+                .position(|(a, b)| a != b)
+                .unwrap_or_else(|| old.lines().count().min(fresh.lines().count()));
+            return Err(ExperimentError::Dataset {
+                path,
+                line: line + 1,
+                reason: "differs from the regenerated dataset (run `cargo xtask reproduce` to \
+                         refresh it, and say why in the commit)"
+                    .into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn sidecar(
+    name: &str,
+    generator: &str,
+    seed: u64,
+    rows: usize,
+    config: serde_json::Value,
+    stats: serde_json::Value,
+) -> Sidecar {
+    Sidecar {
+        dataset: name.to_owned(),
+        generator: format!(
+            "hysteresis-experiments {} {generator}",
+            env!("CARGO_PKG_VERSION")
+        ),
+        seed,
+        rows,
+        config,
+        stats,
+    }
+}
+
+fn to_json<T: Serialize>(v: &T) -> serde_json::Value {
+    serde_json::to_value(v).expect("configs and stats serialise")
+}
+
+/// D1, D2, the test set and their generation statistics.
+struct Datasets {
+    tool: Vec<ToolSample>,
+    train: Vec<RobotSample>,
+    test: Vec<RobotSample>,
+    stats: DatasetStats,
+}
+
+/// The datasets, regenerated (and written or checked), then read back from the fixture files
+/// so that what trains is exactly what is committed.
+fn datasets(
+    cfg: &ExperimentConfig,
+    opts: &ReproduceOptions,
+    chain: &icub_kinematics::Chain,
+) -> Result<Datasets, ExperimentError> {
+    let tool = dataset::generate_tool_dataset(&cfg.tool_data);
+    emit_dataset(
+        opts,
+        "tool_train",
+        &dataset::tool_csv(&tool),
+        &sidecar(
+            "tool_train",
+            "dataset::generate_tool_dataset",
+            cfg.tool_data.seed,
+            tool.len(),
+            to_json(&cfg.tool_data),
+            serde_json::Value::Null,
+        ),
+    )?;
+    let rd = &cfg.robot_data;
+    let (train, train_stats) =
+        robot_data::generate_robot_dataset(rd, chain, rd.n_train, rd.seed_train)?;
+    let (test, test_stats) =
+        robot_data::generate_robot_dataset(rd, chain, rd.n_test, rd.seed_test)?;
+    for (name, set, seed, stats) in [
+        ("robot_train", &train, rd.seed_train, &train_stats),
+        ("robot_test", &test, rd.seed_test, &test_stats),
+    ] {
+        emit_dataset(
+            opts,
+            name,
+            &robot_data::robot_csv(set),
+            &sidecar(
+                name,
+                "robot_data::generate_robot_dataset",
+                seed,
+                set.len(),
+                to_json(rd),
+                to_json(stats),
+            ),
+        )?;
+    }
+    let dir = &opts.fixtures_dir;
+    let tool = dataset::read_tool_csv(&dir.join("tool_train.csv"))?;
+    let train = robot_data::read_robot_csv(&dir.join("robot_train.csv"))?;
+    let test = robot_data::read_robot_csv(&dir.join("robot_test.csv"))?;
+    Ok(Datasets {
+        tool,
+        train,
+        test,
+        stats: DatasetStats {
+            tool_train_rows: cfg.tool_data.n_samples,
+            robot_train: train_stats,
+            robot_test: test_stats,
+        },
+    })
+}
+
+fn table1_result(runs_train: &[table1::IkRun], runs_test: &[table1::IkRun]) -> Table1Result {
+    let fam = |f| Table1Family {
+        train: table1::summarize(runs_train, f),
+        test: table1::summarize(runs_test, f),
+    };
+    Table1Result {
+        upper: fam(Family::Upper),
+        lower: fam(Family::Lower),
+    }
+}
+
+/// The per-seed means of one quantity, and the row comparing them with the paper.
+fn row(quantity: &str, paper: report::Published, per_seed: &[MeanStd]) -> Row {
+    let means: Vec<f64> = per_seed.iter().map(|m| m.mean).collect();
+    Row {
+        quantity: quantity.to_owned(),
+        paper,
+        ours: per_seed[0],
+        across_seeds: MeanStd::of(&means),
+    }
+}
+
+fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
+    let f7 = |f: &dyn Fn(&Fig7Result) -> MeanStd| {
+        per_seed.iter().map(|s| f(&s.fig7)).collect::<Vec<_>>()
+    };
+    let t1 = |f: &dyn Fn(&Table1Result) -> MeanStd| {
+        per_seed.iter().map(|s| f(&s.table1)).collect::<Vec<_>>()
+    };
+    let fig7_values = [
+        f7(&|r| r.left.position_cm),
+        f7(&|r| r.left.orientation_deg),
+        f7(&|r| r.right.position_cm),
+        f7(&|r| r.right.orientation_deg),
+    ];
+    let table1_values = [
+        t1(&|r| r.upper.train.position_cm),
+        t1(&|r| r.upper.test.position_cm),
+        t1(&|r| r.lower.train.position_cm),
+        t1(&|r| r.lower.test.position_cm),
+        t1(&|r| r.upper.train.orientation_deg),
+        t1(&|r| r.upper.test.orientation_deg),
+        t1(&|r| r.lower.train.orientation_deg),
+        t1(&|r| r.lower.test.orientation_deg),
+    ];
+    PAPER_FIG7
+        .iter()
+        .zip(&fig7_values)
+        .chain(PAPER_TABLE1.iter().zip(&table1_values))
+        .map(|((q, paper), values)| row(q, *paper, values))
+        .collect()
+}
+
+/// Runs the whole reproduction.
+///
+/// # Errors
+/// Any error of the pipeline, naming the file or config field concerned.
+pub fn run(
+    opts: &ReproduceOptions,
+    observer: &mut dyn FnMut(Event<'_>),
+) -> Result<Summary, ExperimentError> {
+    let total = Instant::now();
+    let cfg = match &opts.config_path {
+        Some(path) => ExperimentConfig::from_file(path)?,
+        None => {
+            let cfg = ExperimentConfig::paper();
+            cfg.validate()?;
+            cfg
+        }
+    };
+    let mut timing = Vec::new();
+    let mut clock = Clock {
+        observer,
+        timing: &mut timing,
+    };
+    let chain = icub::left_arm_v2()?;
+    let stick: Stick = cfg.tool_data.stick;
+    let Datasets {
+        tool,
+        train,
+        test,
+        stats: dataset_stats,
+    } = clock.phase("datasets (generate, write or check, read back)", || {
+        datasets(&cfg, opts, &chain)
+    })?;
+    let start = table1::start_posture(&cfg.table1, &train);
+    let mut per_seed = Vec::new();
+    for &seed in &cfg.network_seeds {
+        let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {
+            model::train_tool_net(&cfg.tool_net, &tool, seed)
+        })?;
+        let fig7 = clock.phase(
+            &format!("seed {seed}: Fig. 7 ({} trials)", cfg.fig7.trials),
+            || {
+                Ok(fig7::summarize(&fig7::run_trials(
+                    &cfg.fig7, &tool_net, &stick,
+                )))
+            },
+        )?;
+        let ik_net = clock.phase(&format!("seed {seed}: train IK ELM"), || {
+            model::train_ik_net(&cfg.ik_net, &train, seed)
+        })?;
+        let table1 = clock.phase(
+            &format!("seed {seed}: Table 1 ({} runs)", train.len() + test.len()),
+            || {
+                let a = table1::run_samples(&cfg.table1, &ik_net, &chain, &start, &train)?;
+                let b = table1::run_samples(&cfg.table1, &ik_net, &chain, &start, &test)?;
+                Ok(table1_result(&a, &b))
+            },
+        )?;
+        per_seed.push(SeedResult { seed, fig7, table1 });
+    }
+    let rows = comparison(&per_seed);
+    timing.push(("total".to_owned(), total.elapsed().as_secs_f64()));
+    let n_seeds = per_seed.len();
+    let results = Results {
+        fig7: per_seed[0].fig7.clone(),
+        table1: per_seed[0].table1.clone(),
+        comparison: rows.clone(),
+        per_seed,
+        datasets: dataset_stats,
+        seeds: Seeds {
+            tool_data: cfg.tool_data.seed,
+            robot_train: cfg.robot_data.seed_train,
+            robot_test: cfg.robot_data.seed_test,
+            fig7: cfg.fig7.seed,
+            networks: cfg.network_seeds.clone(),
+        },
+        timing_s: timing,
+        config: cfg,
+    };
+    let results_path = opts.out_dir.join("results.json");
+    let mut json = serde_json::to_string_pretty(&results).expect("results serialise");
+    json.push('\n');
+    write_atomic(&results_path, json.as_bytes())?;
+    let report_path = opts.out_dir.join("report.md");
+    write_atomic(
+        &report_path,
+        markdown_report(&results, &rows, n_seeds).as_bytes(),
+    )?;
+    Ok(Summary {
+        table: report::text_table(&rows, n_seeds),
+        results_path,
+        report_path,
+        results,
+    })
+}
+
+fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
+    use std::fmt::Write as _;
+    let mut md = String::new();
+    let _ = writeln!(md, "# Reproduction report\n");
+    let _ = writeln!(
+        md,
+        "Generated by `cargo xtask reproduce`. Every number below was measured in this run; the \
+         paper's values are quoted from the publication. Choices where the paper is silent: \
+         `docs/REPRODUCTION.md`.\n"
+    );
+    let _ = writeln!(md, "## Fig. 7 and Table 1\n");
+    md.push_str(&report::markdown_table(rows, n_seeds));
+    let f = &results.fig7;
+    let _ = writeln!(
+        md,
+        "\nFig. 7 (first seed): {} left / {} right trials; {:.0}% of all trials end within 1 cm and \
+         1 deg; {:.0}% end with a thumb direction the morphology forbids where they end.\n",
+        f.left.trials,
+        f.right.trials,
+        100.0 * f.within_1cm_1deg,
+        100.0 * f.morphology_violations
+    );
+    let t = &results.table1;
+    let _ = writeln!(
+        md,
+        "Table 1 (first seed): runs reaching a posture of the sample's own family: upper {:.0}% \
+         train / {:.0}% test, lower {:.0}% / {:.0}%; median steps {} / {} / {} / {}.\n",
+        100.0 * t.upper.train.same_family,
+        100.0 * t.upper.test.same_family,
+        100.0 * t.lower.train.same_family,
+        100.0 * t.lower.test.same_family,
+        t.upper.train.median_steps,
+        t.upper.test.median_steps,
+        t.lower.train.median_steps,
+        t.lower.test.median_steps
+    );
+    let _ = writeln!(md, "## Datasets\n");
+    let _ = writeln!(
+        md,
+        "| set | family | draws | position reached | kept | acceptance | height range [m] |"
+    );
+    let _ = writeln!(md, "|---|---|---:|---:|---:|---:|---|");
+    for (set, stats) in [
+        ("robot_train", &results.datasets.robot_train),
+        ("robot_test", &results.datasets.robot_test),
+    ] {
+        for (fam, s) in &stats.families {
+            let _ = writeln!(
+                md,
+                "| {set} | {fam} | {} | {} | {} | {:.1}% | {:.3} .. {:.3} |",
+                s.draws,
+                s.position_reached,
+                s.accepted,
+                100.0 * s.acceptance_rate,
+                s.height_range_m[0],
+                s.height_range_m[1]
+            );
+        }
+    }
+    let _ = writeln!(md, "\n## Timing\n");
+    for (phase, s) in &results.timing_s {
+        let _ = writeln!(md, "- {phase}: {s:.2} s");
+    }
+    md
+}
+
+/// Where `cargo xtask reproduce` writes by default, relative to the workspace root.
+pub fn default_out_dir(root: &Path) -> PathBuf {
+    root.join("target/reproduce")
+}

@@ -1,0 +1,95 @@
+//! Summary statistics as the paper reports them: mean ± standard deviation.
+
+use serde::{Deserialize, Serialize};
+
+/// Mean and standard deviation of a sample.
+///
+/// `std` is the sample standard deviation (divisor n - 1; 0 for a single value). The paper does
+/// not say which it uses; for its 100 or more values the two differ by under 0.5%.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeanStd {
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Sample standard deviation.
+    pub std: f64,
+}
+
+impl MeanStd {
+    /// The statistics of `values`; NaN for an empty sample.
+    pub fn of(values: &[f64]) -> Self {
+        let n = values.len();
+        if n == 0 {
+            return Self {
+                mean: f64::NAN,
+                std: f64::NAN,
+            };
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var = if n > 1 {
+            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+        } else {
+            0.0
+        };
+        Self {
+            mean,
+            std: var.sqrt(),
+        }
+    }
+
+    /// Formats as `mean ± std` with `digits` decimals.
+    pub fn display(&self, digits: usize) -> String {
+        format!("{:.*} ± {:.*}", digits, self.mean, digits, self.std)
+    }
+}
+
+/// The fraction of `values` at most `limit`.
+pub fn fraction_within(values: &[f64], limit: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.iter().filter(|&&v| v <= limit).count() as f64 / values.len() as f64
+}
+
+/// The median of `values` (NaN for an empty sample).
+pub fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table() {
+        let cases: [(&[f64], f64, f64); 3] = [
+            (&[1.0], 1.0, 0.0),
+            (&[1.0, 3.0], 2.0, std::f64::consts::SQRT_2),
+            (
+                &[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0],
+                5.0,
+                (32.0f64 / 7.0).sqrt(),
+            ),
+        ];
+        for (v, mean, std) in cases {
+            let s = MeanStd::of(v);
+            assert!(
+                (s.mean - mean).abs() < 1e-12 && (s.std - std).abs() < 1e-12,
+                "{v:?}"
+            );
+        }
+        assert!(MeanStd::of(&[]).mean.is_nan());
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(fraction_within(&[0.1, 0.5, 2.0, 1.0], 1.0), 0.75);
+    }
+}

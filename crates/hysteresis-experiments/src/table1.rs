@@ -1,0 +1,187 @@
+//! Table 1: accuracy of the IK ELM on its training and test sets (paper Sect. 4.2).
+//!
+//! For every sample e = (p, d) the IK ELM runs (Eq. 2) with e as its parameters from a fixed
+//! start posture until its state changes by less than `tolerance` in a step (or `max_steps`).
+//! The reached joint angles go through the ground-truth FK: the position error is the distance
+//! between FK(q) and p, the orientation error the angle between FK(q)'s grasp axis and d.
+//! Errors are split by the sample's solution family.
+
+use icub_kinematics::Chain;
+use icub_kinematics::icub::{self, Family};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use state_prediction::DynamicElm;
+
+use crate::ExperimentError;
+use crate::robot_data::RobotSample;
+use crate::stats::MeanStd;
+
+/// Where each IK ELM run starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IkStart {
+    /// The mean joint vector of the training set (the paper does not say; this start favours
+    /// neither family).
+    TrainingMean,
+    /// A given posture [rad].
+    Posture([f64; 7]),
+}
+
+/// The protocol of Table 1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table1Config {
+    /// The start posture of every run.
+    pub start: IkStart,
+    /// A run stops after this many steps at the latest.
+    pub max_steps: usize,
+    /// A run has converged once a step changes q by less than this (Euclidean norm) [rad].
+    pub tolerance_rad: f64,
+}
+
+impl Table1Config {
+    /// The project's protocol: from the training mean posture, to a step change below 1e-8 rad,
+    /// at most 5000 steps.
+    pub fn paper() -> Self {
+        Self {
+            start: IkStart::TrainingMean,
+            max_steps: 5000,
+            tolerance_rad: 1e-8,
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        if self.max_steps == 0 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.max_steps"),
+                "must be at least 1",
+            ));
+        }
+        if !(self.tolerance_rad.is_finite() && self.tolerance_rad > 0.0) {
+            return Err(ExperimentError::config(
+                format!("{prefix}.tolerance_rad"),
+                "must be > 0",
+            ));
+        }
+        if let IkStart::Posture(q) = &self.start
+            && q.iter().any(|v| !v.is_finite())
+        {
+            return Err(ExperimentError::config(
+                format!("{prefix}.start"),
+                "must be finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One IK ELM run on one sample.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IkRun {
+    /// The sample's family.
+    pub family: Family,
+    /// ||FK(q) - p|| [m].
+    pub position_error_m: f64,
+    /// Angle between FK(q)'s grasp axis and d [rad].
+    pub orientation_error_rad: f64,
+    /// The family of the reached posture (sign of its point axis z).
+    pub reached_family: Option<Family>,
+    /// Steps taken.
+    pub steps: usize,
+    /// Whether the run converged within `max_steps`.
+    pub converged: bool,
+}
+
+/// The start posture of a protocol for a training set.
+pub fn start_posture(cfg: &Table1Config, train: &[RobotSample]) -> [f64; 7] {
+    match &cfg.start {
+        IkStart::Posture(q) => *q,
+        IkStart::TrainingMean => {
+            let mut q = [0.0; 7];
+            for s in train {
+                for (m, v) in q.iter_mut().zip(&s.q) {
+                    *m += v;
+                }
+            }
+            q.map(|v| v / train.len().max(1) as f64)
+        }
+    }
+}
+
+/// Runs the IK ELM on every sample (in parallel, deterministic).
+///
+/// # Errors
+/// A kinematics error if a run ends with non-finite joint angles.
+pub fn run_samples(
+    cfg: &Table1Config,
+    net: &DynamicElm,
+    chain: &Chain,
+    start: &[f64; 7],
+    samples: &[RobotSample],
+) -> Result<Vec<IkRun>, ExperimentError> {
+    samples
+        .par_iter()
+        .map(|s| {
+            let mut q = *start;
+            let report = net.run(&s.e(), &mut q, cfg.max_steps, cfg.tolerance_rad);
+            let pose = chain.forward(&q)?;
+            let axis = pose.matrix3 * icub::GRASP_AXIS;
+            Ok(IkRun {
+                family: s.family,
+                position_error_m: pose.translation.distance(s.position),
+                orientation_error_rad: axis.angle_between(s.axis),
+                reached_family: icub::family_of(&pose.matrix3),
+                steps: report.steps,
+                converged: report.converged,
+            })
+        })
+        .collect()
+}
+
+/// Errors of one family on one set.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CellStats {
+    /// Samples of the family.
+    pub samples: usize,
+    /// Position error [cm].
+    pub position_cm: MeanStd,
+    /// Orientation error [deg].
+    pub orientation_deg: MeanStd,
+    /// Fraction of runs that reached a posture of the sample's own family.
+    pub same_family: f64,
+    /// Fraction of runs that converged.
+    pub converged: f64,
+    /// Median steps.
+    pub median_steps: f64,
+}
+
+/// Summarises the runs of one family.
+pub fn summarize(runs: &[IkRun], family: Family) -> CellStats {
+    let of: Vec<&IkRun> = runs.iter().filter(|r| r.family == family).collect();
+    let n = of.len();
+    let pos: Vec<f64> = of.iter().map(|r| 100.0 * r.position_error_m).collect();
+    let ori: Vec<f64> = of
+        .iter()
+        .map(|r| r.orientation_error_rad.to_degrees())
+        .collect();
+    let steps: Vec<f64> = of.iter().map(|r| r.steps as f64).collect();
+    let frac = |f: &dyn Fn(&IkRun) -> bool| {
+        if n == 0 {
+            f64::NAN
+        } else {
+            of.iter().filter(|r| f(r)).count() as f64 / n as f64
+        }
+    };
+    CellStats {
+        samples: n,
+        position_cm: MeanStd::of(&pos),
+        orientation_deg: MeanStd::of(&ori),
+        same_family: frac(&|r| r.reached_family == Some(r.family)),
+        converged: frac(&|r| r.converged),
+        median_steps: crate::stats::median(&steps),
+    }
+}
