@@ -1,4 +1,6 @@
-#![allow(missing_docs)]
+//! Prints the numbers quoted in `docs/frames.md`: the hand axes at q = 0, the fraction of the
+//! joint box inside iKin's constraints, and position-first solves of upper and lower family
+//! targets. `cargo run --release -p icub-kinematics --example frames_facts`
 use glam::DVec3;
 use icub_kinematics::icub::{self, Family};
 use icub_kinematics::*;
