@@ -18,7 +18,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("stick-tool", &[]),
     (
         "hysteresis-experiments",
-        &["elm-core", "state-prediction", "icub-kinematics", "stick-tool"],
+        &[
+            "elm-core",
+            "state-prediction",
+            "icub-kinematics",
+            "stick-tool",
+        ],
     ),
     // xtask writes the URDF fixture from the DH table that icub-kinematics holds.
     ("xtask", &["hysteresis-experiments", "icub-kinematics"]),
@@ -36,7 +41,13 @@ const FORBIDDEN_EXTERNAL: &[(&str, &[&str])] = &[
 fn metadata() -> serde_json::Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata runs");
