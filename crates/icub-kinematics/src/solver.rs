@@ -487,10 +487,12 @@ fn damped_step(
     z: Option<&[f64]>,
     dq: &mut [f64],
 ) -> bool {
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let row = |i: usize| &rows[i * n..(i + 1) * n];
     let mut a = [0.0; 36];
     for i in 0..m {
         for k in 0..=i {
-            let s: f64 = (0..n).map(|j| rows[i * n + j] * rows[k * n + j]).sum();
+            let s = dot(row(i), row(k));
             a[i * m + k] = s;
             a[k * m + i] = s;
         }
@@ -503,12 +505,18 @@ fn damped_step(
     y[..m].copy_from_slice(&err[..m]);
     if let Some(z) = z {
         for (i, yi) in y.iter_mut().enumerate().take(m) {
-            *yi -= (0..n).map(|j| rows[i * n + j] * z[j]).sum::<f64>();
+            *yi -= dot(row(i), z);
         }
     }
     cholesky_solve(&a[..m * m], m, &mut y[..m]);
-    for (j, d) in dq.iter_mut().enumerate() {
-        *d = (0..m).map(|i| rows[i * n + j] * y[i]).sum::<f64>() + z.map_or(0.0, |z| z[j]);
+    match z {
+        Some(z) => dq.copy_from_slice(z),
+        None => dq.iter_mut().for_each(|d| *d = 0.0),
+    }
+    for (i, yi) in y.iter().enumerate().take(m) {
+        for (d, r) in dq.iter_mut().zip(row(i)) {
+            *d += r * yi;
+        }
     }
     true
 }
