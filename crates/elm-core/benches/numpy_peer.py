@@ -8,7 +8,8 @@ alpha = 1e-6 by Cholesky. Seeded data of the same shape and distribution (not th
 values: the timing does not depend on them).
 
 Usage: python3 crates/elm-core/benches/numpy_peer.py [repeats]
-Prints median and minimum wall time of the full fit, and of H^T H alone.
+Prints median and minimum wall time of the full fit (and its CPU time summed over threads,
+which is less sensitive to other load on the machine), and of H^T H alone.
 """
 import sys
 import time
@@ -44,10 +45,12 @@ def main():
     y = np.sin(2.0 * x[:, :6] + x[:, 6:])
     fit(x, y, np.random.default_rng(1))  # warm-up
     times = []
+    cpu = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fit(x, y, np.random.default_rng(1))
         times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     h = np.random.default_rng(3).uniform(0.0, 1.0, size=(28_000, 500))
     gram = []
     for _ in range(repeats):
@@ -55,7 +58,8 @@ def main():
         _ = h.T @ h
         gram.append(time.perf_counter() - t)
     print(f"numpy {np.__version__}: elm fit 28000x500: median {1e3 * np.median(times):.1f} ms, "
-          f"min {1e3 * min(times):.1f} ms over {repeats} runs")
+          f"min {1e3 * min(times):.1f} ms over {repeats} runs; "
+          f"CPU time (all threads) median {1e3 * np.median(cpu):.1f} ms")
     print(f"numpy H^T H alone: median {1e3 * np.median(gram):.1f} ms, min {1e3 * min(gram):.1f} ms")
 
 

@@ -6,7 +6,7 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
-use crate::activation::{dispatch, fermi_slice};
+use crate::activation::{Arith, Kernel, dispatch, fermi_slice};
 use crate::{BipConfig, ElmConfig, ElmError, InputScaling};
 
 /// The fixed random part of an ELM: input weights, slopes, biases and the input scaling.
@@ -186,20 +186,55 @@ impl HiddenLayer {
             "preactivation_into: output length"
         );
         out.copy_from_slice(&self.b_eff);
-        dispatch(
+        struct K<'a>(&'a HiddenLayer, &'a [f64], &'a mut [f64]);
+        impl Kernel for K<'_> {
+            type Output = ();
             #[inline(always)]
-            || self.add_preactivation(0, u, out),
-        );
+            fn run<A: Arith>(self) {
+                self.0.add_preactivation::<A>(0, self.1, self.2);
+            }
+        }
+        dispatch(K(self, u, out));
     }
 
     /// Adds the contribution of inputs `first..first + u.len()` to the pre-activations `acc`.
+    ///
+    /// Inputs are taken four at a time in one pass over `acc` (fewer loads and stores); each
+    /// element still receives its terms in input order, so the bits equal those of one pass
+    /// per input.
     #[inline(always)]
-    pub(crate) fn add_preactivation(&self, first: usize, u: &[f64], acc: &mut [f64]) {
+    pub(crate) fn add_preactivation<A: Arith>(&self, first: usize, u: &[f64], acc: &mut [f64]) {
         let r = self.n_hidden();
-        for (i, &ui) in u.iter().enumerate() {
-            let col = &self.w_eff[(first + i) * r..(first + i + 1) * r];
-            for (a, w) in acc.iter_mut().zip(col) {
-                *a += w * ui;
+        let col = |i: usize| &self.w_eff[(first + i) * r..(first + i + 1) * r];
+        let mut i = 0;
+        while i + 4 <= u.len() {
+            let (c0, c1, c2, c3) = (col(i), col(i + 1), col(i + 2), col(i + 3));
+            let (u0, u1, u2, u3) = (u[i], u[i + 1], u[i + 2], u[i + 3]);
+            for ((((a, w0), w1), w2), w3) in acc.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                let mut v = *a;
+                v = A::mla(*w0, u0, v);
+                v = A::mla(*w1, u1, v);
+                v = A::mla(*w2, u2, v);
+                v = A::mla(*w3, u3, v);
+                *a = v;
+            }
+            i += 4;
+        }
+        if i + 2 <= u.len() {
+            let (c0, c1) = (col(i), col(i + 1));
+            let (u0, u1) = (u[i], u[i + 1]);
+            for ((a, w0), w1) in acc.iter_mut().zip(c0).zip(c1) {
+                let mut v = *a;
+                v = A::mla(*w0, u0, v);
+                v = A::mla(*w1, u1, v);
+                *a = v;
+            }
+            i += 2;
+        }
+        if i < u.len() {
+            let (c0, u0) = (col(i), u[i]);
+            for (a, w0) in acc.iter_mut().zip(c0) {
+                *a = A::mla(*w0, u0, *a);
             }
         }
     }
@@ -250,22 +285,24 @@ impl HiddenLayer {
     /// Activations of neuron `j` for all rows, given the input columns.
     #[inline]
     fn neuron_column(&self, j: usize, cols: &[&[f64]], out: &mut [f64]) {
-        let r = self.n_hidden();
-        let b = self.b_eff[j];
-        let w_eff = &self.w_eff;
-        dispatch(
+        struct K<'a>(&'a HiddenLayer, usize, &'a [&'a [f64]], &'a mut [f64]);
+        impl Kernel for K<'_> {
+            type Output = ();
             #[inline(always)]
-            || {
-                out.fill(b);
+            fn run<A: Arith>(self) {
+                let K(layer, j, cols, out) = self;
+                let r = layer.n_hidden();
+                out.fill(layer.b_eff[j]);
                 for (i, x) in cols.iter().enumerate() {
-                    let w = w_eff[i * r + j];
+                    let w = layer.w_eff[i * r + j];
                     for (o, xv) in out.iter_mut().zip(x.iter()) {
-                        *o += w * xv;
+                        *o = A::mla(w, *xv, *o);
                     }
                 }
-                fermi_slice(out);
-            },
-        );
+                fermi_slice::<A>(out);
+            }
+        }
+        dispatch(K(self, j, cols, out));
     }
 
     /// The hidden activations of a batch of raw inputs (rows x R).

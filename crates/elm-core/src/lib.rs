@@ -41,7 +41,15 @@
 //! # Determinism
 //! Every random draw comes from the `rng` argument (use `rand_chacha::ChaCha8Rng`). All faer
 //! calls use `Par::Seq` inside a block; parallelism is over blocks with a fixed reduction tree,
-//! so a fit gives the same bits on any number of rayon threads.
+//! so a fit gives the same bits on any number of rayon threads. The element-wise kernels
+//! (pre-activations, Fermi function, readout dot products) use fused multiply-adds when the
+//! CPU has AVX2 + FMA (detected at run time, no `target-cpu` flag needed), so bits can differ
+//! between a CPU with FMA and one without; on one machine they are reproducible.
+//!
+//! # Performance
+//! Single-sample prediction ([`Elm::predict_into`], [`Elm::predict_with_partial_into`]) does
+//! not allocate. Training costs one lower-triangular product `[H Y]^T [H Y]` per block of
+//! rows (H^T H and H^T Y in one call), a vectorised hidden layer, and an R x R Cholesky.
 
 mod activation;
 mod config;

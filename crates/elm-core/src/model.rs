@@ -4,7 +4,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 use rand::Rng;
 
-use crate::activation::{dispatch, fermi_slice};
+use crate::activation::{Arith, Kernel, dispatch, fermi_slice};
 use crate::{ElmConfig, ElmError, HiddenLayer, InputScaling, NormalEquations, RidgeAccumulator};
 
 /// A trained extreme learning machine, `y(u) = W_out f(a (W_in u') + b)` (Eq. 1).
@@ -194,13 +194,13 @@ impl Elm {
         let h = scratch_slice(scratch, self.n_hidden());
         h.copy_from_slice(&self.hidden.b_eff);
         assert_eq!(out.len(), self.n_outputs, "predict_into: output length");
-        dispatch(
-            #[inline(always)]
-            || {
-                self.hidden.add_preactivation(0, u, h);
-                self.readout(out, h);
-            },
-        );
+        dispatch(Predict {
+            elm: self,
+            first: 0,
+            rest: u,
+            out,
+            h,
+        });
     }
 
     /// The pre-activation part of the first `fixed.len()` inputs (and the bias), to be reused
@@ -235,11 +235,15 @@ impl Elm {
         );
         partial.n_fixed = fixed.len();
         partial.preactivation.copy_from_slice(&self.hidden.b_eff);
-        let pre = &mut partial.preactivation;
-        dispatch(
+        struct K<'a>(&'a HiddenLayer, &'a [f64], &'a mut [f64]);
+        impl Kernel for K<'_> {
+            type Output = ();
             #[inline(always)]
-            || self.hidden.add_preactivation(0, fixed, pre),
-        );
+            fn run<A: Arith>(self) {
+                self.0.add_preactivation::<A>(0, self.1, self.2);
+            }
+        }
+        dispatch(K(&self.hidden, fixed, &mut partial.preactivation));
     }
 
     /// `y(u)` for `u = (fixed, rest)` where `fixed` is already in `partial`. The result has the
@@ -267,28 +271,18 @@ impl Elm {
             self.n_outputs,
             "predict_with_partial_into: output length"
         );
-        dispatch(
-            #[inline(always)]
-            || {
-                self.hidden.add_preactivation(partial.n_fixed, rest, h);
-                self.readout(out, h);
-            },
-        );
+        dispatch(Predict {
+            elm: self,
+            first: partial.n_fixed,
+            rest,
+            out,
+            h,
+        });
     }
 
-    /// Squashes the pre-activations `h` and applies the readout.
-    #[inline(always)]
-    fn readout(&self, out: &mut [f64], h: &mut [f64]) {
-        let r = self.n_hidden();
-        fermi_slice(h);
-        for (o, y) in out.iter_mut().enumerate() {
-            *y = dot(&self.w_out_t[o * r..(o + 1) * r], h);
-        }
-    }
-
-    /// `y(u)` for a batch of raw inputs (rows are samples); returns rows x O. Uses the same
-    /// blocked products as the training, so the last bits may differ from
-    /// [`Elm::predict_into`].
+    /// `y(u)` for a batch of raw inputs (rows are samples); returns rows x O. The hidden
+    /// activations have the same bits as in [`Elm::predict_into`]; the readout is a faer
+    /// product, so the outputs can differ from it in the last place.
     ///
     /// # Panics
     /// If `inputs.ncols() != I`.
@@ -319,6 +313,36 @@ impl Elm {
     }
 }
 
+/// The single-sample forward pass: adds inputs `first..` to the pre-activations `h`,
+/// squashes them and applies the readout.
+struct Predict<'a> {
+    elm: &'a Elm,
+    first: usize,
+    rest: &'a [f64],
+    out: &'a mut [f64],
+    h: &'a mut [f64],
+}
+
+impl Kernel for Predict<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<A: Arith>(self) {
+        let Predict {
+            elm,
+            first,
+            rest,
+            out,
+            h,
+        } = self;
+        elm.hidden.add_preactivation::<A>(first, rest, h);
+        fermi_slice::<A>(h);
+        let r = elm.n_hidden();
+        for (o, y) in out.iter_mut().enumerate() {
+            *y = dot::<A>(&elm.w_out_t[o * r..(o + 1) * r], h);
+        }
+    }
+}
+
 #[track_caller]
 fn scratch_slice(scratch: &mut ElmScratch, r: usize) -> &mut [f64] {
     assert_eq!(
@@ -331,19 +355,19 @@ fn scratch_slice(scratch: &mut ElmScratch, r: usize) -> &mut [f64] {
 
 /// Dot product with eight independent accumulators so that it vectorises.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+fn dot<A: Arith>(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0_f64; 8];
     let ca = a.chunks_exact(8);
     let cb = b.chunks_exact(8);
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
         for k in 0..8 {
-            acc[k] += x[k] * y[k];
+            acc[k] = A::mla(x[k], y[k], acc[k]);
         }
     }
     let mut tail = 0.0;
     for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
+        tail = A::mla(*x, *y, tail);
     }
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }

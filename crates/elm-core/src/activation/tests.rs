@@ -32,6 +32,21 @@ fn fermi_matches_libm_to_1e_15_relative() {
 }
 
 #[test]
+fn dispatched_slices_match_libm_to_1e_15_relative() {
+    // The slice functions may run with fused multiply-adds; check that path too.
+    let xs: Vec<f64> = (0..2_000_001)
+        .map(|i| -700.0 + 1400.0 * (i as f64) / 2_000_000.0)
+        .collect();
+    let mut v = xs.clone();
+    fermi_in_place(&mut v);
+    let mut worst = 0.0_f64;
+    for (x, f) in xs.iter().zip(&v) {
+        worst = worst.max(rel_err(*f, 1.0 / (1.0 + (-x).exp())));
+    }
+    assert!(worst < 1e-15, "worst relative error {worst:e}");
+}
+
+#[test]
 fn special_values() {
     let cases: &[(f64, f64)] = &[
         (0.0, 0.5),
@@ -62,8 +77,10 @@ fn slice_versions_agree_with_scalar() {
     fermi_in_place(&mut a);
     let mut b = xs.clone();
     fermi_with_offset_in_place(&mut b, &offs);
+    // Fused and separate multiply-adds may differ in the last places only.
     for i in 0..xs.len() {
-        assert_eq!(a[i].to_bits(), fermi(xs[i]).to_bits());
-        assert_eq!(b[i].to_bits(), fermi(xs[i] + offs[i]).to_bits());
+        let (fa, fb) = (fermi(xs[i]), fermi(xs[i] + offs[i]));
+        assert!(rel_err(a[i], fa) <= 4.0 * f64::EPSILON, "{} vs {fa}", a[i]);
+        assert!(rel_err(b[i], fb) <= 4.0 * f64::EPSILON, "{} vs {fb}", b[i]);
     }
 }
