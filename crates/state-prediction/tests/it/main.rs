@@ -554,3 +554,78 @@ fn bad_inputs_give_typed_errors() {
         assert!(ok(&err), "{name}: got {err:?}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Laws.
+
+mod laws {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+        /// Within a sequence the K - 1 targets telescope: the input of step k plus the
+        /// targets of steps k..K-1 is the attractor x_n, for any perturbation and any K.
+        #[test]
+        fn sequence_targets_telescope_onto_the_sample(
+            k_max in 2usize..9,
+            nu in proptest::collection::vec(-3.0f64..3.0, 2),
+            x0 in proptest::collection::vec(-5.0f64..5.0, 2),
+        ) {
+            let cfg = SpConfig { n_sequences: 1, n_steps: k_max, ..SpConfig::paper() };
+            let params = Mat::<f64>::zeros(1, 1);
+            let states = Mat::from_fn(1, 2, |_, j| x0[j]);
+            let data = synthesize(
+                &cfg, params.as_ref(), states.as_ref(), &Fixed(vec![nu.clone()]), &mut rng(0),
+            ).unwrap();
+            prop_assert_eq!(data.inputs.nrows(), k_max - 1);
+            for start in 0..k_max - 1 {
+                for j in 0..2 {
+                    let mut v = data.inputs[(start, 1 + j)];
+                    for k in start..k_max - 1 {
+                        v += data.targets[(k, j)];
+                    }
+                    prop_assert!((v - x0[j]).abs() < 1e-12, "start {} comp {}: {}", start, j, v);
+                }
+            }
+        }
+
+        /// After any step the unit block has norm 1 and imposed components hold their value.
+        #[test]
+        fn projection_and_imposition_hold_after_every_step(
+            x0 in proptest::collection::vec(-2.0f64..2.0, 3),
+            value in -1.0f64..1.0,
+            p in -1.0f64..1.0,
+            steps in 1usize..20,
+        ) {
+            prop_assume!(x0[1].abs() + x0[2].abs() > 1e-3);
+            let net = projection_net();
+            let mut trial = net.trial(&[p]);
+            trial.impose(0, value);
+            let mut x = [x0[0], x0[1], x0[2]];
+            for _ in 0..steps {
+                trial.step(&mut x);
+                prop_assert_eq!(x[0], value);
+                prop_assert!((x[1] * x[1] + x[2] * x[2] - 1.0).abs() < 1e-14);
+            }
+        }
+    }
+
+    fn projection_net() -> DynamicElm {
+        static NET: std::sync::OnceLock<DynamicElm> = std::sync::OnceLock::new();
+        NET.get_or_init(|| {
+            let p = grid(40, -1.0, 1.0);
+            let x = Mat::from_fn(40, 3, |i, j| {
+                let a = p[(i, 0)];
+                [0.4 * a, a.cos(), a.sin()][j]
+            });
+            let cfg = SpConfig::paper().with_elm(ElmConfig::paper().with_n_hidden(30));
+            train(&cfg, p.as_ref(), x.as_ref(), &mut rng(2))
+                .unwrap()
+                .with_unit_block(1..3)
+                .unwrap()
+        })
+        .clone()
+    }
+}
