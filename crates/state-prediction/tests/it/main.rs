@@ -581,12 +581,12 @@ mod laws {
             ).unwrap();
             prop_assert_eq!(data.inputs.nrows(), k_max - 1);
             for start in 0..k_max - 1 {
-                for j in 0..2 {
+                for (j, want) in x0.iter().enumerate() {
                     let mut v = data.inputs[(start, 1 + j)];
                     for k in start..k_max - 1 {
                         v += data.targets[(k, j)];
                     }
-                    prop_assert!((v - x0[j]).abs() < 1e-12, "start {} comp {}: {}", start, j, v);
+                    prop_assert!((v - want).abs() < 1e-12, "start {} comp {}: {}", start, j, v);
                 }
             }
         }
