@@ -1,11 +1,16 @@
 //! Prints the numbers quoted in `docs/frames.md`: the hand axes at q = 0, the fraction of the
 //! joint box inside iKin's constraints, and position-first solves of upper and lower family
-//! targets. `cargo run --release -p icub-kinematics --example frames_facts`
+//! targets; with `--reachability`, the exact-pose reachability of the notes' box.
+//! `cargo run --release -p icub-kinematics --example frames_facts [-- --reachability]`
 use glam::DVec3;
 use icub_kinematics::icub::{self, Family};
 use icub_kinematics::*;
 use rand::{RngExt, SeedableRng};
 fn main() {
+    if std::env::args().any(|a| a == "--reachability") {
+        reachability();
+        return;
+    }
     let arm = icub::left_arm_v2().unwrap();
     let p0 = arm.forward(&[0.0; 7]).unwrap();
     println!("q=0 position {:?}", p0.translation);
@@ -86,4 +91,71 @@ fn main() {
             t0.elapsed()
         );
     }
+}
+
+/// With `--reachability`: the fraction of exact poses (position uniform in the reading notes'
+/// box x [-0.35, -0.10], y [-0.35, -0.05], z [-0.15, 0.35]; grasp axis within 30 deg of +y or -y;
+/// psi = +-45 deg) that the weighted solver reaches within tolerance, with 10 restarts. A lower
+/// bound: a pose the solver misses may still exist.
+fn reachability() {
+    let arm = icub::left_arm_v2().unwrap();
+    let cfg = SolverConfig {
+        max_restarts: 10,
+        ..icub::left_arm_v2_solver_config()
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let relaxed: Vec<f64> = [-30.0f64, 30.0, 0.0, 50.0, 0.0, 0.0, 0.0]
+        .iter()
+        .map(|v| v.to_radians())
+        .collect();
+    let n = 1000;
+    let mut reached = [[0usize; 2]; 2]; // [family][axis sign]
+    let mut drawn = [[0usize; 2]; 2];
+    for _ in 0..n {
+        let p = DVec3::new(
+            rng.random_range(-0.35..-0.10),
+            rng.random_range(-0.35..-0.05),
+            rng.random_range(-0.15..0.35),
+        );
+        let sign = usize::from(rng.random_bool(0.5));
+        let centre = if sign == 0 { DVec3::Y } else { -DVec3::Y };
+        // Uniform direction within 30 deg of the centre.
+        let cos_max = 30f64.to_radians().cos();
+        let cos_t = rng.random_range(cos_max..1.0);
+        let phi = rng.random_range(0.0..std::f64::consts::TAU);
+        let sin_t = (1.0 - cos_t * cos_t).sqrt();
+        let (u, v) = centre.any_orthonormal_pair();
+        let d = centre * cos_t + (u * phi.cos() + v * phi.sin()) * sin_t;
+        let family_idx = usize::from(rng.random_bool(0.5));
+        let family = if family_idx == 0 {
+            Family::Upper
+        } else {
+            Family::Lower
+        };
+        let Ok(r) = icub::grasp_orientation(d, family) else {
+            continue;
+        };
+        drawn[family_idx][sign] += 1;
+        let t = IkTarget {
+            position: p,
+            orientation: Orientation::Full(r),
+        };
+        if solve(&arm, &t, &relaxed, &cfg).unwrap().converged {
+            reached[family_idx][sign] += 1;
+        }
+    }
+    for (family_idx, name) in ["upper", "lower"].iter().enumerate() {
+        for (sign, axis) in ["+y", "-y"].iter().enumerate() {
+            println!(
+                "exact {name} poses, grasp axis near {axis}: {}/{} reached",
+                reached[family_idx][sign], drawn[family_idx][sign]
+            );
+        }
+    }
+    let total: usize = reached.iter().flatten().sum();
+    let all: usize = drawn.iter().flatten().sum();
+    println!(
+        "exact poses reached: {total}/{all} = {:.1} %",
+        100.0 * total as f64 / all as f64
+    );
 }
