@@ -115,7 +115,27 @@ impl Step {
             -sin_theta * t.x + cos_theta * t.y,
             t.z,
         );
-        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        let (mut sin_alpha, mut cos_alpha) = alpha.sin_cos();
+        // Snap rounding noise of quarter turns (cos(pi/2) = 6e-17) and of a zero y offset to
+        // exact zeros, so that `apply_sin_cos` can skip those terms; this moves the frame by
+        // less than 1e-15 (relative), far below any tolerance here.
+        if cos_alpha.abs() < 1e-15 {
+            cos_alpha = 0.0;
+            sin_alpha = sin_alpha.signum();
+        }
+        if sin_alpha.abs() < 1e-15 {
+            sin_alpha = 0.0;
+            cos_alpha = cos_alpha.signum();
+        }
+        let translation = DVec3::new(
+            translation.x,
+            if translation.y.abs() < 1e-15 * (1.0 + translation.length()) {
+                0.0
+            } else {
+                translation.y
+            },
+            translation.z,
+        );
         Self {
             theta,
             translation,
@@ -140,11 +160,26 @@ impl Step {
         let z = frame.matrix3.z_axis;
         let x1 = x * c + y * s;
         let y1 = y * c - x * s;
-        frame.translation +=
-            x1 * self.translation.x + y1 * self.translation.y + z * self.translation.z;
+        // Terms that are exactly zero (common: DH-like joints have no y offset and a twist of
+        // 0 or +-90 deg) are skipped; the branches are the same at every call.
+        let t = self.translation;
+        let mut offset = x1 * t.x + z * t.z;
+        if t.y != 0.0 {
+            offset += y1 * t.y;
+        }
+        frame.translation += offset;
         frame.matrix3.x_axis = x1;
-        frame.matrix3.y_axis = y1 * self.cos_alpha + z * self.sin_alpha;
-        frame.matrix3.z_axis = z * self.cos_alpha - y1 * self.sin_alpha;
+        if self.cos_alpha == 0.0 {
+            // alpha = +-90 deg: sin alpha = +-1.
+            frame.matrix3.y_axis = z * self.sin_alpha;
+            frame.matrix3.z_axis = -y1 * self.sin_alpha;
+        } else if self.sin_alpha == 0.0 {
+            frame.matrix3.y_axis = y1 * self.cos_alpha;
+            frame.matrix3.z_axis = z * self.cos_alpha;
+        } else {
+            frame.matrix3.y_axis = y1 * self.cos_alpha + z * self.sin_alpha;
+            frame.matrix3.z_axis = z * self.cos_alpha - y1 * self.sin_alpha;
+        }
     }
 }
 
