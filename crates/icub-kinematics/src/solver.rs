@@ -615,7 +615,14 @@ fn sample_seed(
             } else {
                 std::f64::consts::PI
             };
-            let (lower, upper) = (lower.min(upper), upper.max(lower));
+            let (mut lower, mut upper) = (lower.min(upper), upper.max(lower));
+            if !(upper - lower).is_finite() {
+                // A span too wide for the sampler (e.g. -1e308..1e308): sample one turn.
+                (lower, upper) = (
+                    (-std::f64::consts::PI).clamp(lower, upper),
+                    std::f64::consts::PI.clamp(lower, upper),
+                );
+            }
             *value = if upper > lower {
                 rng.random_range(lower..upper)
             } else {
@@ -694,6 +701,20 @@ pub fn solve<K: Kinematics + ?Sized>(
         });
     }
     let limits = kinematics.limits();
+    if limits.len() != n {
+        return Err(KinematicsError::WrongJointCount {
+            what: "limits of the kinematics",
+            expected: n,
+            got: limits.len(),
+        });
+    }
+    if let Some(limit) = limits.iter().find(|l| l.lower.is_nan() || l.upper.is_nan()) {
+        return Err(KinematicsError::InvalidLimits {
+            joint: "(a joint of the kinematics)".to_owned(),
+            lower: limit.lower,
+            upper: limit.upper,
+        });
+    }
     let constraints = config.constraints.as_ref();
     let mut work = Work {
         n,

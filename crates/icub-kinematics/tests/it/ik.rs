@@ -368,6 +368,37 @@ fn the_solver_works_for_any_kinematics_implementor() {
         ],
     };
     let cfg = SolverConfig::default();
+    // An implementor whose limits do not match its dof is an error, not a panic; so is a huge
+    // (but valid) limit span when restarts sample from it.
+    let broken = PlanarArm {
+        limits: planar.limits[..2].to_vec(),
+    };
+    let target = IkTarget::position(DVec3::new(0.4, 0.2, 0.0));
+    assert!(matches!(
+        solve(&broken, &target, &[0.0; 3], &cfg),
+        Err(KinematicsError::WrongJointCount { .. })
+    ));
+    let wide = PlanarArm {
+        limits: vec![
+            JointLimits {
+                lower: -1e308,
+                upper: 1e308
+            };
+            3
+        ],
+    };
+    let far = IkTarget::position(DVec3::new(5.0, 0.0, 0.0));
+    let best = solve(
+        &wide,
+        &far,
+        &[0.0; 3],
+        &SolverConfig {
+            max_restarts: 3,
+            ..cfg.clone()
+        },
+    )
+    .unwrap();
+    assert!(!best.converged);
     // (target position, planar orientation angle or none)
     let cases = [
         (DVec3::new(0.4, 0.2, 0.0), None),
