@@ -209,6 +209,20 @@ const fn dh(
     }
 }
 
+/// URDF roll, pitch, yaw of a rotation given by rows (`R = Rz(yaw) Ry(pitch) Rx(roll)`); at the
+/// gimbal lock (pitch = +-pi/2) the yaw is set to 0.
+fn rpy_of(r: &[[f64; 3]; 3]) -> [f64; 3] {
+    let cos_pitch = r[0][0].hypot(r[1][0]);
+    let pitch = (-r[2][0]).atan2(cos_pitch);
+    if cos_pitch > 1e-12 {
+        [r[2][1].atan2(r[2][2]), pitch, r[1][0].atan2(r[0][0])]
+    } else if pitch < 0.0 {
+        [(-r[0][1]).atan2(r[1][1]), pitch, 0.0]
+    } else {
+        [r[0][1].atan2(r[1][1]), pitch, 0.0]
+    }
+}
+
 fn number(value: f64) -> String {
     // Snap rounding noise such as cos(90 deg) * a to an exact zero; keep all other digits.
     let value = if value.abs() < 1e-15 { 0.0 } else { value };
@@ -250,11 +264,7 @@ pub fn left_arm_v2_urdf() -> String {
     let mut parent = BASE_LINK;
     // Origin of the next joint: H0 first, then each row's fixed part.
     let mut origin_xyz = [0.0, 0.0, 0.0];
-    let mut origin_rpy = [
-        std::f64::consts::FRAC_PI_2,
-        -std::f64::consts::FRAC_PI_2,
-        0.0,
-    ];
+    let mut origin_rpy = rpy_of(&LEFT_ARM_V2_H0);
     for row in &LEFT_ARM_V2_DH {
         let kind = if row.movable { "revolute" } else { "fixed" };
         let _ = writeln!(w, "  <joint name=\"{}\" type=\"{kind}\">", row.joint);
@@ -438,3 +448,6 @@ pub fn family_of(rotation: &DMat3) -> Option<Family> {
         None
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -421,7 +421,10 @@ struct Work {
     null: Vec<f64>,
     /// Orientation rows projected into that null space, `3 x n`.
     rows2: Vec<f64>,
-    locked: Vec<bool>,
+    /// Orthonormal normals (row-major, `n_normals x n`) of the joint limits and linear
+    /// constraints the current step pushes against; the step is confined to their complement.
+    normals: Vec<f64>,
+    n_normals: usize,
     dq: Vec<f64>,
     q_trial: Vec<f64>,
     /// Position-first scratch: `A1^-1 J1` per joint, the projected rest pull, the secondary step.
@@ -442,9 +445,8 @@ fn build_rows(
     let n = work.n;
     for j in 0..n {
         let col = work.jac[j];
-        let lock = if work.locked[j] { 0.0 } else { 1.0 };
         for r in 0..3 {
-            work.rows[r * n + j] = col[r] * lock;
+            work.rows[r * n + j] = col[r];
         }
     }
     work.err[0] = res.position.x;
@@ -466,9 +468,7 @@ fn build_rows(
     for (k, b) in basis.iter().take(m2).enumerate() {
         for j in 0..n {
             let col = work.jac[j];
-            let lock = if work.locked[j] { 0.0 } else { 1.0 };
-            work.rows[(3 + k) * n + j] =
-                ori_scale * lock * (b.x * col[3] + b.y * col[4] + b.z * col[5]);
+            work.rows[(3 + k) * n + j] = ori_scale * (b.x * col[3] + b.y * col[4] + b.z * col[5]);
         }
         work.err[3 + k] = ori_scale * b.dot(res.rotation);
     }
@@ -595,6 +595,39 @@ fn priority_step(work: &mut Work, m: usize, mu1: f64, mu2: f64, z: Option<&[f64]
     work.z_projected = z_projected;
     work.dq2 = dq2;
     ok
+}
+
+/// Removes from `v` its components along the first `n_normals` rows of `normals`.
+fn remove_normals(normals: &[f64], n_normals: usize, v: &mut [f64]) {
+    let n = v.len();
+    for u in normals.chunks_exact(n).take(n_normals) {
+        let d: f64 = u.iter().zip(v.iter()).map(|(a, b)| a * b).sum();
+        for (x, ui) in v.iter_mut().zip(u) {
+            *x -= d * ui;
+        }
+    }
+}
+
+/// Adds the direction `v` to the orthonormal normals (Gram-Schmidt); false if it is already in
+/// their span (or there is no room).
+fn add_normal(work: &mut Work, v: &[f64]) -> bool {
+    let n = work.n;
+    if work.n_normals >= n {
+        return false;
+    }
+    let norm0: f64 = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let start = work.n_normals * n;
+    let (done, rest) = work.normals.split_at_mut(start);
+    let u = &mut rest[..n];
+    u.copy_from_slice(v);
+    remove_normals(done, work.n_normals, u);
+    let norm: f64 = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm <= 1e-9 * norm0 {
+        return false;
+    }
+    u.iter_mut().for_each(|x| *x /= norm);
+    work.n_normals += 1;
+    true
 }
 
 fn sample_seed(
@@ -724,7 +757,8 @@ pub fn solve<K: Kinematics + ?Sized>(
         err: [0.0; 6],
         null: vec![0.0; n * n],
         rows2: vec![0.0; 3 * n],
-        locked: vec![false; n],
+        normals: vec![0.0; n * (n + 1)],
+        n_normals: 0,
         dq: vec![0.0; n],
         q_trial: vec![0.0; n],
         inv_j1: vec![[0.0; 3]; n],
@@ -834,25 +868,28 @@ fn run_attempt<K: Kinematics + ?Sized>(
     let mut scale = 1.0;
     let mut stalls = 0;
     let mut rest_pull = vec![0.0; n];
+    let mut unit = vec![0.0; n];
     let converged = |r: &Residual| r.position_error_m <= tol_p && r.orientation_error_rad <= tol_o;
     for _ in 0..config.max_iterations {
         if converged(&res) {
             break;
         }
         *iterations += 1;
-        // Lock joints sitting on a limit; they are released when the step points inward.
-        work.locked.iter_mut().for_each(|l| *l = false);
-        let mut tried_unlocked = false;
-        loop {
+        // Active set: joints on a limit and linear constraints on their bound that the step
+        // pushes against are removed from the step's space (their normals are projected out of
+        // the task rows), and the step is solved again on that face; at most a few passes.
+        work.n_normals = 0;
+        for pass in 0..4 {
             let m = build_rows(work, task, &pose, &res, w);
+            for r in 0..m {
+                let (normals, rows) = (&work.normals, &mut work.rows);
+                remove_normals(normals, work.n_normals, &mut rows[r * n..(r + 1) * n]);
+            }
             if let Some(rest) = &config.rest_posture {
                 for j in 0..n {
-                    rest_pull[j] = if work.locked[j] {
-                        0.0
-                    } else {
-                        rest.gain * (rest.q[j] - q[j])
-                    };
+                    rest_pull[j] = rest.gain * (rest.q[j] - q[j]);
                 }
+                remove_normals(&work.normals, work.n_normals, &mut rest_pull);
             }
             let z = config.rest_posture.as_ref().map(|_| rest_pull.as_slice());
             let ok = if weighted {
@@ -870,7 +907,7 @@ fn run_attempt<K: Kinematics + ?Sized>(
                 work.dq.iter_mut().for_each(|d| *d = 0.0);
                 break;
             }
-            if tried_unlocked {
+            if pass == 3 {
                 break;
             }
             let mut any = false;
@@ -878,15 +915,24 @@ fn run_attempt<K: Kinematics + ?Sized>(
                 let l = limits[j];
                 let pushes_out =
                     (q[j] <= l.lower && work.dq[j] < 0.0) || (q[j] >= l.upper && work.dq[j] > 0.0);
-                if pushes_out && !work.locked[j] {
-                    work.locked[j] = true;
-                    any = true;
+                if pushes_out {
+                    unit.iter_mut().for_each(|u| *u = 0.0);
+                    unit[j] = 1.0;
+                    any |= add_normal(work, &unit);
+                }
+            }
+            if let Some(c) = constraints {
+                for row in &c.rows {
+                    let a = &row.coefficients;
+                    let on_bound = crate::constraints::dot(a, q) - row.bound >= -1e-10;
+                    if on_bound && crate::constraints::dot(a, &work.dq) > 0.0 {
+                        any |= add_normal(work, a);
+                    }
                 }
             }
             if !any {
                 break;
             }
-            tried_unlocked = true;
         }
         for j in 0..n {
             work.q_trial[j] = q[j] + work.dq[j];
