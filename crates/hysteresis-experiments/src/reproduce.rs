@@ -377,7 +377,7 @@ pub fn run(
     } = clock.phase("datasets (generate, write or check, read back)", || {
         datasets(&cfg, opts, &chain)
     })?;
-    let start = table1::start_posture(&cfg.table1, &train);
+    let start = table1::start_postures(&cfg.table1, &train);
     let mut per_seed = Vec::new();
     for &seed in &cfg.network_seeds {
         let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {

@@ -23,6 +23,9 @@ pub enum IkStart {
     /// The mean joint vector of the training set (the paper does not say; this start favours
     /// neither family).
     TrainingMean,
+    /// The mean joint vector of the training samples of the sample's own family: the start
+    /// selects the solution branch, as the current posture does on the robot.
+    FamilyMean,
     /// A given posture [rad].
     Posture([f64; 7]),
 }
@@ -96,19 +99,52 @@ pub struct IkRun {
     pub converged: bool,
 }
 
-/// The start posture of a protocol for a training set.
-pub fn start_posture(cfg: &Table1Config, train: &[RobotSample]) -> [f64; 7] {
-    match &cfg.start {
-        IkStart::Posture(q) => *q,
-        IkStart::TrainingMean => {
-            let mut q = [0.0; 7];
-            for s in train {
-                for (m, v) in q.iter_mut().zip(&s.q) {
-                    *m += v;
-                }
-            }
-            q.map(|v| v / train.len().max(1) as f64)
+/// The start posture of each family's runs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StartPostures {
+    /// For samples of the upper family [rad].
+    pub upper: [f64; 7],
+    /// For samples of the lower family [rad].
+    pub lower: [f64; 7],
+}
+
+impl StartPostures {
+    /// The start of a sample of `family`.
+    pub fn of(&self, family: Family) -> &[f64; 7] {
+        match family {
+            Family::Upper => &self.upper,
+            Family::Lower => &self.lower,
         }
+    }
+}
+
+fn mean_posture<'a>(samples: impl Iterator<Item = &'a RobotSample>) -> [f64; 7] {
+    let mut q = [0.0; 7];
+    let mut n = 0usize;
+    for s in samples {
+        for (m, v) in q.iter_mut().zip(&s.q) {
+            *m += v;
+        }
+        n += 1;
+    }
+    q.map(|v| v / n.max(1) as f64)
+}
+
+/// The start postures of a protocol for a training set.
+pub fn start_postures(cfg: &Table1Config, train: &[RobotSample]) -> StartPostures {
+    match &cfg.start {
+        IkStart::Posture(q) => StartPostures {
+            upper: *q,
+            lower: *q,
+        },
+        IkStart::TrainingMean => {
+            let q = mean_posture(train.iter());
+            StartPostures { upper: q, lower: q }
+        }
+        IkStart::FamilyMean => StartPostures {
+            upper: mean_posture(train.iter().filter(|s| s.family == Family::Upper)),
+            lower: mean_posture(train.iter().filter(|s| s.family == Family::Lower)),
+        },
     }
 }
 
@@ -120,13 +156,13 @@ pub fn run_samples(
     cfg: &Table1Config,
     net: &DynamicElm,
     chain: &Chain,
-    start: &[f64; 7],
+    start: &StartPostures,
     samples: &[RobotSample],
 ) -> Result<Vec<IkRun>, ExperimentError> {
     samples
         .par_iter()
         .map(|s| {
-            let mut q = *start;
+            let mut q = *start.of(s.family);
             let report = net.run(&s.e(), &mut q, cfg.max_steps, cfg.tolerance_rad);
             let pose = chain.forward(&q)?;
             let axis = pose.matrix3 * icub::GRASP_AXIS;
