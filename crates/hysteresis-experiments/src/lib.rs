@@ -1,6 +1,42 @@
 //! `hysteresis-experiments`: the paper's experiments, composed from the other crates.
 //!
-//! Work in progress.
+//! This is the only crate that knows the paper's protocols and the only place where tool
+//! geometry (`stick-tool`), robot kinematics (`icub-kinematics`) and learning
+//! (`elm-core`, `state-prediction`) meet:
+//!
+//! - [`dataset`] and [`robot_data`]: D1 (tool configurations and valid grasps) and D2 (hand
+//!   configurations and the iCub joint angles reaching them), deterministic per seed, as CSV
+//!   with a JSON sidecar;
+//! - [`placement`]: the nominal stick pose in the robot's root frame;
+//! - [`model`]: training the tool ELM and the IK ELM by state prediction, and the map between
+//!   them (Eq. 7-8);
+//! - [`fig7`], [`table1`]: the protocols of Fig. 7 and Table 1;
+//! - [`config`], [`reproduce`], [`report`]: everything `cargo xtask reproduce` runs and writes.
+//!
+//! Deliberately ignored: plotting back-ends beyond SVG, the right arm, the torso.
+//!
+//! # Example
+//! Train a small tool ELM on a small D1 and run one Fig. 7 trial set:
+//! ```
+//! use hysteresis_experiments::{dataset, fig7, model};
+//! use state_prediction::SpConfig;
+//!
+//! let data = dataset::generate_tool_dataset(&dataset::ToolDataConfig {
+//!     n_samples: 100,
+//!     ..dataset::ToolDataConfig::paper()
+//! });
+//! let mut sp = SpConfig::paper().with_dt(1.0);
+//! sp.elm = sp.elm.with_n_hidden(100);
+//! let net = model::train_tool_net(&sp, &data, 1)?;
+//! let cfg = fig7::Fig7Config { trials: 4, steps: 50, ..fig7::Fig7Config::paper() };
+//! let trials = fig7::run_trials(&cfg, &net, &stick_tool::Stick::paper());
+//! let result = fig7::summarize(&trials);
+//! assert_eq!(result.left.trials + result.right.trials, 4);
+//! # Ok::<(), hysteresis_experiments::ExperimentError>(())
+//! ```
+//!
+//! # Features
+//! None.
 
 pub mod config;
 pub mod dataset;

@@ -1,0 +1,230 @@
+//! API tests of `hysteresis-experiments`: datasets, files, configs, protocols on small inputs.
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use hysteresis_experiments::ExperimentError;
+use hysteresis_experiments::config::ExperimentConfig;
+use hysteresis_experiments::dataset::{self, ToolDataConfig};
+use hysteresis_experiments::io::write_atomic;
+use hysteresis_experiments::placement::Placement;
+use hysteresis_experiments::robot_data::{self, RobotDataConfig};
+use icub_kinematics::icub;
+use stick_tool::{Grasp, Stick, Tool};
+
+/// A fresh folder under the target directory for one test.
+fn scratch_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn small_tool_config() -> ToolDataConfig {
+    ToolDataConfig {
+        n_samples: 50,
+        ..ToolDataConfig::paper()
+    }
+}
+
+#[test]
+fn tool_dataset_is_valid_deterministic_and_round_trips_bit_for_bit() {
+    let cfg = small_tool_config();
+    let a = dataset::generate_tool_dataset(&cfg);
+    assert_eq!(a, dataset::generate_tool_dataset(&cfg));
+    let stick = Stick::paper();
+    for s in &a {
+        assert!(cfg.range.contains(&s.config));
+        assert!(stick.position_error(&s.config, &s.grasp) < 1e-12);
+        assert!(stick.respects_morphology(&s.config, &s.grasp));
+    }
+    let csv = dataset::tool_csv(&a);
+    assert!(csv.starts_with("s1,s2,s3,theta1,theta2,theta3,px,py,pz,dx,dy,dz\n"));
+    let back = dataset::parse_tool_csv(Path::new("mem.csv"), &csv).unwrap();
+    assert_eq!(back, a, "shortest round-trip formatting keeps every bit");
+    assert_eq!(dataset::tool_csv(&back), csv);
+}
+
+/// Each malformed file gives a dataset error naming the file and the line.
+#[test]
+fn malformed_tool_csv_is_rejected_with_file_and_line() {
+    let good = dataset::tool_csv(&dataset::generate_tool_dataset(&small_tool_config()));
+    let header = good.lines().next().unwrap();
+    let row = good.lines().nth(1).unwrap();
+    let cases: Vec<(String, usize, &str)> = vec![
+        (String::new(), 1, "empty"),
+        (format!("{header}\n"), 1, "no data rows"),
+        (format!("a,b\n{row}\n"), 1, "header"),
+        (format!("{header}\n{row}\n1,2,3\n"), 3, "fields"),
+        (format!("{header}\n{row},7\n"), 2, "13 fields"),
+        (format!("{header}\n0,0,0,0,0,0,0,0,0,x,0,0\n"), 2, "`dx`"),
+        (
+            format!("{header}\n0,0,0,0,0,0,0,0,0,NaN,0,0\n"),
+            2,
+            "not a finite number",
+        ),
+        (
+            format!("{header}\n0,0,0,0,0,0,0,0,0,2,0,0\n"),
+            2,
+            "length 2",
+        ),
+    ];
+    for (text, line, needle) in cases {
+        match dataset::parse_tool_csv(Path::new("fixtures/bad.csv"), &text) {
+            Err(e @ ExperimentError::Dataset { line: l, .. }) => {
+                let msg = e.to_string();
+                assert_eq!(l, line, "{msg}");
+                assert!(msg.starts_with("fixtures/bad.csv:"), "{msg}");
+                assert!(msg.contains(needle), "{msg} should mention {needle}");
+            }
+            other => panic!("expected a dataset error for {text:?}, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn missing_dataset_file_names_the_path() {
+    let err = dataset::read_tool_csv(Path::new("/nonexistent/tool_train.csv")).unwrap_err();
+    assert!(matches!(err, ExperimentError::Io { .. }));
+    assert!(err.to_string().contains("/nonexistent/tool_train.csv"));
+}
+
+#[test]
+fn robot_dataset_records_the_reached_pose_and_is_thread_count_independent() {
+    let chain = icub::left_arm_v2().unwrap();
+    let cfg = RobotDataConfig::paper();
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| robot_data::generate_robot_dataset(&cfg, &chain, 12, 99).unwrap())
+    };
+    let (a, stats_a) = run(1);
+    let (b, stats_b) = run(2);
+    assert_eq!(a, b);
+    assert_eq!(stats_a, stats_b);
+    let constraints = icub::left_arm_v2_constraints();
+    for s in &a {
+        let pose = chain.forward(&s.q).unwrap();
+        // e = FK(q), exactly.
+        assert_eq!(pose.translation, s.position);
+        assert!(
+            (pose.matrix3 * icub::GRASP_AXIS)
+                .normalize()
+                .distance(s.axis)
+                < 1e-15
+        );
+        // The family label agrees with the reached point axis.
+        assert_eq!(icub::family_of(&pose.matrix3), Some(s.family));
+        assert!(constraints.is_satisfied(&s.q, 1e-9));
+        for i in 0..3 {
+            assert!(
+                s.position[i] > cfg.box_min_m[i] - 1e-3 && s.position[i] < cfg.box_max_m[i] + 1e-3
+            );
+        }
+    }
+    let kept: usize = stats_a.families.values().map(|f| f.accepted).sum();
+    assert_eq!(kept, 12);
+    // CSV round trip.
+    let csv = robot_data::robot_csv(&a);
+    assert_eq!(
+        robot_data::parse_robot_csv(Path::new("m.csv"), &csv).unwrap(),
+        a
+    );
+    // An unknown family is named.
+    let bad = csv
+        .replacen("upper", "sideways", 1)
+        .replacen("lower", "sideways", 1);
+    let err = robot_data::parse_robot_csv(Path::new("m.csv"), &bad).unwrap_err();
+    assert!(err.to_string().contains("sideways"), "{err}");
+}
+
+#[test]
+fn unreachable_box_is_a_generation_error_not_a_hang() {
+    let chain = icub::left_arm_v2().unwrap();
+    let cfg = RobotDataConfig {
+        box_min_m: [2.0, 2.0, 2.0],
+        box_max_m: [2.1, 2.1, 2.1],
+        max_draws_per_sample: 3,
+        ..RobotDataConfig::paper()
+    };
+    let err = robot_data::generate_robot_dataset(&cfg, &chain, 2, 1).unwrap_err();
+    assert!(matches!(err, ExperimentError::Generation { .. }), "{err}");
+}
+
+#[test]
+fn placement_maps_the_nominal_stick_in_front_of_the_left_shoulder() {
+    let pl = Placement::paper();
+    pl.validate("placement").unwrap();
+    let right_end = pl.grasp_to_root(&Grasp::new(DVec3::new(0.5, 0.0, 0.0), DVec3::X));
+    assert!(right_end.position.distance(DVec3::new(-0.225, 0.30, 0.125)) < 1e-15);
+    assert!(right_end.axis.distance(DVec3::Y) < 1e-15);
+    let g = Grasp::new(DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.0, 0.6, 0.8));
+    let back = pl.grasp_to_tool(&pl.grasp_to_root(&g));
+    assert!(back.position.distance(g.position) < 1e-15 && back.axis.distance(g.axis) < 1e-15);
+    let bad = Placement {
+        tool_z_in_root: DVec3::Y,
+        ..Placement::paper()
+    };
+    let err = bad.validate("placement").unwrap_err();
+    assert!(
+        err.to_string().contains("placement.tool_z_in_root"),
+        "{err}"
+    );
+}
+
+#[test]
+fn config_files_name_the_file_and_the_field() {
+    let dir = scratch_dir("config_files");
+    // The preset round-trips through JSON.
+    let preset = ExperimentConfig::paper();
+    let path = dir.join("paper.json");
+    write_atomic(&path, serde_json::to_string(&preset).unwrap().as_bytes()).unwrap();
+    assert_eq!(ExperimentConfig::from_file(&path).unwrap(), preset);
+    // A partial file takes the preset's other values.
+    let path = dir.join("partial.json");
+    write_atomic(&path, br#"{"network_seeds": [9]}"#).unwrap();
+    assert_eq!(
+        ExperimentConfig::from_file(&path).unwrap().network_seeds,
+        vec![9]
+    );
+    // An unknown field is a JSON error naming the file and the field.
+    let path = dir.join("typo.json");
+    write_atomic(&path, br#"{"network_sedes": [9]}"#).unwrap();
+    let msg = ExperimentConfig::from_file(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("typo.json") && msg.contains("network_sedes"),
+        "{msg}"
+    );
+    // A wrong value is a config error naming the field.
+    let path = dir.join("bad.json");
+    write_atomic(&path, br#"{"fig7": {"trials": 0, "steps": 10, "start_box_m": 1.0, "range": {"max_translation_m": 0.1, "max_angle_rad": 0.5}, "seed": 1}}"#).unwrap();
+    let msg = ExperimentConfig::from_file(&path).unwrap_err().to_string();
+    assert!(msg.contains("fig7.trials"), "{msg}");
+    let mut cfg = ExperimentConfig::paper();
+    cfg.robot_data.box_min_m[2] = 1.0;
+    assert!(
+        cfg.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("robot_data.box_min_m")
+    );
+    let mut cfg = ExperimentConfig::paper();
+    cfg.tool_net.dt = -1.0;
+    assert!(cfg.validate().unwrap_err().to_string().contains("tool_net"));
+}
+
+#[test]
+fn atomic_write_leaves_no_temporary_file() {
+    let dir = scratch_dir("atomic");
+    let path = dir.join("sub/x.txt");
+    write_atomic(&path, b"one").unwrap();
+    write_atomic(&path, b"two").unwrap();
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "two");
+    let names: Vec<_> = std::fs::read_dir(dir.join("sub"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("x.txt")]);
+}
