@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use state_prediction::SpConfig;
+use state_prediction::{SpConfig, Variance, WideMixture};
 
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
@@ -43,7 +43,15 @@ impl ExperimentConfig {
     pub fn paper() -> Self {
         let mut tool_net = SpConfig::paper().with_dt(1.0);
         tool_net.elm = tool_net.elm.with_input_weight_scale(0.2);
-        let ik_net = SpConfig::paper().with_dt(1.0);
+        // The IK ELM: the paper's 7 local sequences plus 3 wide ones (variance 0.3 rad^2 per
+        // joint), so that runs from a family's mean posture fall into the sample's basin
+        // (see docs/REPRODUCTION.md for the sweep).
+        let mut ik_net = SpConfig::paper().with_dt(1.0);
+        ik_net.n_sequences = 10;
+        ik_net.perturbation.wide = Some(WideMixture {
+            n_sequences: 3,
+            variance: Variance::Isotropic(0.3),
+        });
         Self {
             tool_data: ToolDataConfig::paper(),
             robot_data: RobotDataConfig::paper(),

@@ -466,7 +466,9 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
     let _ = writeln!(
         md,
         "Table 1 (first seed): runs reaching a posture of the sample's own family: upper {:.0}% \
-         train / {:.0}% test, lower {:.0}% / {:.0}%; median steps {} / {} / {} / {}.\n",
+         train / {:.0}% test, lower {:.0}% / {:.0}%; median steps {} / {} / {} / {}; median \
+         position error [cm] {:.2} / {:.2} / {:.2} / {:.2}; within 1 cm {:.0}% / {:.0}% / {:.0}% / \
+         {:.0}%.\n",
         100.0 * t.upper.train.same_family,
         100.0 * t.upper.test.same_family,
         100.0 * t.lower.train.same_family,
@@ -474,7 +476,15 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         t.upper.train.median_steps,
         t.upper.test.median_steps,
         t.lower.train.median_steps,
-        t.lower.test.median_steps
+        t.lower.test.median_steps,
+        t.upper.train.position_median_cm,
+        t.upper.test.position_median_cm,
+        t.lower.train.position_median_cm,
+        t.lower.test.position_median_cm,
+        100.0 * t.upper.train.within_1cm,
+        100.0 * t.upper.test.within_1cm,
+        100.0 * t.lower.train.within_1cm,
+        100.0 * t.lower.test.within_1cm
     );
     let _ = writeln!(md, "## Datasets\n");
     let _ = writeln!(

@@ -43,13 +43,13 @@ pub struct Table1Config {
 }
 
 impl Table1Config {
-    /// The project's protocol: from the training mean posture, to a step change below 1e-8 rad,
-    /// at most 5000 steps.
+    /// The project's protocol: from the mean posture of the sample's family, to a step change
+    /// below 1e-6 rad (0.06 mdeg, far below the errors measured), at most 2000 steps.
     pub fn paper() -> Self {
         Self {
-            start: IkStart::TrainingMean,
-            max_steps: 5000,
-            tolerance_rad: 1e-8,
+            start: IkStart::FamilyMean,
+            max_steps: 2000,
+            tolerance_rad: 1e-6,
         }
     }
 
@@ -187,6 +187,10 @@ pub struct CellStats {
     pub position_cm: MeanStd,
     /// Orientation error [deg].
     pub orientation_deg: MeanStd,
+    /// Median position error [cm] (the mean is dominated by a few far-off runs).
+    pub position_median_cm: f64,
+    /// Fraction of runs within 1 cm.
+    pub within_1cm: f64,
     /// Fraction of runs that reached a posture of the sample's own family.
     pub same_family: f64,
     /// Fraction of runs that converged.
@@ -216,6 +220,8 @@ pub fn summarize(runs: &[IkRun], family: Family) -> CellStats {
         samples: n,
         position_cm: MeanStd::of(&pos),
         orientation_deg: MeanStd::of(&ori),
+        position_median_cm: crate::stats::median(&pos),
+        within_1cm: crate::stats::fraction_within(&pos, 1.0),
         same_family: frac(&|r| r.reached_family == Some(r.family)),
         converged: frac(&|r| r.converged),
         median_steps: crate::stats::median(&steps),
