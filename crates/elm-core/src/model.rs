@@ -337,8 +337,16 @@ impl Kernel for Predict<'_> {
         elm.hidden.add_preactivation::<A>(first, rest, h);
         fermi_slice::<A>(h);
         let r = elm.n_hidden();
-        for (o, y) in out.iter_mut().enumerate() {
-            *y = dot::<A>(&elm.w_out_t[o * r..(o + 1) * r], h);
+        let row = |o: usize| &elm.w_out_t[o * r..(o + 1) * r];
+        let mut o = 0;
+        while o + 2 <= out.len() {
+            let (y0, y1) = dot2::<A>(row(o), row(o + 1), h);
+            out[o] = y0;
+            out[o + 1] = y1;
+            o += 2;
+        }
+        if o < out.len() {
+            out[o] = dot::<A>(row(o), h);
         }
     }
 }
@@ -351,6 +359,35 @@ fn scratch_slice(scratch: &mut ElmScratch, r: usize) -> &mut [f64] {
         "ElmScratch belongs to a model of another size"
     );
     &mut scratch.hidden
+}
+
+/// Two dot products against the same `h` in one pass (h is loaded once), with the same
+/// accumulation order as [`dot`], so each result has the bits of `dot`.
+#[inline(always)]
+fn dot2<A: Arith>(a0: &[f64], a1: &[f64], h: &[f64]) -> (f64, f64) {
+    let mut acc0 = [0.0_f64; 8];
+    let mut acc1 = [0.0_f64; 8];
+    let c0 = a0.chunks_exact(8);
+    let c1 = a1.chunks_exact(8);
+    let ch = h.chunks_exact(8);
+    let (r0, r1, rh) = (c0.remainder(), c1.remainder(), ch.remainder());
+    for ((x0, x1), y) in c0.zip(c1).zip(ch) {
+        for k in 0..8 {
+            acc0[k] = A::mla(x0[k], y[k], acc0[k]);
+            acc1[k] = A::mla(x1[k], y[k], acc1[k]);
+        }
+    }
+    let (mut t0, mut t1) = (0.0, 0.0);
+    for ((x0, x1), y) in r0.iter().zip(r1).zip(rh) {
+        t0 = A::mla(*x0, *y, t0);
+        t1 = A::mla(*x1, *y, t1);
+    }
+    (reduce8(&acc0) + t0, reduce8(&acc1) + t1)
+}
+
+#[inline(always)]
+fn reduce8(acc: &[f64; 8]) -> f64 {
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
 /// Dot product with eight independent accumulators so that it vectorises.
@@ -369,5 +406,5 @@ fn dot<A: Arith>(a: &[f64], b: &[f64]) -> f64 {
     for (x, y) in ra.iter().zip(rb) {
         tail = A::mla(*x, *y, tail);
     }
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+    reduce8(&acc) + tail
 }
