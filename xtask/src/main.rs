@@ -36,6 +36,22 @@ enum Command {
         #[arg(long, default_value = "target/reproduce")]
         out: PathBuf,
     },
+    /// Sweep the open hyperparameters one at a time around the preset, on the committed
+    /// datasets; writes sweep.md and sweep.json next to the report.
+    Sweep {
+        /// Network seeds per point (1, 2, ...).
+        #[arg(long, default_value_t = 2)]
+        seeds: u64,
+        /// An experiment config (JSON) replacing the paper preset as the sweep's centre.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Where sweep.md and sweep.json go.
+        #[arg(long, default_value = "target/reproduce")]
+        out: PathBuf,
+        /// Only points whose parameter contains this text (e.g. "wide").
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Write the iCub left-arm URDF fixture from the DH table held in icub-kinematics.
     GenUrdf {
         /// Fail if the committed fixture differs from the generated text (write nothing).
@@ -76,6 +92,19 @@ fn main() -> Result<()> {
                 summary.results_path.display()
             );
         }
+        Command::Sweep {
+            seeds,
+            config,
+            out,
+            only,
+        } => {
+            let out = if out.is_absolute() {
+                out
+            } else {
+                root.join(out)
+            };
+            sweep(&root, seeds, config.as_deref(), &out, only.as_deref())?;
+        }
         Command::GenUrdf { check } => {
             let path = root.join("fixtures/icub/icub_left_arm_v2.urdf");
             let text = icub_kinematics::icub::left_arm_v2_urdf();
@@ -95,6 +124,45 @@ fn main() -> Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+fn sweep(
+    root: &Path,
+    seeds: u64,
+    config: Option<&Path>,
+    out: &Path,
+    only: Option<&str>,
+) -> Result<()> {
+    use hysteresis_experiments::{config::ExperimentConfig, dataset, robot_data, sweep};
+    let cfg = match config {
+        Some(p) => ExperimentConfig::from_file(p)?,
+        None => ExperimentConfig::paper(),
+    };
+    let dir = root.join("fixtures/datasets");
+    let tool = dataset::read_tool_csv(&dir.join("tool_train.csv"))?;
+    let train = robot_data::read_robot_csv(&dir.join("robot_train.csv"))?;
+    let test = robot_data::read_robot_csv(&dir.join("robot_test.csv"))?;
+    let chain = icub_kinematics::icub::left_arm_v2()?;
+    let data = sweep::SweepData {
+        tool: &tool,
+        train: &train,
+        test: &test,
+        chain: &chain,
+    };
+    let points: Vec<_> = sweep::default_points(&cfg)
+        .into_iter()
+        .filter(|p| only.is_none_or(|o| p.parameter.contains(o) || p.parameter == "preset"))
+        .collect();
+    let seed_list: Vec<u64> = (1..=seeds.max(1)).collect();
+    let mut progress = Progress::default();
+    let rows = sweep::run(&cfg, &points, &data, &seed_list, &mut |e| progress.event(e))?;
+    let md = sweep::markdown(&rows, seed_list.len());
+    hysteresis_experiments::io::write_atomic(&out.join("sweep.md"), md.as_bytes())?;
+    let json = serde_json::to_string_pretty(&rows)?;
+    hysteresis_experiments::io::write_atomic(&out.join("sweep.json"), json.as_bytes())?;
+    println!("{md}");
+    println!("sweep: {}", out.join("sweep.md").display());
     Ok(())
 }
 

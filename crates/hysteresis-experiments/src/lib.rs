@@ -49,6 +49,7 @@ pub mod report;
 pub mod reproduce;
 pub mod robot_data;
 pub mod stats;
+pub mod sweep;
 pub mod table1;
 
 pub use error::ExperimentError;

@@ -292,7 +292,8 @@ fn datasets(
     })
 }
 
-fn table1_result(runs_train: &[table1::IkRun], runs_test: &[table1::IkRun]) -> Table1Result {
+/// Table 1 from the runs on the training and the test set.
+pub fn table1_result(runs_train: &[table1::IkRun], runs_test: &[table1::IkRun]) -> Table1Result {
     let fam = |f| Table1Family {
         train: table1::summarize(runs_train, f),
         test: table1::summarize(runs_test, f),

@@ -1,0 +1,291 @@
+//! `cargo xtask sweep`: one-at-a-time sweeps of the hyperparameters the paper leaves open, around
+//! the preset, on the committed datasets. Each point retrains one network and re-runs its
+//! protocol (Fig. 7 for the tool ELM, Table 1 for the IK ELM) for each sweep seed.
+
+use elm_core::BipConfig;
+use icub_kinematics::Chain;
+use serde::{Deserialize, Serialize};
+use state_prediction::{PerturbationSpace, SpConfig, Variance, WideMixture};
+use stick_tool::Stick;
+
+use crate::ExperimentError;
+use crate::config::ExperimentConfig;
+use crate::dataset::ToolSample;
+use crate::reproduce::{Event, table1_result};
+use crate::robot_data::RobotSample;
+use crate::stats::MeanStd;
+use crate::{fig7, model, table1};
+
+/// Which network a sweep point varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Net {
+    /// The tool ELM, scored by Fig. 7.
+    Tool,
+    /// The IK ELM, scored by Table 1.
+    Ik,
+}
+
+/// One point of a sweep: a network config differing from the preset in one parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// The network.
+    pub net: Net,
+    /// The parameter varied (paper symbol and field).
+    pub parameter: String,
+    /// Its value at this point.
+    pub value: String,
+    /// The full network config.
+    pub config: SpConfig,
+}
+
+/// The scores of one sweep point (means over the sweep seeds of the per-seed means).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// The point.
+    pub point: SweepPoint,
+    /// Per score name, the mean ± std across seeds.
+    pub scores: Vec<(String, MeanStd)>,
+}
+
+fn vary(base: &SpConfig, f: impl FnOnce(&mut SpConfig)) -> SpConfig {
+    let mut c = base.clone();
+    f(&mut c);
+    c
+}
+
+/// The default sweep: each open parameter of each network, one at a time around the preset.
+pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
+    let mut points = Vec::new();
+    for (net, sp) in [(Net::Tool, &base.tool_net), (Net::Ik, &base.ik_net)] {
+        let mut add = |parameter: &str, value: String, config: SpConfig| {
+            points.push(SweepPoint {
+                net,
+                parameter: parameter.to_owned(),
+                value,
+                config,
+            });
+        };
+        add("preset", "-".into(), sp.clone());
+        for w in [0.1, 0.5, 1.0] {
+            add(
+                "input weight scale w (W_in ~ U(-w, w))",
+                format!("{w}"),
+                vary(sp, |c| c.elm.input_weight_scale = w),
+            );
+        }
+        for r in [500, 1500] {
+            add(
+                "R (hidden neurons)",
+                format!("{r}"),
+                vary(sp, |c| c.elm.n_hidden = r),
+            );
+        }
+        for a in [1e-8, 1e-4] {
+            add(
+                "alpha (ridge, Eq. 3)",
+                format!("{a:e}"),
+                vary(sp, |c| c.elm.ridge_alpha = a),
+            );
+        }
+        add("dt (Eq. 2)", "0.5".into(), vary(sp, |c| c.dt = 0.5));
+        add(
+            "BIP (mu = 0.2)",
+            "on".into(),
+            vary(sp, |c| c.elm.bip = Some(BipConfig::neumann_steil())),
+        );
+        add(
+            "perturbation units",
+            "normalised".into(),
+            vary(sp, |c| c.perturbation.space = PerturbationSpace::Normalised),
+        );
+        match net {
+            Net::Tool => {
+                for v in [0.0001, 0.01] {
+                    add(
+                        "Sigma (variance)",
+                        format!("{v}"),
+                        vary(sp, |c| c.perturbation.variance = Variance::Isotropic(v)),
+                    );
+                }
+            }
+            Net::Ik => {
+                add(
+                    "wide sequences",
+                    "none (paper: S = 7 local)".into(),
+                    vary(sp, |c| {
+                        c.n_sequences = 7;
+                        c.perturbation.wide = None;
+                    }),
+                );
+                for v in [0.1, 1.0] {
+                    add(
+                        "wide sequences",
+                        format!("3 x variance {v}"),
+                        vary(sp, |c| {
+                            c.n_sequences = 10;
+                            c.perturbation.wide = Some(WideMixture {
+                                n_sequences: 3,
+                                variance: Variance::Isotropic(v),
+                            });
+                        }),
+                    );
+                }
+            }
+        }
+    }
+    points
+}
+
+/// The data a sweep runs on.
+pub struct SweepData<'a> {
+    /// D1.
+    pub tool: &'a [ToolSample],
+    /// D2.
+    pub train: &'a [RobotSample],
+    /// The test set.
+    pub test: &'a [RobotSample],
+    /// The arm.
+    pub chain: &'a Chain,
+}
+
+fn score_point(
+    base: &ExperimentConfig,
+    point: &SweepPoint,
+    data: &SweepData<'_>,
+    seed: u64,
+) -> Result<Vec<(String, f64)>, ExperimentError> {
+    Ok(match point.net {
+        Net::Tool => {
+            let net = model::train_tool_net(&point.config, data.tool, seed)?;
+            let stick: Stick = base.tool_data.stick;
+            let r = fig7::summarize(&fig7::run_trials(&base.fig7, &net, &stick));
+            vec![
+                ("left position [cm]".into(), r.left.position_cm.mean),
+                ("left orientation [deg]".into(), r.left.orientation_deg.mean),
+                ("right position [cm]".into(), r.right.position_cm.mean),
+                (
+                    "right orientation [deg]".into(),
+                    r.right.orientation_deg.mean,
+                ),
+                (
+                    "within 1 cm and 1 deg [%]".into(),
+                    100.0 * r.within_1cm_1deg,
+                ),
+            ]
+        }
+        Net::Ik => {
+            let net = model::train_ik_net(&point.config, data.train, seed)?;
+            let start = table1::start_postures(&base.table1, data.train);
+            let a = table1::run_samples(&base.table1, &net, data.chain, &start, data.train)?;
+            let b = table1::run_samples(&base.table1, &net, data.chain, &start, data.test)?;
+            let t = table1_result(&a, &b);
+            vec![
+                (
+                    "upper train position [cm]".into(),
+                    t.upper.train.position_cm.mean,
+                ),
+                (
+                    "upper test position [cm]".into(),
+                    t.upper.test.position_cm.mean,
+                ),
+                (
+                    "lower train position [cm]".into(),
+                    t.lower.train.position_cm.mean,
+                ),
+                (
+                    "lower test position [cm]".into(),
+                    t.lower.test.position_cm.mean,
+                ),
+                (
+                    "test median position [cm]".into(),
+                    0.5 * (t.upper.test.position_median_cm + t.lower.test.position_median_cm),
+                ),
+                (
+                    "upper test orientation [deg]".into(),
+                    t.upper.test.orientation_deg.mean,
+                ),
+                (
+                    "lower test orientation [deg]".into(),
+                    t.lower.test.orientation_deg.mean,
+                ),
+            ]
+        }
+    })
+}
+
+/// Runs every point for every seed.
+///
+/// # Errors
+/// A training error (e.g. a singular system at a tiny alpha) stops the sweep.
+pub fn run(
+    base: &ExperimentConfig,
+    points: &[SweepPoint],
+    data: &SweepData<'_>,
+    seeds: &[u64],
+    observer: &mut dyn FnMut(Event<'_>),
+) -> Result<Vec<SweepRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    for point in points {
+        let name = format!("{:?}: {} = {}", point.net, point.parameter, point.value);
+        observer(Event::Start { phase: &name });
+        let t = std::time::Instant::now();
+        let mut per_seed: Vec<Vec<(String, f64)>> = Vec::new();
+        for &seed in seeds {
+            per_seed.push(score_point(base, point, data, seed)?);
+        }
+        observer(Event::Done {
+            phase: &name,
+            seconds: t.elapsed().as_secs_f64(),
+        });
+        let scores = per_seed[0]
+            .iter()
+            .enumerate()
+            .map(|(i, (label, _))| {
+                let v: Vec<f64> = per_seed.iter().map(|s| s[i].1).collect();
+                (label.clone(), MeanStd::of(&v))
+            })
+            .collect();
+        rows.push(SweepRow {
+            point: point.clone(),
+            scores,
+        });
+    }
+    Ok(rows)
+}
+
+/// Renders the sweep as Markdown, one table per network.
+pub fn markdown(rows: &[SweepRow], n_seeds: usize) -> String {
+    use std::fmt::Write as _;
+    let mut md = format!(
+        "# Hyperparameter sweep\n\nGenerated by `cargo xtask sweep`: one parameter at a time \
+         around the preset, {n_seeds} network seed(s) per point (mean ± std across seeds of the \
+         per-seed means).\n"
+    );
+    for net in [Net::Tool, Net::Ik] {
+        let of: Vec<&SweepRow> = rows.iter().filter(|r| r.point.net == net).collect();
+        let Some(first) = of.first() else { continue };
+        let title = match net {
+            Net::Tool => "Tool ELM (Fig. 7 protocol)",
+            Net::Ik => "IK ELM (Table 1 protocol)",
+        };
+        let _ = writeln!(md, "\n## {title}\n");
+        let _ = write!(md, "| parameter | value |");
+        for (label, _) in &first.scores {
+            let _ = write!(md, " {label} |");
+        }
+        let _ = write!(md, "\n|---|---|");
+        for _ in &first.scores {
+            let _ = write!(md, "---:|");
+        }
+        md.push('\n');
+        for r in of {
+            let _ = write!(md, "| {} | {} |", r.point.parameter, r.point.value);
+            for (_, s) in &r.scores {
+                let _ = write!(md, " {} |", s.display(2));
+            }
+            md.push('\n');
+        }
+    }
+    md
+}
