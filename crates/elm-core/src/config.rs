@@ -7,7 +7,10 @@ use crate::ElmError;
 /// Hyper-parameters of an ELM (Eq. 1 and Eq. 3).
 ///
 /// The random parts are drawn once, in this order, from the generator passed to
-/// [`crate::HiddenLayer::random`]: `W_in` column by column (input `i` to all neurons), then `b`.
+/// [`crate::HiddenLayer::random`]: `W_in` column by column (input `i` to all neurons, drawn
+/// from `U(-s_i, s_i)` with `s_i` from [`ElmConfig::input_weight_scales`] if set, else
+/// `s_i = s` of [`ElmConfig::input_weight_scale`]), then `b`. A per-input list with all
+/// entries equal to `s` gives the same bits as the scalar `s`.
 /// All neurons start with the same slope `a`; with [`ElmConfig::bip`] set, `a` and `b` are then
 /// refitted by batch intrinsic plasticity.
 ///
@@ -19,6 +22,7 @@ use crate::ElmError;
 /// assert_eq!(cfg.bias_range, [-1.0, 1.0]);
 /// assert_eq!(cfg.slope, 1.0);
 /// assert!(cfg.bip.is_none());
+/// assert!(cfg.input_weight_scales.is_none());
 /// assert!(cfg.validate().is_ok());
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,6 +38,14 @@ pub struct ElmConfig {
     /// to [-1, 1]. CoR-Lab's default is 1.0; `paper()` uses 0.2, which the project's prototype
     /// found decisive for generalisation over tool configurations.
     pub input_weight_scale: f64,
+    /// Optional per-input scales `s_i` (length I, each finite and > 0): input i's weights are
+    /// drawn as `U(-s_i, s_i)`, and [`ElmConfig::input_weight_scale`] is then not used for
+    /// the draw. `None` (the default, also when the field is missing from a JSON file) uses
+    /// the scalar scale for every input. Not in the paper: the project's prototype used 0.15
+    /// on the parameter inputs and 0.2 on the state inputs of the tool ELM. The length is
+    /// checked against I when the layer is drawn ([`crate::HiddenLayer::random`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_weight_scales: Option<Vec<f64>>,
     /// `[lo, hi]`: the biases are drawn as `b ~ U(lo, hi)` (Eq. 1). CoR-Lab default [-1, 1].
     pub bias_range: [f64; 2],
     /// a, the slope of every Fermi neuron before any plasticity (Eq. 1). CoR-Lab default 1.
@@ -91,6 +103,7 @@ impl ElmConfig {
             n_hidden: 1000,
             ridge_alpha: 1e-6,
             input_weight_scale: 0.2,
+            input_weight_scales: None,
             bias_range: [-1.0, 1.0],
             slope: 1.0,
             bip: None,
@@ -128,6 +141,31 @@ impl ElmConfig {
         self
     }
 
+    /// Builder-lite: per-input weight scales `s_i` (length I), overriding the scalar scale;
+    /// see [`ElmConfig::input_weight_scales`].
+    #[must_use]
+    pub fn with_input_weight_scales(mut self, scales: Vec<f64>) -> Self {
+        self.input_weight_scales = Some(scales);
+        self
+    }
+
+    /// The weight scale of each of `n_inputs` inputs: the per-input list if set, else the
+    /// scalar scale repeated.
+    ///
+    /// # Errors
+    /// [`ElmError::DimensionMismatch`] if the per-input list does not have `n_inputs` entries.
+    pub fn input_scales_for(&self, n_inputs: usize) -> Result<Vec<f64>, ElmError> {
+        match &self.input_weight_scales {
+            None => Ok(vec![self.input_weight_scale; n_inputs]),
+            Some(v) if v.len() == n_inputs => Ok(v.clone()),
+            Some(v) => Err(ElmError::DimensionMismatch {
+                what: "input_weight_scales (one per input, I)",
+                expected: n_inputs,
+                found: v.len(),
+            }),
+        }
+    }
+
     /// Builder-lite: enable or disable batch intrinsic plasticity.
     #[must_use]
     pub fn with_bip(mut self, bip: Option<BipConfig>) -> Self {
@@ -150,6 +188,13 @@ impl ElmConfig {
             return Err(invalid(
                 "input_weight_scale",
                 format!("must be finite and > 0, got {}", self.input_weight_scale),
+            ));
+        }
+        let scales = self.input_weight_scales.iter().flatten();
+        if let Some(s) = scales.into_iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+            return Err(invalid(
+                "input_weight_scales",
+                format!("every scale must be finite and > 0, got {s}"),
             ));
         }
         let [lo, hi] = self.bias_range;

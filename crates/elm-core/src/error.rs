@@ -29,6 +29,14 @@ pub enum ElmError {
         /// Column of the offending entry.
         col: usize,
     },
+    /// A row weight of the weighted ridge sums is negative.
+    #[error("negative row weight {weight} at row {row} (weights must be >= 0)")]
+    NegativeWeight {
+        /// Global row index of the offending weight.
+        row: usize,
+        /// The weight that was given.
+        weight: f64,
+    },
     /// No training rows were given.
     #[error("the training set is empty")]
     EmptyTrainingSet,

@@ -27,8 +27,10 @@ pub struct HiddenLayer {
 }
 
 impl HiddenLayer {
-    /// Draws `W_in ~ U(-s, s)` (column by column) and then `b ~ U(lo, hi)` from `rng`; all
-    /// slopes are `cfg.slope`. `scaling` fixes the number of inputs. BIP is *not* applied here
+    /// Draws `W_in ~ U(-s, s)` (column by column; per-input `U(-s_i, s_i)` if
+    /// [`ElmConfig::input_weight_scales`] is set) and then `b ~ U(lo, hi)` from `rng`; all
+    /// slopes are `cfg.slope`. A per-input list of the wrong length (not I) is an
+    /// [`ElmError::DimensionMismatch`], checked before anything is drawn. `scaling` fixes the number of inputs. BIP is *not* applied here
     /// (see [`HiddenLayer::apply_bip`]); [`crate::Elm::fit`] does both.
     pub fn random(
         cfg: &ElmConfig,
@@ -45,8 +47,22 @@ impl HiddenLayer {
             });
         }
         let r = cfg.n_hidden;
-        let s = cfg.input_weight_scale;
-        let w_in: Vec<f64> = (0..r * n_in).map(|_| rng.random_range(-s..=s)).collect();
+        let w_in: Vec<f64> = match &cfg.input_weight_scales {
+            None => {
+                let s = cfg.input_weight_scale;
+                (0..r * n_in).map(|_| rng.random_range(-s..=s)).collect()
+            }
+            Some(_) => {
+                // Same draw order as the scalar path: column by column (input i to all
+                // neurons), one draw per weight.
+                let scales = cfg.input_scales_for(n_in)?;
+                let mut w = Vec::with_capacity(r * n_in);
+                for s in scales {
+                    w.extend((0..r).map(|_| rng.random_range(-s..=s)));
+                }
+                w
+            }
+        };
         let [lo, hi] = cfg.bias_range;
         let bias: Vec<f64> = (0..r)
             .map(|_| {

@@ -9,6 +9,8 @@
 //! intrinsic plasticity ([`BipConfig`]); `W_out = (H^T H + alpha I)^-1 H^T Y` (Eq. 3) is
 //! accumulated over fixed-size row blocks ([`RidgeAccumulator`]), in parallel and with bits
 //! independent of the thread count, so memory stays O(R^2 + R O) for any number of rows.
+//! Rows can carry weights (`sum_r w_r h_r h_r^T`, [`RidgeAccumulator::push_weighted`]) and
+//! each input its own weight scale ([`ElmConfig::input_weight_scales`]).
 //!
 //! What it deliberately ignores: anything about robots, tools, joints or the paper's
 //! experiments (those live in `state-prediction` and `hysteresis-experiments`), output

@@ -7,6 +7,15 @@
 //! parallel on rayon, and the partials are merged by a binary-counter pairwise reduction whose
 //! tree depends only on the block index. The bits of the result therefore depend on the data
 //! and `block_rows`, never on the number of threads or on how the rows were pushed.
+//!
+//! # Row weights
+//! [`RidgeAccumulator::push_weighted`] gives each row a weight `w_r >= 0`: the sums become
+//! `sum_r w_r h_r h_r^T` and `sum_r w_r h_r y_r^T` (α is added unweighted when solving). The
+//! weight is stored with the row in its block; a block whose rows all have weight 1 is
+//! processed exactly as before (so unweighted pushes keep their bits), any other block has
+//! its rows of `[H Y]` multiplied by `sqrt(w_r)` before the one triangular product. Weighted
+//! and unweighted pushes can be mixed; the regrouping into blocks, and hence the bits, stay
+//! independent of the push granularity and the thread count.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
@@ -46,6 +55,10 @@ impl Partial {
 struct Block {
     inputs: Mat<f64>,
     targets: Mat<f64>,
+    /// Row weights (1 for unweighted rows).
+    weights: Vec<f64>,
+    /// Whether some row of the block has a weight other than 1.
+    weighted: bool,
     rows: usize,
 }
 
@@ -120,12 +133,62 @@ impl<'h> RidgeAccumulator<'h> {
         self.n_rows
     }
 
-    /// Adds rows (raw inputs, rows x I, and targets, rows x O). Any split of the data into
-    /// pushes gives the same bits.
+    /// Adds rows (raw inputs, rows x I, and targets, rows x O), each with weight 1. Any split
+    /// of the data into pushes gives the same bits.
     pub fn push(
         &mut self,
         inputs: MatRef<'_, f64>,
         targets: MatRef<'_, f64>,
+    ) -> Result<(), ElmError> {
+        self.push_rows(inputs, targets, None)
+    }
+
+    /// Adds rows with weights `w_r` (one per row, finite and `>= 0`): they enter the normal
+    /// equations as `w_r h_r h_r^T` and `w_r h_r y_r^T` (see the module docs). A weight of 0
+    /// contributes nothing; all weights 1 give the same bits as [`RidgeAccumulator::push`].
+    /// Any split of the data into pushes (weighted or not) gives the same bits.
+    ///
+    /// # Errors
+    /// [`ElmError::DimensionMismatch`] for wrong shapes (also `weights.len()` != rows),
+    /// [`ElmError::NonFinite`] for a NaN or infinite input, target or weight (`what` =
+    /// "row weights", column 0), [`ElmError::NegativeWeight`] for a weight below 0. Nothing is
+    /// added if an error is returned.
+    pub fn push_weighted(
+        &mut self,
+        inputs: MatRef<'_, f64>,
+        targets: MatRef<'_, f64>,
+        weights: &[f64],
+    ) -> Result<(), ElmError> {
+        if weights.len() != inputs.nrows() {
+            return Err(ElmError::DimensionMismatch {
+                what: "row weights (must equal input rows)",
+                expected: inputs.nrows(),
+                found: weights.len(),
+            });
+        }
+        for (k, &w) in weights.iter().enumerate() {
+            if !w.is_finite() {
+                return Err(ElmError::NonFinite {
+                    what: "row weights",
+                    row: self.n_rows + k,
+                    col: 0,
+                });
+            }
+            if w < 0.0 {
+                return Err(ElmError::NegativeWeight {
+                    row: self.n_rows + k,
+                    weight: w,
+                });
+            }
+        }
+        self.push_rows(inputs, targets, Some(weights))
+    }
+
+    fn push_rows(
+        &mut self,
+        inputs: MatRef<'_, f64>,
+        targets: MatRef<'_, f64>,
+        weights: Option<&[f64]>,
     ) -> Result<(), ElmError> {
         let n_in = self.hidden.n_inputs();
         for (what, expected, found) in [
@@ -162,6 +225,11 @@ impl<'h> RidgeAccumulator<'h> {
                 .as_mut()
                 .submatrix_mut(at, 0, take, self.n_outputs)
                 .copy_from(targets.submatrix(start, 0, take, self.n_outputs));
+            if let Some(w) = weights {
+                let w = &w[start..start + take];
+                self.current.weights[at..at + take].copy_from_slice(w);
+                self.current.weighted |= w.iter().any(|&v| v != 1.0);
+            }
             self.current.rows += take;
             start += take;
             self.n_rows += take;
@@ -231,6 +299,8 @@ impl Block {
         Self {
             inputs: Mat::zeros(rows, n_in),
             targets: Mat::zeros(rows, n_out),
+            weights: vec![1.0; rows],
+            weighted: false,
             rows: 0,
         }
     }
@@ -246,6 +316,15 @@ fn block_partial(hidden: &HiddenLayer, block: &Block) -> Partial {
     aug.as_mut()
         .subcols_mut(r, o)
         .copy_from(block.targets.as_ref().subrows(0, rows));
+    if block.weighted {
+        // Row r of [H Y] times sqrt(w_r): the product then carries w_r.
+        let roots: Vec<f64> = block.weights[..rows].iter().map(|w| w.sqrt()).collect();
+        for c in 0..r + o {
+            for (v, s) in aug.col_as_slice_mut(c).iter_mut().zip(&roots) {
+                *v *= s;
+            }
+        }
+    }
     let mut gram = Mat::<f64>::zeros(r + o, r + o);
     tri_matmul(
         gram.as_mut(),
@@ -261,7 +340,8 @@ fn block_partial(hidden: &HiddenLayer, block: &Block) -> Partial {
     Partial { gram }
 }
 
-/// The normal equations of Eq. 3: `H^T H` (lower triangle) and `H^T Y`.
+/// The normal equations of Eq. 3: `H^T H` (lower triangle) and `H^T Y`; with row weights
+/// `H^T W H` and `H^T W Y`.
 pub struct NormalEquations {
     /// Lower triangle of `[H Y]^T [H Y]`.
     aug: Mat<f64>,
@@ -270,7 +350,7 @@ pub struct NormalEquations {
 }
 
 impl NormalEquations {
-    /// Number of rows that were accumulated.
+    /// Number of rows that were accumulated (rows of weight 0 included).
     pub fn n_rows(&self) -> usize {
         self.n_rows
     }

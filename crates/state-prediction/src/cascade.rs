@@ -35,6 +35,9 @@ pub struct CascadeReport {
     pub final_step_norm_first: f64,
     /// Last state change of the second net.
     pub final_step_norm_second: f64,
+    /// Whether the run stopped because a state left its trial's bound (a NaN or infinite
+    /// component, or one above [`Trial::set_state_bound`]); see [`Trial::is_diverged`].
+    pub diverged: bool,
 }
 
 /// A cascade of two [`DynamicElm`]s, Eq. 7-8:
@@ -101,6 +104,8 @@ impl<'a, M: ParamMap> Cascade<'a, M> {
 
     /// Iterates both nets for at most `max_steps` steps; converged when both state changes
     /// of a step are below `tol`. Imposed components are written before the first step.
+    /// Stops as diverged (not converged) when either state is outside its trial's bound,
+    /// checked before the first step and after every step.
     pub fn run(
         &mut self,
         e: &mut [f64],
@@ -119,12 +124,20 @@ impl<'a, M: ParamMap> Cascade<'a, M> {
             converged: false,
             final_step_norm_first: f64::INFINITY,
             final_step_norm_second: f64::INFINITY,
+            diverged: self.first.is_diverged(e) || self.second.is_diverged(q),
         };
+        if report.diverged {
+            return report;
+        }
         while report.steps < max_steps {
             let (de, dq) = self.step(e, q);
             report.steps += 1;
             report.final_step_norm_first = de;
             report.final_step_norm_second = dq;
+            if self.first.is_diverged(e) || self.second.is_diverged(q) {
+                report.diverged = true;
+                break;
+            }
             if de < tol && dq < tol {
                 report.converged = true;
                 break;

@@ -1,5 +1,7 @@
 //! Configuration of the state-prediction synthesis (Sect. 2.2).
 
+use std::ops::Range;
+
 use elm_core::ElmConfig;
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +36,7 @@ impl Variance {
         Ok(v.into_iter().map(f64::sqrt).collect())
     }
 
-    fn validate(&self, field: &'static str) -> Result<(), SpError> {
+    pub(crate) fn validate(&self, field: &'static str) -> Result<(), SpError> {
         let values: &[f64] = match self {
             Variance::Isotropic(v) => std::slice::from_ref(v),
             Variance::PerComponent(v) => v,
@@ -102,6 +104,13 @@ impl PerturbationConfig {
 /// *increments*, not divided by `dt`: the network then runs as `x <- x + dt y` (Eq. 2), so
 /// `dt = 1` replays the training increments and `dt < 1` takes that fraction of each.
 ///
+/// With [`SpConfig::unit_blocks`] set, every point `x^(k)` of these sequences is renormalised
+/// block-wise before the rows are formed (the targets are differences of projected points),
+/// and the trained net applies the same projection after every step.
+///
+/// Further sequence families (own K, own row weight, own points) are passed to
+/// [`crate::train_families`]; they are not part of this configuration.
+///
 /// ```
 /// let cfg = state_prediction::SpConfig::paper();
 /// assert_eq!((cfg.n_sequences, cfg.n_steps), (7, 5));
@@ -109,6 +118,7 @@ impl PerturbationConfig {
 /// assert_eq!(cfg.dt, 0.1);
 /// assert_eq!(cfg.elm, elm_core::ElmConfig::paper());
 /// assert_eq!(cfg.rows_per_sample(), 28);
+/// assert!(cfg.unit_blocks.is_empty());
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default = "SpConfig::paper", deny_unknown_fields)]
@@ -123,6 +133,14 @@ pub struct SpConfig {
     pub dt: f64,
     /// The ELM (R, α, initialisation).
     pub elm: ElmConfig,
+    /// State blocks that are unit vectors (ranges of state indices, `0..X`). Not in the
+    /// paper; default empty (also when the field is missing from a JSON file), which keeps
+    /// the paper's sequences. Each block of every synthesised point of the S standard
+    /// sequences is renormalised to unit Euclidean norm ([`crate::project_unit_blocks`]),
+    /// and [`crate::train`] adds the blocks to the returned net
+    /// ([`crate::DynamicElm::with_unit_block`]). Blocks are checked against X in training.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unit_blocks: Vec<Range<usize>>,
 }
 
 impl SpConfig {
@@ -135,6 +153,7 @@ impl SpConfig {
             perturbation: PerturbationConfig::paper(),
             dt: 0.1,
             elm: ElmConfig::paper(),
+            unit_blocks: Vec::new(),
         }
     }
 
@@ -149,6 +168,13 @@ impl SpConfig {
     #[must_use]
     pub fn with_perturbation(mut self, perturbation: PerturbationConfig) -> Self {
         self.perturbation = perturbation;
+        self
+    }
+
+    /// Builder-lite: add a unit block of the state (see [`SpConfig::unit_blocks`]).
+    #[must_use]
+    pub fn with_unit_block(mut self, block: Range<usize>) -> Self {
+        self.unit_blocks.push(block);
         self
     }
 
@@ -198,6 +224,12 @@ impl SpConfig {
                     ),
                 });
             }
+        }
+        if let Some(b) = self.unit_blocks.iter().find(|b| b.start >= b.end) {
+            return Err(SpError::InvalidConfig {
+                field: "unit_blocks",
+                reason: format!("block {b:?} is empty"),
+            });
         }
         self.elm.validate()?;
         Ok(())

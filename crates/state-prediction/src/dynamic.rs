@@ -33,11 +33,15 @@ pub struct StepScratch {
 pub struct RunReport {
     /// Steps taken.
     pub steps: usize,
-    /// Whether the step norm fell below the tolerance.
+    /// Whether the step norm fell below the tolerance (never together with `diverged`).
     pub converged: bool,
     /// Euclidean norm of the state change over the last step (after projection and imposed
-    /// components); infinite if no step was taken.
+    /// components); infinite if no step was taken, possibly NaN if the run diverged.
     pub final_step_norm: f64,
+    /// Whether the run stopped because the state left the trial's bound: a component became
+    /// NaN or infinite, or its magnitude exceeded [`Trial::set_state_bound`] (infinite by
+    /// default, so only non-finite states count). The state is left as it was at that step.
+    pub diverged: bool,
 }
 
 impl DynamicElm {
@@ -73,7 +77,9 @@ impl DynamicElm {
     }
 
     /// Builder-lite: renormalise state components `block` to unit Euclidean norm after every
-    /// step (a zero block is left as is).
+    /// step (a zero block is left as is). Adding a block that is already present changes
+    /// nothing (so a block set by [`SpConfig::unit_blocks`](crate::SpConfig::unit_blocks) in
+    /// training can be added again safely).
     pub fn with_unit_block(mut self, block: Range<usize>) -> Result<Self, SpError> {
         if block.start >= block.end || block.end > self.n_state() {
             return Err(SpError::InvalidConfig {
@@ -81,7 +87,9 @@ impl DynamicElm {
                 reason: format!("block {block:?} is empty or outside 0..{}", self.n_state()),
             });
         }
-        self.unit_blocks.push(block);
+        if !self.unit_blocks.contains(&block) {
+            self.unit_blocks.push(block);
+        }
         Ok(self)
     }
 
@@ -141,15 +149,7 @@ impl DynamicElm {
 
     /// Renormalises the unit blocks of `x`.
     pub fn project(&self, x: &mut [f64]) {
-        for b in &self.unit_blocks {
-            let block = &mut x[b.clone()];
-            let norm = block.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm > 0.0 {
-                for v in block {
-                    *v /= norm;
-                }
-            }
-        }
+        project_unit_blocks(&self.unit_blocks, x);
     }
 
     /// A trial with parameters `p`: the parameter part of the hidden pre-activations is
@@ -165,6 +165,7 @@ impl DynamicElm {
             partial: self.elm.partial_input(p),
             scratch: self.scratch(),
             imposed: Vec::new(),
+            state_bound: f64::INFINITY,
         }
     }
 
@@ -186,6 +187,26 @@ pub struct Trial<'a> {
     partial: PartialInput,
     scratch: StepScratch,
     imposed: Vec<(usize, f64)>,
+    state_bound: f64,
+}
+
+/// Renormalises each block of `x` to unit Euclidean norm (a zero block is left as is): the
+/// projection of [`DynamicElm::project`], also applied to synthesised training points
+/// ([`SpConfig::unit_blocks`](crate::SpConfig::unit_blocks)).
+///
+/// # Panics
+/// If a block reaches beyond `x`.
+#[track_caller]
+pub fn project_unit_blocks(blocks: &[Range<usize>], x: &mut [f64]) {
+    for b in blocks {
+        let block = &mut x[b.clone()];
+        let norm = block.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            for v in block {
+                *v /= norm;
+            }
+        }
+    }
 }
 
 impl Trial<'_> {
@@ -216,6 +237,25 @@ impl Trial<'_> {
             Some(slot) => slot.1 = value,
             None => self.imposed.push((index, value)),
         }
+    }
+
+    /// [`Trial::run`] stops with [`RunReport::diverged`] as soon as a state component's
+    /// magnitude exceeds `bound` (in state units). The default, `f64::INFINITY`, only catches
+    /// NaN and infinite states, which are always caught. A NaN `bound` is taken as infinite.
+    pub fn set_state_bound(&mut self, bound: f64) {
+        self.state_bound = if bound.is_nan() { f64::INFINITY } else { bound };
+    }
+
+    /// The bound of [`Trial::set_state_bound`].
+    pub fn state_bound(&self) -> f64 {
+        self.state_bound
+    }
+
+    /// Whether `x` is outside this trial's bound (some component non-finite or above the
+    /// bound in magnitude): the divergence test of [`Trial::run`].
+    pub fn is_diverged(&self, x: &[f64]) -> bool {
+        x.iter()
+            .any(|v| !(v.is_finite() && v.abs() <= self.state_bound))
     }
 
     /// Lets component `index` evolve freely again.
@@ -267,6 +307,11 @@ impl Trial<'_> {
     /// change `||x^(k+1) - x^k||_2` (after projection and imposed components) is below `tol`.
     /// Imposed components are written into `x` before the first step.
     ///
+    /// Divergence: the run stops as diverged (not converged) as soon as the state is outside
+    /// the bound ([`Trial::is_diverged`]: a NaN or infinite component, or one above
+    /// [`Trial::set_state_bound`]), checked after imposing at the start (no step is then
+    /// taken) and after every step. A NaN state is never reported as converged.
+    ///
     /// # Panics
     /// If `x.len() != X`.
     #[track_caller]
@@ -277,10 +322,18 @@ impl Trial<'_> {
             steps: 0,
             converged: false,
             final_step_norm: f64::INFINITY,
+            diverged: self.is_diverged(x),
         };
+        if report.diverged {
+            return report;
+        }
         while report.steps < max_steps {
             report.final_step_norm = self.step(x);
             report.steps += 1;
+            if self.is_diverged(x) {
+                report.diverged = true;
+                break;
+            }
             if report.final_step_norm < tol {
                 report.converged = true;
                 break;

@@ -13,6 +13,13 @@
 //! projection (renormalising a block of the state to unit length) and imposed components
 //! are offered.
 //!
+//! Beyond the paper (all optional, off by default): [`train_families`] adds further
+//! [`SequenceFamily`]s of training sequences (own K, own row weight, own points, e.g. a few
+//! wide [`GaussianFamily`] sequences with a small weight to widen the basins), fitted with
+//! weighted ridge sums; [`SpConfig::unit_blocks`] renormalises blocks of every synthesised
+//! point (and of the net's state); [`RunReport::diverged`] flags runs whose state became
+//! non-finite or left a bound ([`Trial::set_state_bound`]).
+//!
 //! **Target convention**: targets are the increments `x^(k+1) - x^(k)` of Eq. 4, *not*
 //! divided by `dt`. Eq. 2 then moves by `dt` times a training increment per step: `dt = 1`
 //! replays the sequences, smaller `dt` integrates the learned field more finely (and more
@@ -49,9 +56,10 @@ mod synth;
 
 pub use cascade::{Cascade, CascadeReport, Identity, ParamMap};
 pub use config::{PerturbationConfig, PerturbationSpace, SpConfig, Variance, WideMixture};
-pub use dynamic::{DynamicElm, RunReport, StepScratch, Trial};
+pub use dynamic::{DynamicElm, RunReport, StepScratch, Trial, project_unit_blocks};
 pub use error::SpError;
 pub use synth::{
-    GaussianPerturbation, PerturbationSampler, SpDataset, fit_scaling, synthesize, train,
-    train_with_sampler,
+    GaussianFamily, GaussianPerturbation, PerturbationSampler, SequenceFamily, SpDataset,
+    fit_scaling, synthesize, synthesize_families, train, train_families,
+    train_families_with_sampler, train_with_sampler,
 };

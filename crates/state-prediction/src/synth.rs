@@ -1,12 +1,16 @@
 //! Synthesis of the state-prediction sequences (Sect. 2.2) and training (Eq. 3-4).
 
+use std::ops::Range;
+
 use elm_core::{Elm, HiddenLayer, InputScaling, RidgeAccumulator};
 use faer::{Mat, MatRef};
 use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
 
 use rand_distr::StandardNormal;
 
-use crate::{DynamicElm, PerturbationConfig, PerturbationSpace, SpConfig, SpError};
+use crate::dynamic::project_unit_blocks;
+use crate::{DynamicElm, PerturbationConfig, PerturbationSpace, SpConfig, SpError, Variance};
 
 /// Draws the perturbation `nu^s` of sequence `s` for training sample `n`.
 ///
@@ -94,15 +98,138 @@ impl PerturbationSampler for GaussianPerturbation {
     }
 }
 
-/// The synthesised training set: inputs `(p_n, x^(k))` and targets `x^(k+1) - x^(k)`.
+/// A family of training sequences beyond the S standard ones of Sect. 2.2, with its own
+/// number of sequences, its own K, its own row weight and its own points.
 ///
-/// Rows are ordered by sample n, then sequence s, then step k = 1..K-1.
+/// For every training sample n (parameters `p_n`, state `x_n`) and each sequence
+/// s = 0..[`n_sequences`](SequenceFamily::n_sequences), [`sequence`](SequenceFamily::sequence)
+/// writes the K points `x^(1), ..., x^(K)` (K = [`n_steps`](SequenceFamily::n_steps)). They
+/// become K - 1 training rows: input `(p_n, x^(k))`, target `x^(k+1) - x^(k)`, k = 1..K-1,
+/// each with weight [`weight`](SequenceFamily::weight) in the ridge sums
+/// ([`elm_core::RidgeAccumulator::push_weighted`]). The points are used as written: a
+/// family projects its own points if it needs to ([`SpConfig::unit_blocks`] applies to the
+/// standard sequences only).
+///
+/// The trait is dyn-compatible: families are passed as `&[&dyn SequenceFamily]` to
+/// [`train_families`] and [`synthesize_families`]. [`GaussianFamily`] is the standard
+/// scheme with its own K, weight and variance.
+pub trait SequenceFamily {
+    /// Sequences per training sample (0 adds nothing).
+    fn n_sequences(&self) -> usize;
+    /// K, points per sequence (at least 2): K - 1 rows per sequence.
+    fn n_steps(&self) -> usize;
+    /// The weight of each of the family's rows in the ridge sums (finite, `>= 0`).
+    fn weight(&self) -> f64;
+    /// Checks the family against the data's P parameters and X state components before
+    /// anything is drawn; the default accepts everything.
+    fn validate(&self, n_params: usize, n_state: usize) -> Result<(), SpError> {
+        let _ = (n_params, n_state);
+        Ok(())
+    }
+    /// Writes the K points of sequence `s` of sample `n` (parameters `p`, state `x`) into
+    /// `points` (length K X, point `x^(k)` at `points[(k - 1) X..k X]`, raw state units),
+    /// drawing any randomness from `rng`.
+    fn sequence(
+        &self,
+        n: usize,
+        s: usize,
+        p: &[f64],
+        x: &[f64],
+        rng: &mut dyn Rng,
+        points: &mut [f64],
+    );
+}
+
+/// The standard sequences as a [`SequenceFamily`] with their own S, K, weight and variance:
+/// `x^(k) = x_n + (1 - k/K)^2 nu`, `nu_i = sigma_i z_i`, `z_i ~ N(0, 1)` drawn in component
+/// order (X draws per sequence), then the unit blocks of every point renormalised.
+///
+/// E.g. a few wide sequences with a small weight teach the net to return from far starts
+/// without pulling much on the accuracy near the samples.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianFamily {
+    /// Sequences per training sample.
+    pub n_sequences: usize,
+    /// K, points per sequence (at least 2).
+    pub n_steps: usize,
+    /// Row weight in the ridge sums (finite, `>= 0`; the standard sequences have weight 1).
+    pub weight: f64,
+    /// Diagonal covariance of `nu`, raw state units.
+    pub variance: Variance,
+    /// State blocks renormalised to unit length in every point (default none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unit_blocks: Vec<Range<usize>>,
+}
+
+impl SequenceFamily for GaussianFamily {
+    fn n_sequences(&self) -> usize {
+        self.n_sequences
+    }
+
+    fn n_steps(&self) -> usize {
+        self.n_steps
+    }
+
+    fn weight(&self) -> f64 {
+        self.weight
+    }
+
+    fn validate(&self, _n_params: usize, n_state: usize) -> Result<(), SpError> {
+        self.variance.validate("families.variance")?;
+        self.variance.std_devs(n_state)?;
+        check_unit_blocks(&self.unit_blocks, n_state)
+    }
+
+    fn sequence(
+        &self,
+        _n: usize,
+        _s: usize,
+        _p: &[f64],
+        x: &[f64],
+        rng: &mut dyn Rng,
+        points: &mut [f64],
+    ) {
+        let dim = x.len();
+        let k_max = self.n_steps;
+        // nu is drawn into the first point and the points are written from the last one
+        // back, so that no work space is needed.
+        for (i, v) in points[..dim].iter_mut().enumerate() {
+            let var = match &self.variance {
+                Variance::Isotropic(v) => *v,
+                Variance::PerComponent(v) => v[i],
+            };
+            let z: f64 = rng.sample(StandardNormal);
+            *v = var.sqrt() * z;
+        }
+        for k in (1..=k_max).rev() {
+            let c = 1.0 - k as f64 / k_max as f64;
+            let c = c * c;
+            for i in 0..dim {
+                let nu = points[i];
+                points[(k - 1) * dim + i] = x[i] + c * nu;
+            }
+        }
+        for point in points.chunks_exact_mut(dim) {
+            project_unit_blocks(&self.unit_blocks, point);
+        }
+    }
+}
+
+/// The synthesised training set: inputs `(p_n, x^(k))`, targets `x^(k+1) - x^(k)` and row
+/// weights.
+///
+/// Rows are ordered: first the S standard sequences (by sample n, then sequence s, then step
+/// k = 1..K-1; weight 1), then each extra [`SequenceFamily`] in the order given (again by n,
+/// s, k; the family's weight).
 #[derive(Clone, Debug)]
 pub struct SpDataset {
-    /// N S (K - 1) x (P + X).
+    /// Rows x (P + X): N S (K - 1) standard rows plus those of the families.
     pub inputs: Mat<f64>,
-    /// N S (K - 1) x X.
+    /// Rows x X.
     pub targets: Mat<f64>,
+    /// One weight per row (1 for the standard sequences).
+    pub weights: Vec<f64>,
 }
 
 /// Checks the shapes of a training set of parameters and states.
@@ -144,8 +271,67 @@ pub fn fit_scaling(
     Ok(InputScaling::fit(joined.as_ref())?)
 }
 
+/// Unit blocks must be non-empty and lie within `0..n_state`.
+fn check_unit_blocks(blocks: &[Range<usize>], n_state: usize) -> Result<(), SpError> {
+    if let Some(b) = blocks.iter().find(|b| b.start >= b.end || b.end > n_state) {
+        return Err(SpError::InvalidConfig {
+            field: "unit_blocks",
+            reason: format!("block {b:?} is empty or outside 0..{n_state}"),
+        });
+    }
+    Ok(())
+}
+
+/// Checks the configuration, the data and every family before anything is drawn.
+fn check_all(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    families: &[&dyn SequenceFamily],
+) -> Result<(), SpError> {
+    cfg.validate()?;
+    check_data(params, states)?;
+    let (p, x) = (params.ncols(), states.ncols());
+    check_unit_blocks(&cfg.unit_blocks, x)?;
+    for f in families {
+        if f.n_steps() < 2 {
+            return Err(SpError::InvalidConfig {
+                field: "families.n_steps",
+                reason: format!("must be at least 2, got {}", f.n_steps()),
+            });
+        }
+        let w = f.weight();
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(SpError::InvalidConfig {
+                field: "families.weight",
+                reason: format!("must be finite and >= 0, got {w}"),
+            });
+        }
+        f.validate(p, x)?;
+    }
+    Ok(())
+}
+
+/// Copies the rows of one sequence (points `x^(1..=K)`, K X values) into the data set.
+fn write_rows(data: &mut SpDataset, row: &mut usize, p_n: &[f64], points: &[f64], weight: f64) {
+    let (p, x) = (p_n.len(), data.targets.ncols());
+    for pair in points.windows(2 * x).step_by(x) {
+        let (now, next) = pair.split_at(x);
+        for (i, v) in p_n.iter().enumerate() {
+            data.inputs[(*row, i)] = *v;
+        }
+        for i in 0..x {
+            data.inputs[(*row, p + i)] = now[i];
+            data.targets[(*row, i)] = next[i] - now[i];
+        }
+        data.weights[*row] = weight;
+        *row += 1;
+    }
+}
+
 /// Synthesises the sequences of Sect. 2.2 for samples `(params_n, states_n)` (rows), with
-/// perturbations from `sampler`, drawn sample by sample, sequence by sequence.
+/// perturbations from `sampler`, drawn sample by sample, sequence by sequence. Equals
+/// [`synthesize_families`] without families.
 pub fn synthesize<S: PerturbationSampler, R: Rng + ?Sized>(
     cfg: &SpConfig,
     params: MatRef<'_, f64>,
@@ -153,16 +339,50 @@ pub fn synthesize<S: PerturbationSampler, R: Rng + ?Sized>(
     sampler: &S,
     rng: &mut R,
 ) -> Result<SpDataset, SpError> {
-    cfg.validate()?;
-    check_data(params, states)?;
+    synthesize_families(cfg, params, states, sampler, &[], rng)
+}
+
+/// Synthesises the S standard sequences of Sect. 2.2 (perturbations from `sampler`, points
+/// projected onto [`SpConfig::unit_blocks`]) and then the sequences of each extra family.
+///
+/// Order of the random draws from `rng`: the standard perturbations sample by sample,
+/// sequence by sequence (as in [`synthesize`]); then family 0 sample by sample, sequence by
+/// sequence, then family 1, and so on. Adding a family therefore leaves the standard rows
+/// unchanged. Memory: the inputs, targets and weights of all rows (no hidden activations).
+pub fn synthesize_families<S: PerturbationSampler, R: Rng + ?Sized>(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    sampler: &S,
+    families: &[&dyn SequenceFamily],
+    rng: &mut R,
+) -> Result<SpDataset, SpError> {
+    check_all(cfg, params, states, families)?;
     let (n, p, x) = (states.nrows(), params.ncols(), states.ncols());
     let k_max = cfg.n_steps;
-    let rows = n * cfg.rows_per_sample();
-    let mut inputs = Mat::<f64>::zeros(rows, p + x);
-    let mut targets = Mat::<f64>::zeros(rows, x);
+    let rows = n * cfg.rows_per_sample()
+        + families
+            .iter()
+            .map(|f| n * f.n_sequences() * (f.n_steps() - 1))
+            .sum::<usize>();
+    let mut data = SpDataset {
+        inputs: Mat::<f64>::zeros(rows, p + x),
+        targets: Mat::<f64>::zeros(rows, x),
+        weights: vec![1.0; rows],
+    };
+    let longest = families.iter().map(|f| f.n_steps()).fold(k_max, usize::max);
+    let mut points = vec![0.0; longest * x];
     let mut nu = vec![0.0; x];
     let mut p_n = vec![0.0; p];
     let mut x_n = vec![0.0; x];
+    let load = |sample: usize, p_n: &mut [f64], x_n: &mut [f64]| {
+        for (i, v) in p_n.iter_mut().enumerate() {
+            *v = params[(sample, i)];
+        }
+        for (i, v) in x_n.iter_mut().enumerate() {
+            *v = states[(sample, i)];
+        }
+    };
     // (1 - k/K)^2 for k = 0..=K.
     let decay: Vec<f64> = (0..=k_max)
         .map(|k| {
@@ -172,50 +392,82 @@ pub fn synthesize<S: PerturbationSampler, R: Rng + ?Sized>(
         .collect();
     let mut row = 0;
     for sample in 0..n {
-        for (i, v) in p_n.iter_mut().enumerate() {
-            *v = params[(sample, i)];
-        }
-        for (i, v) in x_n.iter_mut().enumerate() {
-            *v = states[(sample, i)];
-        }
+        load(sample, &mut p_n, &mut x_n);
         for s in 0..cfg.n_sequences {
             sampler.sample(sample, s, &p_n, &x_n, rng, &mut nu);
-            for k in 1..k_max {
-                for i in 0..p {
-                    inputs[(row, i)] = p_n[i];
-                }
+            let pts = &mut points[..k_max * x];
+            for (k, point) in (1..=k_max).zip(pts.chunks_exact_mut(x)) {
                 for i in 0..x {
-                    let now = x_n[i] + decay[k] * nu[i];
-                    let next = x_n[i] + decay[k + 1] * nu[i];
-                    inputs[(row, p + i)] = now;
-                    targets[(row, i)] = next - now;
+                    point[i] = x_n[i] + decay[k] * nu[i];
                 }
-                row += 1;
+                project_unit_blocks(&cfg.unit_blocks, point);
+            }
+            write_rows(&mut data, &mut row, &p_n, pts, 1.0);
+        }
+    }
+    let mut rng_ref: &mut R = rng;
+    let dyn_rng: &mut dyn Rng = &mut rng_ref;
+    for family in families {
+        let (k_f, w_f) = (family.n_steps(), family.weight());
+        for sample in 0..n {
+            load(sample, &mut p_n, &mut x_n);
+            for s in 0..family.n_sequences() {
+                let pts = &mut points[..k_f * x];
+                family.sequence(sample, s, &p_n, &x_n, dyn_rng, pts);
+                write_rows(&mut data, &mut row, &p_n, pts, w_f);
             }
         }
     }
-    Ok(SpDataset { inputs, targets })
+    debug_assert_eq!(row, rows);
+    Ok(data)
 }
 
 /// Trains a dynamic ELM by state prediction with the Gaussian perturbations of `cfg`.
 ///
 /// Order of the random draws from `rng`: the hidden layer, then all perturbations, then the
 /// BIP targets (if `cfg.elm.bip` is set; BIP sees the synthesised inputs). The input scaling
-/// is fitted to the unperturbed samples. Same seed, same bits, on any thread count.
+/// is fitted to the unperturbed samples. Same seed, same bits, on any thread count. Equals
+/// [`train_families`] without families.
 pub fn train<R: Rng + ?Sized>(
     cfg: &SpConfig,
     params: MatRef<'_, f64>,
     states: MatRef<'_, f64>,
     rng: &mut R,
 ) -> Result<DynamicElm, SpError> {
-    cfg.validate()?;
+    train_families(cfg, params, states, &[], rng)
+}
+
+/// [`train`] with extra sequence families (own K, own row weight, own points) next to the S
+/// standard sequences, fitted by the weighted ridge sums of
+/// [`elm_core::RidgeAccumulator::push_weighted`].
+///
+/// Order of the random draws from `rng`:
+/// 1. the hidden layer (`W_in` input by input, then `b`; see [`elm_core::ElmConfig`]);
+/// 2. the standard perturbations, sample by sample, sequence by sequence (X normals each);
+/// 3. family 0 for all samples (sample by sample, sequence by sequence: whatever
+///    [`SequenceFamily::sequence`] draws), then family 1, ...;
+/// 4. the BIP targets, if `cfg.elm.bip` is set (BIP sees all synthesised inputs,
+///    unweighted).
+///
+/// Without families the bits equal those of [`train`] before families existed. The input
+/// scaling is fitted to the unperturbed samples; [`SpConfig::unit_blocks`] are applied to
+/// the standard points and added to the returned net. Memory: the synthesised inputs and
+/// targets (rows x (P + 2 X)); the hidden activations are only formed block by block.
+pub fn train_families<R: Rng + ?Sized>(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    families: &[&dyn SequenceFamily],
+    rng: &mut R,
+) -> Result<DynamicElm, SpError> {
+    check_all(cfg, params, states, families)?;
     let scaling = fit_scaling(params, states)?;
     let sampler = GaussianPerturbation::from_config(
         &cfg.perturbation,
         cfg.n_sequences,
         &scaling.scale()[params.ncols()..],
     )?;
-    train_with_sampler(cfg, params, states, scaling, &sampler, rng)
+    train_families_with_sampler(cfg, params, states, scaling, &sampler, families, rng)
 }
 
 /// [`train`] with a caller's scaling and perturbation sampler.
@@ -227,8 +479,20 @@ pub fn train_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
     sampler: &S,
     rng: &mut R,
 ) -> Result<DynamicElm, SpError> {
-    cfg.validate()?;
-    check_data(params, states)?;
+    train_families_with_sampler(cfg, params, states, scaling, sampler, &[], rng)
+}
+
+/// [`train_families`] with a caller's scaling and perturbation sampler (same draw order).
+pub fn train_families_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    scaling: InputScaling,
+    sampler: &S,
+    families: &[&dyn SequenceFamily],
+    rng: &mut R,
+) -> Result<DynamicElm, SpError> {
+    check_all(cfg, params, states, families)?;
     let n_in = params.ncols() + states.ncols();
     if scaling.n_inputs() != n_in {
         return Err(SpError::DimensionMismatch {
@@ -238,13 +502,18 @@ pub fn train_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
         });
     }
     let mut hidden = HiddenLayer::random(&cfg.elm, scaling, rng)?;
-    let data = synthesize(cfg, params, states, sampler, rng)?;
+    let data = synthesize_families(cfg, params, states, sampler, families, rng)?;
     if let Some(bip) = &cfg.elm.bip {
         hidden.apply_bip(bip, data.inputs.as_ref(), rng)?;
     }
     let mut acc = RidgeAccumulator::new(&hidden, states.ncols());
-    acc.push(data.inputs.as_ref(), data.targets.as_ref())?;
+    // Standard rows have weight 1: blocks of only such rows keep the unweighted bits.
+    acc.push_weighted(data.inputs.as_ref(), data.targets.as_ref(), &data.weights)?;
     let normal = acc.finish()?;
     let elm = Elm::from_normal_equations(hidden, &normal, cfg.elm.ridge_alpha)?;
-    DynamicElm::new(elm, params.ncols(), cfg.dt)
+    let mut net = DynamicElm::new(elm, params.ncols(), cfg.dt)?;
+    for b in &cfg.unit_blocks {
+        net = net.with_unit_block(b.clone())?;
+    }
+    Ok(net)
 }

@@ -107,6 +107,256 @@ fn ridge_solution_equals_dense_qr_solve() {
 }
 
 // ---------------------------------------------------------------------------------------
+// Weighted rows.
+
+/// Seeded row weights in [0, 3), with some exact zeros and ones.
+fn weights(rows: usize, seed: u64) -> Vec<f64> {
+    let mut g = rng(seed);
+    (0..rows)
+        .map(|r| match r % 7 {
+            0 => 0.0,
+            1 => 1.0,
+            _ => g.random_range(0.0..3.0),
+        })
+        .collect()
+}
+
+fn weighted_solve(
+    hidden: &HiddenLayer,
+    x: MatRef<'_, f64>,
+    y: MatRef<'_, f64>,
+    w: &[f64],
+    alpha: f64,
+) -> Mat<f64> {
+    let mut acc = RidgeAccumulator::new(hidden, y.ncols());
+    acc.push_weighted(x, y, w).unwrap();
+    acc.finish().unwrap().solve(alpha).unwrap()
+}
+
+/// The weighted ridge solution against QR of [sqrt(W) H; sqrt(alpha) I] and [sqrt(W) Y; 0].
+fn check_weighted_against_qr(rows: usize, n_hidden: usize, alpha: f64, seed: u64) {
+    let (x, y) = data(rows, 3, 2, seed);
+    let w = weights(rows, seed + 1000);
+    let cfg = ElmConfig::cor_lab(n_hidden).with_ridge_alpha(alpha);
+    let hidden =
+        HiddenLayer::random(&cfg, InputScaling::fit(x.as_ref()).unwrap(), &mut rng(seed)).unwrap();
+    let sol = weighted_solve(&hidden, x.as_ref(), y.as_ref(), &w, alpha);
+
+    let h = hidden.activations(x.as_ref());
+    let sa = alpha.sqrt();
+    let a = Mat::from_fn(rows + n_hidden, n_hidden, |i, j| {
+        if i < rows {
+            w[i].sqrt() * h[(i, j)]
+        } else if i - rows == j {
+            sa
+        } else {
+            0.0
+        }
+    });
+    let b = Mat::from_fn(rows + n_hidden, 2, |i, o| {
+        if i < rows {
+            w[i].sqrt() * y[(i, o)]
+        } else {
+            0.0
+        }
+    });
+    let w_qr = a.qr().solve_lstsq(&b);
+    let rel = max_abs((&sol - &w_qr).as_ref()) / max_abs(w_qr.as_ref());
+    assert!(
+        rel < 1e-8,
+        "rows {rows}, R {n_hidden}, alpha {alpha:e}: relative difference {rel:e}"
+    );
+}
+
+#[test]
+fn weighted_ridge_equals_dense_weighted_qr_solve() {
+    check_weighted_against_qr(300, 40, 1e-3, 1);
+    check_weighted_against_qr(2500, 60, 1e-1, 3); // more than two blocks
+    check_weighted_against_qr(100, 150, 1.0, 4); // fewer rows than neurons
+}
+
+#[test]
+fn weighted_sums_equal_unweighted_sums_of_rows_scaled_by_sqrt_w() {
+    // sum_r w_r h_r h_r^T and sum_r w_r h_r y_r^T against H^T H of the rows of H and Y scaled
+    // by sqrt(w_r), formed densely.
+    let rows = 1500;
+    let (x, y) = data(rows, 4, 2, 5);
+    let w = weights(rows, 6);
+    let hidden = HiddenLayer::random(
+        &ElmConfig::paper().with_n_hidden(30),
+        InputScaling::fit(x.as_ref()).unwrap(),
+        &mut rng(5),
+    )
+    .unwrap();
+    let mut acc = RidgeAccumulator::new(&hidden, 2);
+    acc.push_weighted(x.as_ref(), y.as_ref(), &w).unwrap();
+    let normal = acc.finish().unwrap();
+    let h = hidden.activations(x.as_ref());
+    let hs = Mat::from_fn(rows, 30, |i, j| w[i].sqrt() * h[(i, j)]);
+    let ys = Mat::from_fn(rows, 2, |i, o| w[i].sqrt() * y[(i, o)]);
+    let gram = hs.transpose() * &hs;
+    let cross = hs.transpose() * &ys;
+    let lower = Mat::from_fn(30, 30, |i, j| if i >= j { gram[(i, j)] } else { 0.0 });
+    let got_lower = Mat::from_fn(30, 30, |i, j| {
+        if i >= j {
+            normal.gram_lower()[(i, j)]
+        } else {
+            0.0
+        }
+    });
+    let rel_gram = max_abs((&got_lower - &lower).as_ref()) / max_abs(lower.as_ref());
+    let rel_cross = max_abs((normal.cross() - &cross).as_ref()) / max_abs(cross.as_ref());
+    assert!(
+        rel_gram < 1e-13,
+        "H^T W H: relative difference {rel_gram:e}"
+    );
+    assert!(
+        rel_cross < 1e-13,
+        "H^T W Y: relative difference {rel_cross:e}"
+    );
+}
+
+#[test]
+fn unit_weights_keep_the_bits_and_zero_weights_drop_rows() {
+    let rows = 2600;
+    let (x, y) = data(rows, 3, 2, 8);
+    // Well conditioned (W_in ~ U(-1, 1), alpha = 1e-2), so that the rounding of another block
+    // grouping is not amplified.
+    let alpha = 1e-2;
+    let cfg = ElmConfig::cor_lab(40).with_ridge_alpha(alpha);
+    let hidden =
+        HiddenLayer::random(&cfg, InputScaling::fit(x.as_ref()).unwrap(), &mut rng(8)).unwrap();
+    let plain = |x: MatRef<'_, f64>, y: MatRef<'_, f64>| {
+        let mut acc = RidgeAccumulator::new(&hidden, 2);
+        acc.push(x, y).unwrap();
+        acc.finish().unwrap().solve(alpha).unwrap()
+    };
+    let reference = plain(x.as_ref(), y.as_ref());
+    // All weights 1, pushed weighted: the same bits.
+    let ones = vec![1.0; rows];
+    let same = weighted_solve(&hidden, x.as_ref(), y.as_ref(), &ones, alpha);
+    assert_eq!(bits(reference.as_ref()), bits(same.as_ref()));
+    // Mixed: unweighted pushes and weighted pushes of ones interleaved, same bits.
+    let mut acc = RidgeAccumulator::new(&hidden, 2);
+    acc.push(x.as_ref().subrows(0, 700), y.as_ref().subrows(0, 700))
+        .unwrap();
+    acc.push_weighted(
+        x.as_ref().subrows(700, 1000),
+        y.as_ref().subrows(700, 1000),
+        &ones[..1000],
+    )
+    .unwrap();
+    acc.push(x.as_ref().subrows(1700, 900), y.as_ref().subrows(1700, 900))
+        .unwrap();
+    let mixed = acc.finish().unwrap().solve(alpha).unwrap();
+    assert_eq!(bits(reference.as_ref()), bits(mixed.as_ref()));
+
+    // Weight 0 on every third row equals dropping those rows (up to the rounding of the other
+    // block grouping), and weight 2 equals pushing the row twice.
+    let w: Vec<f64> = (0..rows)
+        .map(|r| if r % 3 == 0 { 0.0 } else { 1.0 })
+        .collect();
+    let kept: Vec<usize> = (0..rows).filter(|r| r % 3 != 0).collect();
+    let xk = Mat::from_fn(kept.len(), 3, |i, j| x[(kept[i], j)]);
+    let yk = Mat::from_fn(kept.len(), 2, |i, j| y[(kept[i], j)]);
+    let dropped = plain(xk.as_ref(), yk.as_ref());
+    let zeroed = weighted_solve(&hidden, x.as_ref(), y.as_ref(), &w, alpha);
+    let rel = max_abs((&dropped - &zeroed).as_ref()) / max_abs(dropped.as_ref());
+    assert!(rel < 1e-8, "weight 0 vs dropped rows: {rel:e}");
+
+    let w2: Vec<f64> = (0..rows)
+        .map(|r| if r % 5 == 0 { 2.0 } else { 1.0 })
+        .collect();
+    let twice: Vec<usize> = (0..rows)
+        .flat_map(|r| if r % 5 == 0 { vec![r, r] } else { vec![r] })
+        .collect();
+    let xd = Mat::from_fn(twice.len(), 3, |i, j| x[(twice[i], j)]);
+    let yd = Mat::from_fn(twice.len(), 2, |i, j| y[(twice[i], j)]);
+    let doubled = plain(xd.as_ref(), yd.as_ref());
+    let weighted = weighted_solve(&hidden, x.as_ref(), y.as_ref(), &w2, alpha);
+    let rel = max_abs((&doubled - &weighted).as_ref()) / max_abs(doubled.as_ref());
+    assert!(rel < 1e-8, "weight 2 vs duplicated rows: {rel:e}");
+}
+
+#[test]
+fn weighted_accumulation_is_deterministic_across_threads_and_pieces() {
+    let rows = 6000;
+    let (x, y) = data(rows, 4, 2, 13);
+    let w = weights(rows, 14);
+    let cfg = ElmConfig::paper().with_n_hidden(50);
+    let hidden =
+        HiddenLayer::random(&cfg, InputScaling::fit(x.as_ref()).unwrap(), &mut rng(13)).unwrap();
+    let solve = |threads: usize, piece: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut acc = RidgeAccumulator::new(&hidden, 2);
+                let mut a = 0;
+                while a < rows {
+                    let n = piece.min(rows - a);
+                    acc.push_weighted(
+                        x.as_ref().subrows(a, n),
+                        y.as_ref().subrows(a, n),
+                        &w[a..a + n],
+                    )
+                    .unwrap();
+                    a += n;
+                }
+                acc.finish().unwrap().solve(1e-6).unwrap()
+            })
+    };
+    let reference = bits(solve(1, rows).as_ref());
+    for (threads, piece) in [(2, rows), (1, 1), (2, 333), (2, 1024), (1, 1025)] {
+        assert_eq!(
+            reference,
+            bits(solve(threads, piece).as_ref()),
+            "{threads} threads, pieces of {piece}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Per-input weight scales.
+
+#[test]
+fn per_input_weight_scales() {
+    let scaling = InputScaling::identity(4);
+    let draw = |cfg: &ElmConfig| HiddenLayer::random(cfg, scaling.clone(), &mut rng(9)).unwrap();
+    let base = ElmConfig::paper().with_n_hidden(300);
+    // The scalar path is unchanged by the new field, and a list of equal scales gives its bits.
+    let scalar = draw(&base);
+    let listed = draw(&base.clone().with_input_weight_scales(vec![0.2; 4]));
+    assert_eq!(
+        bits(scalar.input_weights()),
+        bits(listed.input_weights()),
+        "a list of equal scales draws the same bits"
+    );
+    assert_eq!(scalar.biases(), listed.biases());
+    // Different scales per input: each column stays within its own range and uses it.
+    let scales = [0.15, 0.15, 0.2, 1.5];
+    let mixed = draw(&base.clone().with_input_weight_scales(scales.to_vec()));
+    let w = mixed.input_weights();
+    for (i, s) in scales.iter().enumerate() {
+        let col_max = (0..300).map(|j| w[(j, i)].abs()).fold(0.0, f64::max);
+        assert!(
+            col_max <= *s && col_max > 0.9 * s,
+            "input {i}: max |w| {col_max}"
+        );
+    }
+    // Same number of draws as the scalar path: the biases (drawn after W_in) agree.
+    assert_eq!(scalar.biases(), mixed.biases());
+    // Serde: the field is optional (old files load) and round-trips.
+    let cfg = base.clone().with_input_weight_scales(scales.to_vec());
+    let json = serde_json::to_string(&cfg).unwrap();
+    assert_eq!(serde_json::from_str::<ElmConfig>(&json).unwrap(), cfg);
+    let old = serde_json::to_string(&base).unwrap();
+    assert!(!old.contains("input_weight_scales"), "None is not written");
+    assert_eq!(serde_json::from_str::<ElmConfig>(&old).unwrap(), base);
+}
+
+// ---------------------------------------------------------------------------------------
 // Streaming and determinism.
 
 #[test]
@@ -372,6 +622,16 @@ fn every_error_variant_is_produced() {
         .unwrap()
         .to_json();
 
+    let hidden = HiddenLayer::random(&cfg, InputScaling::identity(3), &mut rng(0)).unwrap();
+    let push_weighted_err = |hidden: &HiddenLayer, w: &[f64]| {
+        let mut acc = RidgeAccumulator::new(hidden, 2);
+        let err = acc
+            .push_weighted(x.as_ref().subrows(0, 4), y.as_ref().subrows(0, 4), w)
+            .unwrap_err();
+        assert_eq!(acc.n_rows(), 0, "a failed push adds nothing");
+        err
+    };
+
     type Case = (&'static str, ElmError, fn(&ElmError) -> bool);
     let cases: Vec<Case> = vec![
         ("NaN input", fit(&cfg, x_nan.as_ref(), y.as_ref()), |e| {
@@ -487,6 +747,74 @@ fn every_error_variant_is_produced() {
             "missing file",
             Elm::load(&temp_path("does-not-exist.json")).unwrap_err(),
             |e| matches!(e, ElmError::Io { .. }),
+        ),
+        (
+            "per-input scales of the wrong length",
+            fit(
+                &cfg.clone().with_input_weight_scales(vec![0.2; 2]),
+                x.as_ref(),
+                y.as_ref(),
+            ),
+            |e| {
+                matches!(
+                    e,
+                    ElmError::DimensionMismatch {
+                        expected: 3,
+                        found: 2,
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "a per-input scale of 0",
+            fit(
+                &cfg.clone().with_input_weight_scales(vec![0.2, 0.0, 0.2]),
+                x.as_ref(),
+                y.as_ref(),
+            ),
+            |e| {
+                matches!(
+                    e,
+                    ElmError::InvalidConfig {
+                        field: "input_weight_scales",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "negative row weight",
+            push_weighted_err(&hidden, &[1.0, 1.0, -0.5, 1.0]),
+            |e| matches!(e, ElmError::NegativeWeight { row: 2, weight } if *weight == -0.5),
+        ),
+        (
+            "NaN row weight",
+            push_weighted_err(&hidden, &[1.0, f64::NAN, 1.0, 1.0]),
+            |e| {
+                matches!(
+                    e,
+                    ElmError::NonFinite {
+                        what: "row weights",
+                        row: 1,
+                        col: 0
+                    }
+                )
+            },
+        ),
+        (
+            "row weights of the wrong length",
+            push_weighted_err(&hidden, &[1.0; 3]),
+            |e| {
+                matches!(
+                    e,
+                    ElmError::DimensionMismatch {
+                        expected: 4,
+                        found: 3,
+                        ..
+                    }
+                )
+            },
         ),
     ];
     for (name, err, ok) in cases {

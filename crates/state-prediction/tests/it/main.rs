@@ -1,12 +1,16 @@
 //! API tests of `state-prediction`.
 
+// `vec![1..3]` is a list of unit blocks here, not a mistaken range.
+#![allow(clippy::single_range_in_vec_init)]
+
 use elm_core::ElmConfig;
 use faer::{Mat, MatRef};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use state_prediction::{
-    Cascade, DynamicElm, PerturbationConfig, PerturbationSampler, PerturbationSpace, SpConfig,
-    SpError, Variance, WideMixture, fit_scaling, synthesize, train, train_with_sampler,
+    Cascade, DynamicElm, GaussianFamily, PerturbationConfig, PerturbationSampler,
+    PerturbationSpace, SequenceFamily, SpConfig, SpError, Variance, WideMixture, fit_scaling,
+    synthesize, synthesize_families, train, train_families, train_with_sampler,
 };
 
 fn rng(seed: u64) -> ChaCha8Rng {
@@ -145,6 +149,325 @@ fn normalised_and_mixture_perturbations_scale_as_configured() {
 }
 
 // ---------------------------------------------------------------------------------------
+// Sequence families and unit blocks.
+
+/// A family with deterministic points `x^(k) = x_n + 0.1 (n + 1) (s + 1) k` (one rng draw per
+/// sequence, to check the draw order).
+struct Ramp {
+    k: usize,
+    s: usize,
+    w: f64,
+}
+
+impl SequenceFamily for Ramp {
+    fn n_sequences(&self) -> usize {
+        self.s
+    }
+    fn n_steps(&self) -> usize {
+        self.k
+    }
+    fn weight(&self) -> f64 {
+        self.w
+    }
+    fn sequence(
+        &self,
+        n: usize,
+        s: usize,
+        _p: &[f64],
+        x: &[f64],
+        rng: &mut dyn rand::Rng,
+        points: &mut [f64],
+    ) {
+        let _ = rng.next_u64();
+        for (k, point) in points.chunks_exact_mut(x.len()).enumerate() {
+            for (v, xi) in point.iter_mut().zip(x) {
+                *v = xi + 0.1 * ((n + 1) * (s + 1) * (k + 1)) as f64;
+            }
+        }
+    }
+}
+
+/// A family whose points are NaN.
+struct Poison;
+
+impl SequenceFamily for Poison {
+    fn n_sequences(&self) -> usize {
+        1
+    }
+    fn n_steps(&self) -> usize {
+        3
+    }
+    fn weight(&self) -> f64 {
+        1.0
+    }
+    fn sequence(
+        &self,
+        _n: usize,
+        _s: usize,
+        _p: &[f64],
+        _x: &[f64],
+        _rng: &mut dyn rand::Rng,
+        points: &mut [f64],
+    ) {
+        points.fill(f64::NAN);
+    }
+}
+
+fn gaussian(p: &Mat<f64>, x: &Mat<f64>, cfg: &SpConfig) -> state_prediction::GaussianPerturbation {
+    let scaling = fit_scaling(p.as_ref(), x.as_ref()).unwrap();
+    state_prediction::GaussianPerturbation::from_config(
+        &cfg.perturbation,
+        cfg.n_sequences,
+        &scaling.scale()[p.ncols()..],
+    )
+    .unwrap()
+}
+
+#[test]
+fn family_rows_follow_the_standard_rows_with_their_points_and_weight() {
+    let p = Mat::from_fn(3, 1, |i, _| i as f64);
+    let x = Mat::from_fn(3, 2, |i, j| 0.5 * i as f64 - j as f64);
+    let cfg = SpConfig {
+        n_sequences: 2,
+        ..SpConfig::paper()
+    };
+    let sampler = gaussian(&p, &x, &cfg);
+    let plain = synthesize(&cfg, p.as_ref(), x.as_ref(), &sampler, &mut rng(4)).unwrap();
+    let ramp = Ramp { k: 4, s: 2, w: 0.3 };
+    let empty = Ramp { k: 9, s: 0, w: 1.0 };
+    let mut g = rng(4);
+    let data = synthesize_families(
+        &cfg,
+        p.as_ref(),
+        x.as_ref(),
+        &sampler,
+        &[&ramp, &empty],
+        &mut g,
+    )
+    .unwrap();
+    let standard = 3 * 2 * 4;
+    assert_eq!(data.inputs.nrows(), standard + 3 * 2 * 3);
+    assert_eq!(data.weights.len(), data.inputs.nrows());
+    // The standard rows come first, unchanged (same draws), with weight 1.
+    for r in 0..standard {
+        for c in 0..3 {
+            assert_eq!(
+                data.inputs[(r, c)].to_bits(),
+                plain.inputs[(r, c)].to_bits()
+            );
+        }
+        for c in 0..2 {
+            assert_eq!(
+                data.targets[(r, c)].to_bits(),
+                plain.targets[(r, c)].to_bits()
+            );
+        }
+        assert_eq!(data.weights[r], 1.0);
+    }
+    assert!(plain.weights.iter().all(|w| *w == 1.0));
+    // Then the family, by sample, sequence, step, with its weight.
+    let mut row = standard;
+    for n in 0..3 {
+        for s in 0..2 {
+            for k in 1..4 {
+                let step = 0.1 * ((n + 1) * (s + 1)) as f64;
+                for j in 0..2 {
+                    let now = x[(n, j)] + step * k as f64;
+                    let next = x[(n, j)] + step * (k + 1) as f64;
+                    assert_eq!(data.inputs[(row, 0)], p[(n, 0)]);
+                    assert!((data.inputs[(row, 1 + j)] - now).abs() < 1e-15);
+                    assert!((data.targets[(row, j)] - (next - now)).abs() < 1e-15);
+                }
+                assert_eq!(data.weights[row], 0.3, "row {row}");
+                row += 1;
+            }
+        }
+    }
+    // The family drew after the standard perturbations: 6 draws.
+    let mut after = rng(4);
+    synthesize(&cfg, p.as_ref(), x.as_ref(), &sampler, &mut after).unwrap();
+    for _ in 0..6 {
+        let _ = rand::Rng::next_u64(&mut after);
+    }
+    assert_eq!(rand::Rng::next_u64(&mut g), rand::Rng::next_u64(&mut after));
+}
+
+#[test]
+fn without_families_training_keeps_its_bits() {
+    let p = grid(120, -1.0, 1.0);
+    let x = Mat::from_fn(120, 2, |i, j| toy_attractor(p[(i, 0)])[j]);
+    let cfg = SpConfig::paper().with_elm(ElmConfig::paper().with_n_hidden(40));
+    let a = train(&cfg, p.as_ref(), x.as_ref(), &mut rng(3)).unwrap();
+    let b = train_families(&cfg, p.as_ref(), x.as_ref(), &[], &mut rng(3)).unwrap();
+    assert_eq!(bits_of(&a), bits_of(&b));
+    // A family of weight 0 adds rows that change nothing but the rounding of the sums.
+    let zero = GaussianFamily {
+        n_sequences: 2,
+        n_steps: 6,
+        weight: 0.0,
+        variance: Variance::Isotropic(0.5),
+        unit_blocks: Vec::new(),
+    };
+    let c = train_families(&cfg, p.as_ref(), x.as_ref(), &[&zero], &mut rng(3)).unwrap();
+    let (wa, wc) = (a.elm().output_weights(), c.elm().output_weights());
+    let scale = (0..wa.ncols())
+        .map(|j| wa[(0, j)].abs().max(wa[(1, j)].abs()))
+        .fold(0.0, f64::max);
+    for i in 0..wa.nrows() {
+        for j in 0..wa.ncols() {
+            assert!((wa[(i, j)] - wc[(i, j)]).abs() < 1e-6 * scale, "({i}, {j})");
+        }
+    }
+}
+
+#[test]
+fn gaussian_family_draws_its_own_spread_and_projects() {
+    let n = 2000;
+    let p = Mat::<f64>::zeros(n, 0);
+    let x = Mat::from_fn(n, 3, |i, j| [0.1 * (i % 5) as f64, 1.0, 0.0][j]);
+    let cfg = SpConfig {
+        n_sequences: 1,
+        ..SpConfig::paper()
+    };
+    let fam = GaussianFamily {
+        n_sequences: 1,
+        n_steps: 10,
+        weight: 0.05,
+        variance: Variance::PerComponent(vec![0.25, 0.04, 0.04]),
+        unit_blocks: vec![1..3],
+    };
+    let data = synthesize_families(
+        &cfg,
+        p.as_ref(),
+        x.as_ref(),
+        &gaussian(&p, &x, &cfg),
+        &[&fam],
+        &mut rng(12),
+    )
+    .unwrap();
+    let first = n * 4;
+    assert_eq!(data.inputs.nrows(), first + n * 9);
+    // First point of each family sequence: x_n + 0.81 nu; component 0 is not projected.
+    let var = (0..n)
+        .map(|s| ((data.inputs[(first + 9 * s, 0)] - x[(s, 0)]) / 0.81).powi(2))
+        .sum::<f64>()
+        / n as f64;
+    assert!((var - 0.25).abs() < 0.025, "sample variance {var}");
+    for r in first..data.inputs.nrows() {
+        let norm = (data.inputs[(r, 1)].powi(2) + data.inputs[(r, 2)].powi(2)).sqrt();
+        assert!((norm - 1.0).abs() < 1e-14, "row {r}: block norm {norm}");
+        assert_eq!(data.weights[r], 0.05);
+    }
+}
+
+#[test]
+fn unit_blocks_project_every_standard_point_and_reach_the_net() {
+    let p = grid(30, -1.0, 1.0);
+    let x = Mat::from_fn(30, 3, |i, j| {
+        let a = p[(i, 0)];
+        [0.4 * a, a.cos(), a.sin()][j]
+    });
+    let cfg = SpConfig {
+        n_sequences: 3,
+        ..SpConfig::paper()
+    }
+    .with_perturbation(PerturbationConfig {
+        variance: Variance::Isotropic(0.05),
+        ..PerturbationConfig::paper()
+    })
+    .with_unit_block(1..3)
+    .with_elm(ElmConfig::paper().with_n_hidden(40));
+    let sampler = gaussian(&p, &x, &cfg);
+    let data = synthesize(&cfg, p.as_ref(), x.as_ref(), &sampler, &mut rng(1)).unwrap();
+    let block_norm = |v: [f64; 2]| (v[0] * v[0] + v[1] * v[1]).sqrt();
+    for r in 0..data.inputs.nrows() {
+        let now = [data.inputs[(r, 2)], data.inputs[(r, 3)]];
+        let next = [now[0] + data.targets[(r, 1)], now[1] + data.targets[(r, 2)]];
+        assert!((block_norm(now) - 1.0).abs() < 1e-14, "row {r}");
+        assert!((block_norm(next) - 1.0).abs() < 1e-14, "row {r}");
+    }
+    // Without the block the same draws leave the sphere.
+    let mut free = cfg.clone();
+    free.unit_blocks.clear();
+    let raw = synthesize(&free, p.as_ref(), x.as_ref(), &sampler, &mut rng(1)).unwrap();
+    let off = (0..raw.inputs.nrows())
+        .map(|r| (block_norm([raw.inputs[(r, 2)], raw.inputs[(r, 3)]]) - 1.0).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 1e-3, "max distance from the sphere {off}");
+    // The trained net projects the same block, once, also if it is added again.
+    let net = train(&cfg, p.as_ref(), x.as_ref(), &mut rng(1)).unwrap();
+    assert_eq!(net.unit_blocks(), &[1..3]);
+    let again = net.clone().with_unit_block(1..3).unwrap();
+    assert_eq!(again, net);
+}
+
+/// Fraction of far starts (distance `radius` from the attractor, 8 directions, 6 parameters)
+/// that end within 0.02 of the attractor, and the number of non-converged runs.
+fn basin_fraction(net: &DynamicElm, radius: f64) -> (f64, usize) {
+    let mut hits = 0;
+    let mut total = 0;
+    let mut stuck = 0;
+    for &pv in &[-0.83, -0.5, -0.11, 0.27, 0.61, 0.9] {
+        let target = toy_attractor(pv);
+        for d in 0..8 {
+            let a = std::f64::consts::TAU * (d as f64 + 0.5) / 8.0;
+            let mut x = [target[0] + radius * a.cos(), target[1] + radius * a.sin()];
+            let mut trial = net.trial(&[pv]);
+            trial.set_state_bound(1e3);
+            let report = trial.run(&mut x, 20_000, 1e-9);
+            let err = ((x[0] - target[0]).powi(2) + (x[1] - target[1]).powi(2)).sqrt();
+            stuck += usize::from(!report.converged);
+            hits += usize::from(report.converged && err < 0.02);
+            total += 1;
+        }
+    }
+    (hits as f64 / total as f64, stuck)
+}
+
+#[test]
+fn a_wide_family_with_a_small_weight_enlarges_the_basin() {
+    // W_in ~ U(-1, 1): a more nonlinear layer whose field, away from the standard sequences
+    // (std 0.03), does not lead back to the attractor. Three extra sequences per sample with
+    // std 1, K = 10 and weight 0.05 teach the way back. Measured (seeds 5, 6): from distance
+    // 1.0 the standard scheme reaches the attractor from 15-17% of the starts (the others
+    // stop at spurious fixpoints), the widened one from 100%; from distance 0.05 both 100%.
+    let p = grid(200, -1.0, 1.0);
+    let x = Mat::from_fn(200, 2, |i, j| toy_attractor(p[(i, 0)])[j]);
+    let cfg = SpConfig::paper().with_elm(ElmConfig::cor_lab(200));
+    let wide = GaussianFamily {
+        n_sequences: 3,
+        n_steps: 10,
+        weight: 0.05,
+        variance: Variance::Isotropic(1.0),
+        unit_blocks: Vec::new(),
+    };
+    for seed in [5, 6] {
+        let standard = train(&cfg, p.as_ref(), x.as_ref(), &mut rng(seed)).unwrap();
+        let widened =
+            train_families(&cfg, p.as_ref(), x.as_ref(), &[&wide], &mut rng(seed)).unwrap();
+        let (far_std, _) = basin_fraction(&standard, 1.0);
+        let (far_wide, _) = basin_fraction(&widened, 1.0);
+        let (near_std, _) = basin_fraction(&standard, 0.05);
+        let (near_wide, _) = basin_fraction(&widened, 0.05);
+        eprintln!(
+            "seed {seed}: far {far_std:.2} -> {far_wide:.2}, near {near_std:.2} -> {near_wide:.2}"
+        );
+        assert!(
+            far_std <= 0.5,
+            "seed {seed}: standard far fraction {far_std}"
+        );
+        assert!(
+            far_wide >= 0.95,
+            "seed {seed}: widened far fraction {far_wide}"
+        );
+        assert!(
+            near_std >= 0.95 && near_wide >= 0.95,
+            "seed {seed}: near {near_std} {near_wide}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
 // Dynamics on toy problems.
 
 fn toy_attractor(p: f64) -> [f64; 2] {
@@ -263,6 +586,102 @@ fn run_reports_max_steps_without_convergence() {
     assert!(r0.final_step_norm.is_infinite());
 }
 
+/// A dynamic ELM with 1 parameter and 1 state whose output is `sum_j w h_j`, R = 4: a
+/// constant-sign drift (runaway) for moderate `w`, an overflow to infinity for huge `w`.
+fn drifting_net(w: f64) -> DynamicElm {
+    let hidden = elm_core::HiddenLayer::from_parts(
+        vec![0.1; 8],
+        vec![1.0; 4],
+        vec![0.0; 4],
+        elm_core::InputScaling::identity(2),
+    )
+    .unwrap();
+    let w_out = Mat::from_fn(4, 1, |_, _| w);
+    let elm = elm_core::Elm::from_parts(hidden, w_out.as_ref()).unwrap();
+    DynamicElm::new(elm, 1, 0.1).unwrap()
+}
+
+#[test]
+fn runaway_and_non_finite_states_are_reported_as_diverged() {
+    // (name, net, start, state bound, expected steps, expected final state finite)
+    type Case = (&'static str, DynamicElm, f64, f64, usize, bool);
+    let cases: Vec<Case> = vec![
+        // h ~ 0.5, y ~ 2 w, dx ~ 0.2 w per step: |x| > 10 after about 50 steps for w = 1.
+        (
+            "runaway past the bound",
+            drifting_net(1.0),
+            0.0,
+            10.0,
+            0,
+            true,
+        ),
+        (
+            "overflow to infinity",
+            drifting_net(1e308),
+            0.0,
+            f64::INFINITY,
+            1,
+            false,
+        ),
+        (
+            "NaN start",
+            drifting_net(1.0),
+            f64::NAN,
+            f64::INFINITY,
+            0,
+            false,
+        ),
+        (
+            "start beyond the bound",
+            drifting_net(1.0),
+            20.0,
+            10.0,
+            0,
+            true,
+        ),
+    ];
+    for (name, net, start, bound, steps, finite) in cases {
+        let mut trial = net.trial(&[0.0]);
+        trial.set_state_bound(bound);
+        let mut x = [start];
+        let report = trial.run(&mut x, 10_000, 1e-12);
+        assert!(report.diverged && !report.converged, "{name}: {report:?}");
+        if name.starts_with("runaway") {
+            assert!((40..70).contains(&report.steps), "{name}: {report:?}");
+            assert!(
+                x[0].abs() > 10.0 && x[0].abs() < 11.0,
+                "{name}: x = {}",
+                x[0]
+            );
+        } else {
+            assert_eq!(report.steps, steps, "{name}: {report:?}");
+        }
+        assert_eq!(x[0].is_finite(), finite, "{name}: x = {}", x[0]);
+        assert!(trial.is_diverged(&x), "{name}");
+    }
+    // Without a bound the runaway is finite: it runs to max_steps, not diverged.
+    let net = drifting_net(1.0);
+    let mut x = [0.0];
+    let report = net.run(&[0.0], &mut x, 500, 1e-12);
+    assert_eq!(
+        (report.steps, report.converged, report.diverged),
+        (500, false, false)
+    );
+    // A converging net is not diverged.
+    let mut y = [0.3, 0.3];
+    let report = toy_net(5).run(&[0.0], &mut y, 10_000, 1e-10);
+    assert!(report.converged && !report.diverged, "{report:?}");
+    // The cascade reports it too.
+    let (first, second) = (drifting_net(1e308), drifting_net(1.0));
+    let mut cascade = Cascade::new(&first, &second, &[0.0], state_prediction::Identity).unwrap();
+    let (mut e, mut q) = ([0.0], [0.0]);
+    let report = cascade.run(&mut e, &mut q, 100, 1e-12);
+    assert!(
+        report.diverged && !report.converged && report.steps == 1,
+        "{report:?}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------
 // Cascade (Eq. 7-8).
 
@@ -322,6 +741,30 @@ fn same_seed_same_bits_on_one_and_two_threads() {
             .install(|| train(&cfg, p.as_ref(), x.as_ref(), &mut rng(4)).unwrap())
     };
     assert_eq!(bits_of(&on(1)), bits_of(&on(2)));
+    // With a weighted family (more than one block of rows of each kind) too.
+    let wide = GaussianFamily {
+        n_sequences: 3,
+        n_steps: 10,
+        weight: 0.05,
+        variance: Variance::Isotropic(0.3),
+        unit_blocks: Vec::new(),
+    };
+    let with_family = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                train_families(&cfg, p.as_ref(), x.as_ref(), &[&wide], &mut rng(4)).unwrap()
+            })
+    };
+    let one = with_family(1);
+    assert_eq!(bits_of(&one), bits_of(&with_family(2)));
+    assert_ne!(
+        bits_of(&one),
+        bits_of(&on(1)),
+        "the family changes the model"
+    );
 }
 
 #[test]
@@ -374,6 +817,25 @@ fn config_serde_round_trip() {
     let json = serde_json::to_string(&cfg).unwrap();
     assert_eq!(serde_json::from_str::<SpConfig>(&json).unwrap(), cfg);
     assert!(serde_json::from_str::<SpConfig>(r#"{"n_sequence": 3}"#).is_err());
+    // Unit blocks: not written when empty (old files stay as they were), round trip else.
+    assert!(!json.contains("unit_blocks"));
+    let blocks = cfg.clone().with_unit_block(3..6);
+    let json = serde_json::to_string(&blocks).unwrap();
+    assert!(
+        json.contains(r#""unit_blocks":[{"start":3,"end":6}]"#),
+        "{json}"
+    );
+    assert_eq!(serde_json::from_str::<SpConfig>(&json).unwrap(), blocks);
+    // The Gaussian family is a serde record too.
+    let fam = GaussianFamily {
+        n_sequences: 3,
+        n_steps: 10,
+        weight: 0.05,
+        variance: Variance::Isotropic(1.0),
+        unit_blocks: vec![3..6],
+    };
+    let json = serde_json::to_string(&fam).unwrap();
+    assert_eq!(serde_json::from_str::<GaussianFamily>(&json).unwrap(), fam);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -390,6 +852,9 @@ fn bad_inputs_give_typed_errors() {
     let mut x_nan = x.clone();
     x_nan[(4, 1)] = f64::NAN;
     let json = toy_net(1).to_json();
+    let fam_err = |f: &dyn SequenceFamily| {
+        train_families(&small, p.as_ref(), x.as_ref(), &[f], &mut rng(0)).unwrap_err()
+    };
     type Case = (&'static str, SpError, fn(&SpError) -> bool);
     let cases: Vec<Case> = vec![
         (
@@ -525,6 +990,133 @@ fn bad_inputs_give_typed_errors() {
             "empty",
             fit(&small, p.as_ref().subrows(0, 0), x.as_ref().subrows(0, 0)),
             |e| matches!(e, SpError::Elm(elm_core::ElmError::EmptyTrainingSet)),
+        ),
+        (
+            "family with K = 1",
+            fam_err(&Ramp { k: 1, s: 1, w: 1.0 }),
+            |e| {
+                matches!(
+                    e,
+                    SpError::InvalidConfig {
+                        field: "families.n_steps",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "family with a negative weight",
+            fam_err(&Ramp {
+                k: 3,
+                s: 1,
+                w: -0.1,
+            }),
+            |e| {
+                matches!(
+                    e,
+                    SpError::InvalidConfig {
+                        field: "families.weight",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "family with a NaN weight",
+            fam_err(&Ramp {
+                k: 3,
+                s: 1,
+                w: f64::NAN,
+            }),
+            |e| {
+                matches!(
+                    e,
+                    SpError::InvalidConfig {
+                        field: "families.weight",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "Gaussian family variances of the wrong length",
+            fam_err(&GaussianFamily {
+                n_sequences: 1,
+                n_steps: 4,
+                weight: 1.0,
+                variance: Variance::PerComponent(vec![1.0; 5]),
+                unit_blocks: Vec::new(),
+            }),
+            |e| {
+                matches!(
+                    e,
+                    SpError::DimensionMismatch {
+                        expected: 2,
+                        found: 5,
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "Gaussian family unit block outside the state",
+            fam_err(&GaussianFamily {
+                n_sequences: 1,
+                n_steps: 4,
+                weight: 1.0,
+                variance: Variance::Isotropic(1.0),
+                unit_blocks: vec![1..3],
+            }),
+            |e| {
+                matches!(
+                    e,
+                    SpError::InvalidConfig {
+                        field: "unit_blocks",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "config unit block outside the state",
+            fit(&small.clone().with_unit_block(0..3), p.as_ref(), x.as_ref()),
+            |e| {
+                matches!(
+                    e,
+                    SpError::InvalidConfig {
+                        field: "unit_blocks",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "empty config unit block",
+            fit(&small.clone().with_unit_block(1..1), p.as_ref(), x.as_ref()),
+            |e| {
+                matches!(
+                    e,
+                    SpError::InvalidConfig {
+                        field: "unit_blocks",
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "NaN in a family's points",
+            fam_err(&Poison),
+            // 20 samples x 28 standard rows come first; the first family row has NaN inputs.
+            |e| {
+                matches!(
+                    e,
+                    SpError::Elm(elm_core::ElmError::NonFinite {
+                        what: "inputs",
+                        row: 560,
+                        col: 1
+                    })
+                )
+            },
         ),
         (
             "wrong version",
