@@ -453,6 +453,33 @@ pub fn train<R: Rng + ?Sized>(
 /// scaling is fitted to the unperturbed samples; [`SpConfig::unit_blocks`] are applied to
 /// the standard points and added to the returned net. Memory: the synthesised inputs and
 /// targets (rows x (P + 2 X)); the hidden activations are only formed block by block.
+///
+/// ```
+/// use faer::Mat;
+/// use rand::SeedableRng;
+/// use state_prediction::{GaussianFamily, SpConfig, Variance, train_families};
+///
+/// // Attractor x*(p) = p / 2; three extra wide sequences (std 1, K = 10) per sample, each
+/// // row weighted 0.05, next to the paper's S = 7 narrow ones.
+/// let p = Mat::from_fn(101, 1, |i, _| -1.0 + i as f64 / 50.0);
+/// let x = Mat::from_fn(101, 1, |i, _| 0.5 * p[(i, 0)]);
+/// let cfg = SpConfig::paper().with_elm(elm_core::ElmConfig::cor_lab(100));
+/// let wide = GaussianFamily {
+///     n_sequences: 3,
+///     n_steps: 10,
+///     weight: 0.05,
+///     variance: Variance::Isotropic(1.0),
+///     unit_blocks: Vec::new(),
+/// };
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+/// let net = train_families(&cfg, p.as_ref(), x.as_ref(), &[&wide], &mut rng)?;
+///
+/// let mut state = [1.3]; // far from x*(0.6) = 0.3
+/// let report = net.run(&[0.6], &mut state, 20_000, 1e-10);
+/// assert!(report.converged && !report.diverged);
+/// assert!((state[0] - 0.3).abs() < 0.02, "{}", state[0]);
+/// # Ok::<(), state_prediction::SpError>(())
+/// ```
 pub fn train_families<R: Rng + ?Sized>(
     cfg: &SpConfig,
     params: MatRef<'_, f64>,
