@@ -2,7 +2,7 @@
 //!
 //! - D1, [`ToolSample`]: tool configurations p and one valid grasp e each, in the nominal tool
 //!   frame (`tool_train.csv`, N_tool = 1000).
-//! - D2, [`RobotSample`]: hand configurations e in the root frame and joint angles q reaching
+//! - D2, [`crate::robot_data::RobotSample`]: hand configurations e in the root frame and joint angles q reaching
 //!   them, with the solution family (`robot_train.csv`, N_robot = 1000; `robot_test.csv`, 300).
 //!
 //! Generation is deterministic per seed; the sidecar `<name>.json` records the seed, the

@@ -27,7 +27,7 @@ pub struct Fig7Config {
     pub trials: usize,
     /// Closed-loop steps per trial; the paper's is 1000 ("after 1000 convergence steps").
     pub steps: usize,
-    /// Half-width of the start-position box [m]; the paper's box is [-1, 1]^3.
+    /// Half-width of the start-position box (m); the paper's box is [-1, 1]^3.
     pub start_box_m: f64,
     /// Tool configurations are drawn from this box ("in the range of the training data").
     pub range: ToolConfigRange,
@@ -79,9 +79,9 @@ pub struct GraspTrial {
     pub start: Grasp,
     /// The hand configuration after the last step.
     pub end: Grasp,
-    /// Distance from the end position to the stick [m].
+    /// Distance from the end position to the stick (m).
     pub position_error_m: f64,
-    /// Angle between the end grasp axis and the stick axis [rad].
+    /// Angle between the end grasp axis and the stick axis (rad).
     pub orientation_error_rad: f64,
     /// The side the thumb points to.
     pub solution: Solution,
@@ -94,9 +94,9 @@ pub struct GraspTrial {
 pub struct SolutionStats {
     /// Trials that ended in this solution.
     pub trials: usize,
-    /// Position error [cm].
+    /// Position error (cm).
     pub position_cm: MeanStd,
-    /// Orientation error [deg].
+    /// Orientation error (deg).
     pub orientation_deg: MeanStd,
 }
 

@@ -14,7 +14,7 @@ use crate::ExperimentError;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Placement {
-    /// Origin of the nominal tool frame (the stick's centre) in the root frame [m].
+    /// Origin of the nominal tool frame (the stick's centre) in the root frame (m).
     pub stick_centre_m: DVec3,
     /// The nominal tool frame's x axis (the stick axis, toward its right end) in the root frame.
     pub tool_x_in_root: DVec3,

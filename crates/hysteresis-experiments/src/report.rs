@@ -22,7 +22,7 @@ const fn p(mean: f64, std: f64) -> Published {
 /// One row of a side-by-side table: a quantity, the paper's value, ours.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Row {
-    /// What the row measures, e.g. "Fig. 7 left, position [cm]".
+    /// What the row measures, e.g. "Fig. 7 left, position (cm)".
     pub quantity: String,
     /// The published value.
     pub paper: Published,
@@ -42,7 +42,7 @@ pub const PAPER_FIG7: [(&str, Published); 4] = [
 ];
 
 /// Table 1 as published, in the order (upper train, upper test, lower train, lower test) for
-/// position [cm], then the same for orientation [deg].
+/// position (cm), then the same for orientation (deg).
 pub const PAPER_TABLE1: [(&str, Published); 8] = [
     ("Table 1 upper, train, position [cm]", p(0.11, 0.13)),
     ("Table 1 upper, test, position [cm]", p(0.23, 0.27)),

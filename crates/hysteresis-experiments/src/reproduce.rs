@@ -45,7 +45,7 @@ pub enum Event<'a> {
     Done {
         /// Its name.
         phase: &'a str,
-        /// Its wall time [s].
+        /// Its wall time (s).
         seconds: f64,
     },
 }
@@ -133,7 +133,7 @@ pub struct Results {
     pub datasets: DatasetStats,
     /// All seeds used.
     pub seeds: Seeds,
-    /// Wall time of each phase [s], in order.
+    /// Wall time of each phase (s), in order.
     pub timing_s: Vec<(String, f64)>,
     /// Every hyperparameter used.
     pub config: ExperimentConfig,

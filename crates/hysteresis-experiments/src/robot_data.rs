@@ -38,11 +38,11 @@ pub const ROBOT_HEADER: [&str; 14] = [
 /// One sample of D2.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotSample {
-    /// Hand position p^L = FK(q) in the root frame [m].
+    /// Hand position p^L = FK(q) in the root frame (m).
     pub position: DVec3,
     /// Unit grasp axis d^L = FK(q) * hand y in the root frame.
     pub axis: DVec3,
-    /// Joint angles [rad], chain order (shoulder pitch, roll, yaw, elbow, wrist
+    /// Joint angles (rad), chain order (shoulder pitch, roll, yaw, elbow, wrist
     /// pronosupination, pitch, yaw).
     pub q: [f64; 7],
     /// The solution family whose target produced the sample (and whose sign the reached point
@@ -70,23 +70,23 @@ pub struct RobotDataConfig {
     pub seed_train: u64,
     /// Seed of the test set's generator.
     pub seed_test: u64,
-    /// Lower corner of the box target positions are drawn from (root frame) [m].
+    /// Lower corner of the box target positions are drawn from (root frame) (m).
     pub box_min_m: [f64; 3],
-    /// Upper corner of that box [m].
+    /// Upper corner of that box (m).
     pub box_max_m: [f64; 3],
     /// The nominal stick axis in the root frame; target grasp axes lie around plus or minus it.
     pub stick_axis_root: DVec3,
-    /// Half-angle of the cone of target grasp axes around plus or minus the stick axis [rad];
+    /// Half-angle of the cone of target grasp axes around plus or minus the stick axis (rad);
     /// 30 degrees.
     pub axis_cone_rad: f64,
-    /// |psi|, the point axis' tilt out of the horizontal of the family targets [rad]; the
+    /// |psi|, the point axis' tilt out of the horizontal of the family targets (rad); the
     /// paper's is pi/4 ("an angle of either pi/4 or -pi/4", Sect. 4.2).
     pub psi_rad: f64,
-    /// A draw is kept only if the reached position is this close to the target [m]; 0.1 mm.
+    /// A draw is kept only if the reached position is this close to the target (m); 0.1 mm.
     pub position_tolerance_m: f64,
     /// Draws per sample before generation gives up with an error.
     pub max_draws_per_sample: usize,
-    /// The solver's start posture [rad] (also its null-space rest posture).
+    /// The solver's start posture (rad) (also its null-space rest posture).
     pub start_posture_rad: [f64; 7],
     /// Gain of the null-space pull toward the start posture (0 disables it).
     pub rest_gain: f64,
@@ -215,17 +215,17 @@ pub struct FamilyStats {
     pub accepted_by_axis_sign: [usize; 2],
     /// Kept samples per height bin (root z, bins of `HEIGHT_BIN_M` from the box's bottom).
     pub accepted_by_height: Vec<usize>,
-    /// Lowest and highest kept hand height [m].
+    /// Lowest and highest kept hand height (m).
     pub height_range_m: [f64; 2],
-    /// Mean angle between the target and the reached grasp axis of the kept samples [rad]
+    /// Mean angle between the target and the reached grasp axis of the kept samples (rad)
     /// (position-first solving trades orientation for position).
     pub mean_axis_deviation_rad: f64,
-    /// Mean tilt of the reached point axis out of the horizontal of the kept samples [rad]
+    /// Mean tilt of the reached point axis out of the horizontal of the kept samples (rad)
     /// (the targets ask for plus or minus `psi_rad`).
     pub mean_point_tilt_rad: f64,
 }
 
-/// Height bins of the statistics [m].
+/// Height bins of the statistics (m).
 pub const HEIGHT_BIN_M: f64 = 0.05;
 
 /// Statistics of one generated set.
@@ -233,14 +233,14 @@ pub const HEIGHT_BIN_M: f64 = 0.05;
 pub struct RobotDataStats {
     /// By family name (`upper`, `lower`).
     pub families: BTreeMap<String, FamilyStats>,
-    /// Bottom edges of the height bins [m].
+    /// Bottom edges of the height bins (m).
     pub height_bins_m: Vec<f64>,
 }
 
 /// The outcome of one draw.
 struct Draw {
     family: Family,
-    /// Angle between target and reached grasp axis [rad].
+    /// Angle between target and reached grasp axis (rad).
     axis_deviation: f64,
     axis_sign: usize,
     reached: bool,

@@ -26,7 +26,7 @@ pub enum IkStart {
     /// The mean joint vector of the training samples of the sample's own family: the start
     /// selects the solution branch, as the current posture does on the robot.
     FamilyMean,
-    /// A given posture [rad].
+    /// A given posture (rad).
     Posture([f64; 7]),
 }
 
@@ -38,7 +38,7 @@ pub struct Table1Config {
     pub start: IkStart,
     /// A run stops after this many steps at the latest.
     pub max_steps: usize,
-    /// A run has converged once a step changes q by less than this (Euclidean norm) [rad].
+    /// A run has converged once a step changes q by less than this (Euclidean norm) (rad).
     pub tolerance_rad: f64,
 }
 
@@ -87,9 +87,9 @@ impl Table1Config {
 pub struct IkRun {
     /// The sample's family.
     pub family: Family,
-    /// ||FK(q) - p|| [m].
+    /// ||FK(q) - p|| (m).
     pub position_error_m: f64,
-    /// Angle between FK(q)'s grasp axis and d [rad].
+    /// Angle between FK(q)'s grasp axis and d (rad).
     pub orientation_error_rad: f64,
     /// The family of the reached posture (sign of its point axis z).
     pub reached_family: Option<Family>,
@@ -102,9 +102,9 @@ pub struct IkRun {
 /// The start posture of each family's runs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StartPostures {
-    /// For samples of the upper family [rad].
+    /// For samples of the upper family (rad).
     pub upper: [f64; 7],
-    /// For samples of the lower family [rad].
+    /// For samples of the lower family (rad).
     pub lower: [f64; 7],
 }
 
@@ -183,11 +183,11 @@ pub fn run_samples(
 pub struct CellStats {
     /// Samples of the family.
     pub samples: usize,
-    /// Position error [cm].
+    /// Position error (cm).
     pub position_cm: MeanStd,
-    /// Orientation error [deg].
+    /// Orientation error (deg).
     pub orientation_deg: MeanStd,
-    /// Median position error [cm] (the mean is dominated by a few far-off runs).
+    /// Median position error (cm) (the mean is dominated by a few far-off runs).
     pub position_median_cm: f64,
     /// Fraction of runs within 1 cm.
     pub within_1cm: f64,

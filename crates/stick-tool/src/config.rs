@@ -14,14 +14,14 @@ use crate::{ToolError, finite6};
 /// `R(θ) x + s` in the nominal tool frame. For the stick, roll turns it about its own axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ToolConfig {
-    /// Translation s [m].
+    /// Translation s (m).
     pub s: DVec3,
-    /// Roll, pitch, yaw θ [rad] about the nominal x, y, z axes.
+    /// Roll, pitch, yaw θ (rad) about the nominal x, y, z axes.
     pub theta: DVec3,
 }
 
 impl ToolConfig {
-    /// A configuration from its translation `s` [m] and angles `theta` [rad].
+    /// A configuration from its translation `s` (m) and angles `theta` (rad).
     pub fn new(s: DVec3, theta: DVec3) -> Self {
         Self { s, theta }
     }
@@ -69,9 +69,9 @@ impl ToolConfig {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ToolConfigRange {
-    /// Half-width of the translation range [m]; the paper's is 0.1 (Sect. 4.1).
+    /// Half-width of the translation range (m); the paper's is 0.1 (Sect. 4.1).
     pub max_translation_m: f64,
-    /// Half-width of the angle range [rad]; the paper's is 30 degrees (Sect. 4.1).
+    /// Half-width of the angle range (rad); the paper's is 30 degrees (Sect. 4.1).
     pub max_angle_rad: f64,
 }
 

@@ -54,7 +54,7 @@ use serde::{Deserialize, Serialize};
 /// unit grasp axis (its sign is the thumb's direction).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grasp {
-    /// Hand centre point p^L [m].
+    /// Hand centre point p^L (m).
     pub position: DVec3,
     /// Unit grasp axis d^L (thumb direction).
     pub axis: DVec3,
@@ -94,10 +94,10 @@ pub trait Tool {
     /// Draws one valid grasp for configuration `config`, in the nominal tool frame.
     fn sample_grasp<R: Rng + ?Sized>(&self, config: &ToolConfig, rng: &mut R) -> Grasp;
 
-    /// Distance [m] from the grasp's position to the nearest point a hand may hold.
+    /// Distance (m) from the grasp's position to the nearest point a hand may hold.
     fn position_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64;
 
-    /// Angle [rad] between the grasp axis and the nearest valid grasp direction, ignoring the
+    /// Angle (rad) between the grasp axis and the nearest valid grasp direction, ignoring the
     /// thumb's sign where the tool allows both.
     fn orientation_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64;
 }

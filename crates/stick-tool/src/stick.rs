@@ -33,7 +33,7 @@ pub enum Solution {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspMorphology {
-    /// Half-width [m] of the central range of indifference where both thumb directions are
+    /// Half-width (m) of the central range of indifference where both thumb directions are
     /// valid; the paper's is 0.25 (both axes in -0.25 m to 0.25 m). Beyond it, toward the left
     /// end only d = +x is valid, toward the right end only d = -x.
     pub indifference_half_width_m: f64,
@@ -47,7 +47,7 @@ impl GraspMorphology {
         }
     }
 
-    /// The thumb directions allowed at coordinate `t` [m] along the stick (boundaries belong to
+    /// The thumb directions allowed at coordinate `t` (m) along the stick (boundaries belong to
     /// the range of indifference).
     pub fn allowed_at(&self, t: f64) -> Allowed {
         let w = self.indifference_half_width_m;
@@ -65,7 +65,7 @@ impl GraspMorphology {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Stick {
-    /// Length [m]; the paper's is 1 m.
+    /// Length (m); the paper's is 1 m.
     pub length_m: f64,
     /// Which thumb direction is valid where.
     pub morphology: GraspMorphology,
@@ -110,7 +110,7 @@ impl Stick {
         Ok(())
     }
 
-    /// Half the length [m].
+    /// Half the length (m).
     pub fn half_length(&self) -> f64 {
         0.5 * self.length_m
     }
@@ -120,7 +120,7 @@ impl Stick {
         config.rotation().x_axis
     }
 
-    /// The point at coordinate `t` [m] along the stick placed by `config`.
+    /// The point at coordinate `t` (m) along the stick placed by `config`.
     pub fn point_at(&self, config: &ToolConfig, t: f64) -> DVec3 {
         config.s + t * self.axis(config)
     }
@@ -160,7 +160,7 @@ impl Stick {
         }
     }
 
-    /// A valid grasp at coordinate `t` [m] with the given solution, placed by `config`.
+    /// A valid grasp at coordinate `t` (m) with the given solution, placed by `config`.
     pub fn grasp_at(&self, config: &ToolConfig, t: f64, solution: Solution) -> Grasp {
         let axis = self.axis(config);
         let d = match solution {
