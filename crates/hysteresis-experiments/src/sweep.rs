@@ -108,6 +108,23 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                         vary(sp, |c| c.perturbation.variance = Variance::Isotropic(v)),
                     );
                 }
+                // Fig. 7 starts anywhere in [-1, 1]^3, far outside the paper's local sequences:
+                // wide sequences in the position block only keep the grasp-axis training local.
+                for v in [0.03, 0.1, 0.3] {
+                    add(
+                        "wide sequences (position only)",
+                        format!("3 x variance {v}"),
+                        vary(sp, |c| {
+                            c.n_sequences = 10;
+                            c.perturbation.wide = Some(WideMixture {
+                                n_sequences: 3,
+                                variance: Variance::PerComponent(vec![
+                                    v, v, v, 0.001, 0.001, 0.001,
+                                ]),
+                            });
+                        }),
+                    );
+                }
             }
             Net::Ik => {
                 add(
