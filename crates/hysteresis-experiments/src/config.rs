@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use state_prediction::{SpConfig, Variance, WideMixture};
+use state_prediction::{GaussianFamily, SpConfig, Variance, WideMixture};
 
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
@@ -27,8 +27,14 @@ pub struct ExperimentConfig {
     pub placement: Placement,
     /// The tool ELM: state prediction and ELM hyperparameters (S, K, Sigma, dt, R, alpha, ...).
     pub tool_net: SpConfig,
+    /// Extra sequence families of the tool ELM (own K, own row weight; not in the paper).
+    #[serde(default)]
+    pub tool_families: Vec<GaussianFamily>,
     /// The IK ELM: state prediction and ELM hyperparameters.
     pub ik_net: SpConfig,
+    /// Extra sequence families of the IK ELM (own K, own row weight; not in the paper).
+    #[serde(default)]
+    pub ik_families: Vec<GaussianFamily>,
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
     /// give the statistics across seeds.
     pub network_seeds: Vec<u64>,
@@ -57,7 +63,9 @@ impl ExperimentConfig {
             robot_data: RobotDataConfig::paper(),
             placement: Placement::paper(),
             tool_net,
+            tool_families: Vec::new(),
             ik_net,
+            ik_families: Vec::new(),
             network_seeds: vec![1, 2, 3, 4, 5],
             fig7: Fig7Config::paper(),
             table1: Table1Config::paper(),
@@ -75,6 +83,15 @@ impl ExperimentConfig {
         for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
             sp.validate()
                 .map_err(|e| ExperimentError::config(name, e.to_string()))?;
+        }
+        for (name, families, n_params, n_state) in [
+            ("tool_families", &self.tool_families, 6, 6),
+            ("ik_families", &self.ik_families, 6, 7),
+        ] {
+            for (i, f) in families.iter().enumerate() {
+                state_prediction::SequenceFamily::validate(f, n_params, n_state)
+                    .map_err(|e| ExperimentError::config(format!("{name}[{i}]"), e.to_string()))?;
+            }
         }
         if self.network_seeds.is_empty() {
             return Err(ExperimentError::config(

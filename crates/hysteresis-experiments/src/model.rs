@@ -11,7 +11,7 @@ use faer::Mat;
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use state_prediction::{DynamicElm, SpConfig, train};
+use state_prediction::{DynamicElm, GaussianFamily, SequenceFamily, SpConfig, train_families};
 use stick_tool::Grasp;
 
 use crate::ExperimentError;
@@ -36,34 +36,48 @@ fn matrix<const N: usize>(rows: impl ExactSizeIterator<Item = [f64; N]>) -> Mat<
     Mat::from_fn(rows.len(), N, |i, j| rows[i][j])
 }
 
-/// Trains the tool ELM on D1 with network seed `seed`.
+fn as_dyn(families: &[GaussianFamily]) -> Vec<&dyn SequenceFamily> {
+    families.iter().map(|f| f as &dyn SequenceFamily).collect()
+}
+
+/// Trains the tool ELM on D1 with network seed `seed`: the standard sequences of `cfg` plus the
+/// extra sequence `families` (each with its own K and row weight).
 ///
 /// # Errors
 /// The state-prediction errors (config, non-finite data, a singular system).
 pub fn train_tool_net(
     cfg: &SpConfig,
+    families: &[GaussianFamily],
     data: &[ToolSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
     let p = matrix(data.iter().map(|s| s.config.to_array()));
     let e = matrix(data.iter().map(|s| s.grasp.to_array()));
     let mut rng = rng_for(seed, TOOL_NET_STREAM);
-    Ok(train(cfg, p.as_ref(), e.as_ref(), &mut rng)?.with_unit_block(3..6)?)
+    let net = train_families(cfg, p.as_ref(), e.as_ref(), &as_dyn(families), &mut rng)?;
+    Ok(net.with_unit_block(3..6)?)
 }
 
-/// Trains the IK ELM on D2 with network seed `seed`.
+/// Trains the IK ELM on D2 with network seed `seed` (standard sequences plus `families`).
 ///
 /// # Errors
 /// The state-prediction errors (config, non-finite data, a singular system).
 pub fn train_ik_net(
     cfg: &SpConfig,
+    families: &[GaussianFamily],
     data: &[RobotSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
     let e = matrix(data.iter().map(RobotSample::e));
     let q = matrix(data.iter().map(|s| s.q));
     let mut rng = rng_for(seed, IK_NET_STREAM);
-    Ok(train(cfg, e.as_ref(), q.as_ref(), &mut rng)?)
+    Ok(train_families(
+        cfg,
+        e.as_ref(),
+        q.as_ref(),
+        &as_dyn(families),
+        &mut rng,
+    )?)
 }
 
 /// The parameter map of the cascade: the tool ELM's state (nominal tool frame) to the IK ELM's

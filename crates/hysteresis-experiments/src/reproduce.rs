@@ -382,7 +382,7 @@ pub fn run(
     let mut per_seed = Vec::new();
     for &seed in &cfg.network_seeds {
         let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {
-            model::train_tool_net(&cfg.tool_net, &tool, seed)
+            model::train_tool_net(&cfg.tool_net, &cfg.tool_families, &tool, seed)
         })?;
         let fig7 = clock.phase(
             &format!("seed {seed}: Fig. 7 ({} trials)", cfg.fig7.trials),
@@ -393,7 +393,7 @@ pub fn run(
             },
         )?;
         let ik_net = clock.phase(&format!("seed {seed}: train IK ELM"), || {
-            model::train_ik_net(&cfg.ik_net, &train, seed)
+            model::train_ik_net(&cfg.ik_net, &cfg.ik_families, &train, seed)
         })?;
         let table1 = clock.phase(
             &format!("seed {seed}: Table 1 ({} runs)", train.len() + test.len()),

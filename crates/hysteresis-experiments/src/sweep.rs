@@ -5,7 +5,7 @@
 use elm_core::BipConfig;
 use icub_kinematics::Chain;
 use serde::{Deserialize, Serialize};
-use state_prediction::{PerturbationSpace, SpConfig, Variance, WideMixture};
+use state_prediction::{GaussianFamily, PerturbationSpace, SpConfig, Variance, WideMixture};
 use stick_tool::Stick;
 
 use crate::ExperimentError;
@@ -37,6 +37,8 @@ pub struct SweepPoint {
     pub value: String,
     /// The full network config.
     pub config: SpConfig,
+    /// Its extra sequence families.
+    pub families: Vec<GaussianFamily>,
 }
 
 /// The scores of one sweep point (means over the sweep seeds of the per-seed means).
@@ -57,14 +59,22 @@ fn vary(base: &SpConfig, f: impl FnOnce(&mut SpConfig)) -> SpConfig {
 /// The default sweep: each open parameter of each network, one at a time around the preset.
 pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
     let mut points = Vec::new();
-    for (net, sp) in [(Net::Tool, &base.tool_net), (Net::Ik, &base.ik_net)] {
+    for (net, sp, fams) in [
+        (Net::Tool, &base.tool_net, &base.tool_families),
+        (Net::Ik, &base.ik_net, &base.ik_families),
+    ] {
+        let mut add_with =
+            |parameter: &str, value: String, config: SpConfig, families: Vec<GaussianFamily>| {
+                points.push(SweepPoint {
+                    net,
+                    parameter: parameter.to_owned(),
+                    value,
+                    config,
+                    families,
+                });
+            };
         let mut add = |parameter: &str, value: String, config: SpConfig| {
-            points.push(SweepPoint {
-                net,
-                parameter: parameter.to_owned(),
-                value,
-                config,
-            });
+            add_with(parameter, value, config, fams.clone());
         };
         add("preset", "-".into(), sp.clone());
         for w in [0.1, 0.5, 1.0] {
@@ -150,6 +160,28 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                 }
             }
         }
+        if net == Net::Ik {
+            // The paper's 7 local sequences at full weight plus a down-weighted wide family:
+            // basins grow without the wide rows pulling the attractors.
+            let paper_local = vary(sp, |c| {
+                c.n_sequences = 7;
+                c.perturbation.wide = None;
+            });
+            for (k, weight) in [(5, 0.05), (5, 0.2), (10, 0.05), (10, 0.2)] {
+                add_with(
+                    "wide family (3 seq., variance 0.3, K, row weight)",
+                    format!("K = {k}, w = {weight}"),
+                    paper_local.clone(),
+                    vec![GaussianFamily {
+                        n_sequences: 3,
+                        n_steps: k,
+                        weight,
+                        variance: Variance::Isotropic(0.3),
+                        unit_blocks: Vec::new(),
+                    }],
+                );
+            }
+        }
     }
     points
 }
@@ -174,7 +206,7 @@ fn score_point(
 ) -> Result<Vec<(String, f64)>, ExperimentError> {
     Ok(match point.net {
         Net::Tool => {
-            let net = model::train_tool_net(&point.config, data.tool, seed)?;
+            let net = model::train_tool_net(&point.config, &point.families, data.tool, seed)?;
             let stick: Stick = base.tool_data.stick;
             let r = fig7::summarize(&fig7::run_trials(&base.fig7, &net, &stick));
             vec![
@@ -192,7 +224,7 @@ fn score_point(
             ]
         }
         Net::Ik => {
-            let net = model::train_ik_net(&point.config, data.train, seed)?;
+            let net = model::train_ik_net(&point.config, &point.families, data.train, seed)?;
             let start = table1::start_postures(&base.table1, data.train);
             let a = table1::run_samples(&base.table1, &net, data.chain, &start, data.train)?;
             let b = table1::run_samples(&base.table1, &net, data.chain, &start, data.test)?;
