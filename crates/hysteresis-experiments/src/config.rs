@@ -8,6 +8,7 @@ use state_prediction::{GaussianFamily, SpConfig, Variance, WideMixture};
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
 use crate::fig7::Fig7Config;
+use crate::fig9::HysteresisConfig;
 use crate::io::read_text;
 use crate::placement::Placement;
 use crate::robot_data::RobotDataConfig;
@@ -42,6 +43,8 @@ pub struct ExperimentConfig {
     pub fig7: Fig7Config,
     /// The protocol of Table 1.
     pub table1: Table1Config,
+    /// Fig. 9 left: the tool-ELM variant that learns the end morphology, and the protocol.
+    pub hysteresis: HysteresisConfig,
 }
 
 impl ExperimentConfig {
@@ -69,6 +72,7 @@ impl ExperimentConfig {
             network_seeds: vec![1, 2, 3, 4, 5],
             fig7: Fig7Config::paper(),
             table1: Table1Config::paper(),
+            hysteresis: HysteresisConfig::prototype(),
         }
     }
 
@@ -100,6 +104,13 @@ impl ExperimentConfig {
             ));
         }
         self.fig7.validate("fig7")?;
+        self.hysteresis
+            .tool_net
+            .validate()
+            .map_err(|e| ExperimentError::config("hysteresis.tool_net", e.to_string()))?;
+        state_prediction::SequenceFamily::validate(&self.hysteresis.grasp_axis_family, 6, 6)
+            .map_err(|e| ExperimentError::config("hysteresis.grasp_axis_family", e.to_string()))?;
+        self.hysteresis.fig9_left.validate("hysteresis.fig9_left")?;
         self.table1.validate("table1")
     }
 

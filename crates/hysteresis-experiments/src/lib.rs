@@ -42,6 +42,7 @@ pub mod config;
 pub mod dataset;
 mod error;
 pub mod fig7;
+pub mod fig9;
 pub mod io;
 pub mod model;
 pub mod placement;

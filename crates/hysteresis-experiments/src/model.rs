@@ -51,10 +51,23 @@ pub fn train_tool_net(
     data: &[ToolSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
+    train_tool_net_with(cfg, &as_dyn(families), data, seed)
+}
+
+/// [`train_tool_net`] with any sequence families (e.g. [`crate::fig9::GraspAxisFamily`]).
+///
+/// # Errors
+/// As [`train_tool_net`].
+pub fn train_tool_net_with(
+    cfg: &SpConfig,
+    families: &[&dyn SequenceFamily],
+    data: &[ToolSample],
+    seed: u64,
+) -> Result<DynamicElm, ExperimentError> {
     let p = matrix(data.iter().map(|s| s.config.to_array()));
     let e = matrix(data.iter().map(|s| s.grasp.to_array()));
     let mut rng = rng_for(seed, TOOL_NET_STREAM);
-    let net = train_families(cfg, p.as_ref(), e.as_ref(), &as_dyn(families), &mut rng)?;
+    let net = train_families(cfg, p.as_ref(), e.as_ref(), families, &mut rng)?;
     Ok(net.with_unit_block(3..6)?)
 }
 

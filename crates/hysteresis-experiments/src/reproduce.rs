@@ -12,6 +12,7 @@ use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::{self, Sidecar, ToolSample};
 use crate::fig7::{self, Fig7Result};
+use crate::fig9::{self, Fig9LeftResult, GraspAxisFamily};
 use crate::io::write_atomic;
 use crate::model;
 use crate::report::{self, PAPER_FIG7, PAPER_TABLE1, Row};
@@ -86,10 +87,16 @@ pub struct Table1Result {
 pub struct SeedResult {
     /// The network seed.
     pub seed: u64,
-    /// Fig. 7.
+    /// Fig. 7 (paper-local tool ELM).
     pub fig7: Fig7Result,
     /// Table 1.
     pub table1: Table1Result,
+    /// Fig. 9 left with the paper-local tool ELM.
+    pub fig9_left_paper_local: Fig9LeftResult,
+    /// Fig. 9 left with the hysteresis variant.
+    pub fig9_left: Fig9LeftResult,
+    /// Fig. 7 of the hysteresis variant (its accuracy cost).
+    pub fig7_hysteresis: Fig7Result,
 }
 
 /// The seeds of a run.
@@ -123,6 +130,8 @@ pub struct DatasetStats {
 pub struct Results {
     /// Fig. 7 of the first network seed.
     pub fig7: Fig7Result,
+    /// Fig. 9 left of the first network seed, hysteresis variant.
+    pub fig9_left: Fig9LeftResult,
     /// Table 1 of the first network seed.
     pub table1: Table1Result,
     /// Every seed's results.
@@ -403,13 +412,38 @@ pub fn run(
                 Ok(table1_result(&a, &b))
             },
         )?;
-        per_seed.push(SeedResult { seed, fig7, table1 });
+        let fig9_left_paper_local = clock.phase(
+            &format!("seed {seed}: Fig. 9 left, paper-local tool ELM"),
+            || Ok(fig9::run(&cfg.hysteresis.fig9_left, &tool_net)),
+        )?;
+        let family: &GraspAxisFamily = &cfg.hysteresis.grasp_axis_family;
+        let hyst_net = clock.phase(&format!("seed {seed}: train hysteresis tool ELM"), || {
+            model::train_tool_net_with(&cfg.hysteresis.tool_net, &[family], &tool, seed)
+        })?;
+        let fig7_hysteresis = clock.phase(
+            &format!("seed {seed}: Fig. 7 + 9 left, hysteresis variant"),
+            || {
+                Ok(fig7::summarize(&fig7::run_trials(
+                    &cfg.fig7, &hyst_net, &stick,
+                )))
+            },
+        )?;
+        let fig9_left = fig9::run(&cfg.hysteresis.fig9_left, &hyst_net);
+        per_seed.push(SeedResult {
+            seed,
+            fig7,
+            table1,
+            fig9_left_paper_local,
+            fig9_left,
+            fig7_hysteresis,
+        });
     }
     let rows = comparison(&per_seed);
     timing.push(("total".to_owned(), total.elapsed().as_secs_f64()));
     let n_seeds = per_seed.len();
     let results = Results {
         fig7: per_seed[0].fig7.clone(),
+        fig9_left: per_seed[0].fig9_left.clone(),
         table1: per_seed[0].table1.clone(),
         comparison: rows.clone(),
         per_seed,
@@ -487,7 +521,39 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         100.0 * t.lower.train.within_1cm,
         100.0 * t.lower.test.within_1cm
     );
-    let _ = writeln!(md, "## Datasets\n");
+    let _ = writeln!(md, "## Fig. 9 left: the motor hysteresis of the tool ELM\n");
+    let _ = writeln!(
+        md,
+        "e_1 imposed from -0.5 to 0.5 m and back at p = 0; switch = e_1 where d_1 changes sign. The \
+         morphology allows one direction only beyond ±0.25 m, so a loop of the paper's kind switches \
+         there. Fig. 7 of each variant beside it (position cm / orientation deg, mean of both \
+         solutions; within 1 cm and 1 deg).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| seed | variant | switch going right [m] | switch going left [m] | loop width [m] | Fig. 7 pos. [cm] | Fig. 7 ori. [deg] | within |"
+    );
+    let _ = writeln!(md, "|---|---|---:|---:|---:|---:|---:|---:|");
+    let opt = |v: Option<f64>| v.map_or_else(|| "no flip".to_owned(), |v| format!("{v:+.3}"));
+    for s in &results.per_seed {
+        for (name, f9, f7) in [
+            ("paper-local", &s.fig9_left_paper_local, &s.fig7),
+            ("grasp-axis family", &s.fig9_left, &s.fig7_hysteresis),
+        ] {
+            let _ = writeln!(
+                md,
+                "| {} | {name} | {} | {} | {} | {:.2} | {:.2} | {:.0}% |",
+                s.seed,
+                opt(f9.switch_forward_m),
+                opt(f9.switch_backward_m),
+                opt(f9.loop_width_m),
+                0.5 * (f7.left.position_cm.mean + f7.right.position_cm.mean),
+                0.5 * (f7.left.orientation_deg.mean + f7.right.orientation_deg.mean),
+                100.0 * f7.within_1cm_1deg
+            );
+        }
+    }
+    let _ = writeln!(md, "\n## Datasets\n");
     let _ = writeln!(
         md,
         "| set | family | draws | position reached | kept | acceptance | height range [m] |"

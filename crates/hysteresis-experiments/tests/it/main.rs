@@ -228,3 +228,87 @@ fn atomic_write_leaves_no_temporary_file() {
         .collect();
     assert_eq!(names, vec![std::ffi::OsString::from("x.txt")]);
 }
+
+#[test]
+fn grasp_axis_family_runs_along_great_circles_onto_the_sample() {
+    use hysteresis_experiments::fig9::GraspAxisFamily;
+    use rand::SeedableRng;
+    use state_prediction::SequenceFamily;
+    let fam = GraspAxisFamily::prototype();
+    fam.validate(6, 6).unwrap();
+    assert!(fam.validate(6, 7).is_err());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let k = fam.n_steps();
+    // (sample coordinate t along the nominal stick, sample direction): middle and end samples.
+    for (t, dir) in [(0.0, 1.0), (0.1, -1.0), (-0.4, 1.0), (0.45, -1.0)] {
+        let x = [t, 0.0, 0.0, dir, 0.0, 0.0];
+        let mut middle_against = 0;
+        for s in 0..200 {
+            let mut points = vec![0.0; k * 6];
+            fam.sequence(0, s, &[0.0; 6], &x, &mut rng, &mut points);
+            // The last point is the sample itself; every grasp axis is a unit vector.
+            assert!((points[(k - 1) * 6] - t).abs() < 1e-12);
+            assert!((points[(k - 1) * 6 + 3] - dir).abs() < 1e-12);
+            for p in points.chunks_exact(6) {
+                let d = DVec3::new(p[3], p[4], p[5]);
+                assert!((d.length() - 1.0).abs() < 1e-12);
+            }
+            // The start lies in the sample's hemisphere in the middle, anywhere at the ends.
+            if points[3] * dir < 0.0 {
+                middle_against += 1;
+            }
+        }
+        if t.abs() <= 0.25 {
+            assert_eq!(
+                middle_against, 0,
+                "t = {t}: no start against the sample's direction"
+            );
+        } else {
+            assert!(
+                middle_against > 40,
+                "t = {t}: ends start anywhere ({middle_against}/200)"
+            );
+        }
+    }
+}
+
+#[test]
+fn fig9_left_reports_no_flip_for_a_net_that_never_flips() {
+    use hysteresis_experiments::fig9::{self, Fig9LeftConfig};
+    use hysteresis_experiments::model;
+    use state_prediction::SpConfig;
+    // A tiny paper-local tool ELM: it must produce traces of the right length, and a d_1 trace
+    // that keeps its sign reports no switch (never an assumed one).
+    let data = dataset::generate_tool_dataset(&small_tool_config());
+    let mut sp = SpConfig::paper().with_dt(1.0);
+    sp.elm = sp.elm.with_n_hidden(60);
+    let net = model::train_tool_net(&sp, &[], &data, 1).unwrap();
+    let cfg = Fig9LeftConfig {
+        settle_steps: 10,
+        ramp_points: 20,
+        steps_per_point: 3,
+        ..Fig9LeftConfig::paper()
+    };
+    cfg.validate("fig9_left").unwrap();
+    let r = fig9::run(&cfg, &net);
+    assert_eq!(r.e1_forward_m.len(), 20);
+    assert_eq!(r.d1_backward.len(), 20);
+    assert_eq!(r.e1_forward_m[0], -0.5);
+    assert_eq!(r.e1_backward_m[19], -0.5);
+    let flips_fwd = r.d1_forward.windows(2).any(|w| w[0] > 0.0 && w[1] <= 0.0);
+    assert_eq!(flips_fwd, r.switch_forward_m.is_some());
+    assert_eq!(
+        r.loop_width_m.is_some(),
+        r.switch_forward_m.is_some() && r.switch_backward_m.is_some()
+    );
+    let bad = Fig9LeftConfig {
+        ramp_points: 1,
+        ..Fig9LeftConfig::paper()
+    };
+    assert!(
+        bad.validate("fig9_left")
+            .unwrap_err()
+            .to_string()
+            .contains("fig9_left.ramp_points")
+    );
+}
