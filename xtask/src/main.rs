@@ -35,6 +35,10 @@ enum Command {
         /// Where the report goes.
         #[arg(long, default_value = "target/reproduce")]
         out: PathBuf,
+        /// Also copy the figures into docs/figures (the committed copies docs/REPRODUCTION.md
+        /// shows).
+        #[arg(long)]
+        refresh_docs: bool,
     },
     /// Sweep the open hyperparameters one at a time around the preset, on the committed
     /// datasets; writes sweep.md and sweep.json next to the report.
@@ -71,7 +75,12 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     let root = workspace_root();
     match cli.command {
-        Command::Reproduce { check, config, out } => {
+        Command::Reproduce {
+            check,
+            config,
+            out,
+            refresh_docs,
+        } => {
             let opts = ReproduceOptions {
                 fixtures_dir: root.join("fixtures/datasets"),
                 out_dir: if out.is_absolute() {
@@ -86,6 +95,20 @@ fn main() -> Result<()> {
             let summary = reproduce::run(&opts, &mut |e| progress.event(e))
                 .context("cargo xtask reproduce failed")?;
             println!("{}", summary.table);
+            if refresh_docs {
+                let from = opts.out_dir.join("figures");
+                let to = root.join("docs/figures");
+                for entry in std::fs::read_dir(&from)
+                    .with_context(|| format!("reading {}", from.display()))?
+                {
+                    let path = entry?.path();
+                    let bytes = std::fs::read(&path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    let name = path.file_name().expect("a file in a folder");
+                    hysteresis_experiments::io::write_atomic(&to.join(name), &bytes)?;
+                    println!("refreshed {}", to.join(name).display());
+                }
+            }
             println!(
                 "report: {}\nresults: {}",
                 summary.report_path.display(),

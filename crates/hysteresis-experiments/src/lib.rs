@@ -43,6 +43,7 @@ pub mod dataset;
 mod error;
 pub mod fig7;
 pub mod fig9;
+pub mod figures;
 pub mod io;
 pub mod model;
 pub mod placement;

@@ -462,6 +462,20 @@ pub fn run(
     let mut json = serde_json::to_string_pretty(&results).expect("results serialise");
     json.push('\n');
     write_atomic(&results_path, json.as_bytes())?;
+    crate::figures::fig9_left_svg(
+        &results.fig9_left,
+        results
+            .config
+            .tool_data
+            .stick
+            .morphology
+            .indifference_half_width_m,
+        &format!(
+            "Fig. 9 left: grasp-axis family, network seed {}",
+            results.seeds.networks[0]
+        ),
+        &opts.out_dir.join("figures/fig9_left.svg"),
+    )?;
     let report_path = opts.out_dir.join("report.md");
     write_atomic(
         &report_path,
