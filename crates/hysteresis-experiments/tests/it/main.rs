@@ -301,6 +301,21 @@ fn fig9_left_reports_no_flip_for_a_net_that_never_flips() {
         r.loop_width_m.is_some(),
         r.switch_forward_m.is_some() && r.switch_backward_m.is_some()
     );
+    // The figure: an SVG with both sweeps, the axis labels with units and the legend.
+    let dir = scratch_dir("fig9_svg");
+    let path = dir.join("figures/fig9_left.svg");
+    hysteresis_experiments::figures::fig9_left_svg(&r, 0.25, "test", &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    assert!(svg.starts_with("<svg"));
+    for needle in [
+        "going right",
+        "going left",
+        "range of indifference",
+        "(m)",
+        "<polyline",
+    ] {
+        assert!(svg.contains(needle), "the SVG lacks {needle}");
+    }
     let bad = Fig9LeftConfig {
         ramp_points: 1,
         ..Fig9LeftConfig::paper()
