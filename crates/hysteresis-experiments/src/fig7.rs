@@ -17,7 +17,7 @@ use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig, ToolConfigRange};
 
 use crate::ExperimentError;
 use crate::model::rng_for;
-use crate::stats::{MeanStd, fraction_within};
+use crate::stats::MeanStd;
 
 /// The protocol of Fig. 7.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -177,24 +177,19 @@ pub fn summarize(trials: &[GraspTrial]) -> Fig7Result {
             orientation_deg: MeanStd::of(&ori),
         }
     };
-    let good: Vec<f64> = trials
-        .iter()
-        .map(|t| {
-            if t.position_error_m <= 0.01 && t.orientation_error_rad.to_degrees() <= 1.0 {
-                0.0
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let violations: Vec<f64> = trials
-        .iter()
-        .map(|t| if t.respects_morphology { 0.0 } else { 1.0 })
-        .collect();
+    let fraction = |keep: &dyn Fn(&GraspTrial) -> bool| {
+        if trials.is_empty() {
+            f64::NAN
+        } else {
+            trials.iter().filter(|t| keep(t)).count() as f64 / trials.len() as f64
+        }
+    };
     Fig7Result {
         left: stats(Solution::Left),
         right: stats(Solution::Right),
-        within_1cm_1deg: fraction_within(&good, 0.5),
-        morphology_violations: 1.0 - fraction_within(&violations, 0.5),
+        within_1cm_1deg: fraction(&|t| {
+            t.position_error_m <= 0.01 && t.orientation_error_rad.to_degrees() <= 1.0
+        }),
+        morphology_violations: fraction(&|t| !t.respects_morphology),
     }
 }

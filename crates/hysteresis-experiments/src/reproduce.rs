@@ -1,7 +1,7 @@
 //! `cargo xtask reproduce`: regenerate the datasets, train the networks for every seed,
 //! evaluate Fig. 7 and Table 1, and write `results.json` and `report.md`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use icub_kinematics::icub::{self, Family};
@@ -595,9 +595,4 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         let _ = writeln!(md, "- {phase}: {s:.2} s");
     }
     md
-}
-
-/// Where `cargo xtask reproduce` writes by default, relative to the workspace root.
-pub fn default_out_dir(root: &Path) -> PathBuf {
-    root.join("target/reproduce")
 }

@@ -242,6 +242,8 @@ struct Draw {
     family: Family,
     /// Angle between target and reached grasp axis (rad).
     axis_deviation: f64,
+    /// Tilt of the reached point axis out of the horizontal (rad).
+    point_tilt: f64,
     axis_sign: usize,
     reached: bool,
     sample: Option<RobotSample>,
@@ -290,6 +292,11 @@ fn one_draw<R: Rng + ?Sized>(
     let pose = chain.forward(&sol.q)?;
     let reached_axis = (pose.matrix3 * icub::GRASP_AXIS).normalize();
     let axis_deviation = reached_axis.angle_between(d);
+    let point_tilt = (pose.matrix3 * icub::POINT_AXIS)
+        .z
+        .clamp(-1.0, 1.0)
+        .asin()
+        .abs();
     let sample = (reached && icub::family_of(&pose.matrix3) == Some(family)).then(|| {
         let mut q = [0.0; 7];
         q.copy_from_slice(&sol.q);
@@ -303,6 +310,7 @@ fn one_draw<R: Rng + ?Sized>(
     Ok(Draw {
         family,
         axis_deviation,
+        point_tilt,
         axis_sign,
         reached,
         sample,
@@ -385,8 +393,7 @@ pub fn generate_robot_dataset(
         st.accepted_by_height[bin] += 1;
         st.height_range_m = [st.height_range_m[0].min(z), st.height_range_m[1].max(z)];
         st.mean_axis_deviation_rad += last.axis_deviation;
-        let point = sample_point_axis(&sample, chain)?;
-        st.mean_point_tilt_rad += point.z.clamp(-1.0, 1.0).asin().abs();
+        st.mean_point_tilt_rad += last.point_tilt;
         samples.push(sample);
     }
     for st in stats.families.values_mut() {
@@ -401,11 +408,6 @@ pub fn generate_robot_dataset(
         };
     }
     Ok((samples, stats))
-}
-
-/// The reached point axis (hand x) of a sample, in the root frame.
-fn sample_point_axis(sample: &RobotSample, chain: &Chain) -> Result<DVec3, ExperimentError> {
-    Ok(chain.forward(&sample.q)?.matrix3 * icub::POINT_AXIS)
 }
 
 /// The lower-case name of a family, as written in the CSV files.

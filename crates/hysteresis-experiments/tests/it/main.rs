@@ -273,12 +273,12 @@ fn grasp_axis_family_runs_along_great_circles_onto_the_sample() {
 }
 
 #[test]
-fn fig9_left_reports_no_flip_for_a_net_that_never_flips() {
+fn fig9_left_switches_are_read_from_the_traces_and_the_figure_is_written() {
     use hysteresis_experiments::fig9::{self, Fig9LeftConfig};
     use hysteresis_experiments::model;
     use state_prediction::SpConfig;
-    // A tiny paper-local tool ELM: it must produce traces of the right length, and a d_1 trace
-    // that keeps its sign reports no switch (never an assumed one).
+    // A tiny paper-local tool ELM: the traces have the ramp's length and ends, and a switch is
+    // reported exactly when the d_1 trace changes sign (measured, never assumed).
     let data = dataset::generate_tool_dataset(&small_tool_config());
     let mut sp = SpConfig::paper().with_dt(1.0);
     sp.elm = sp.elm.with_n_hidden(60);
