@@ -43,7 +43,7 @@ pub struct ExperimentConfig {
     pub fig7: Fig7Config,
     /// The protocol of Table 1.
     pub table1: Table1Config,
-    /// Fig. 9 left: the tool-ELM variant that learns the end morphology, and the protocol.
+    /// Fig. 9 left: the tool-ELM training variants compared, how one is chosen, the protocol.
     pub hysteresis: HysteresisConfig,
 }
 
@@ -72,7 +72,7 @@ impl ExperimentConfig {
             network_seeds: vec![1, 2, 3, 4, 5],
             fig7: Fig7Config::paper(),
             table1: Table1Config::paper(),
-            hysteresis: HysteresisConfig::prototype(),
+            hysteresis: HysteresisConfig::paper(),
         }
     }
 
@@ -104,13 +104,7 @@ impl ExperimentConfig {
             ));
         }
         self.fig7.validate("fig7")?;
-        self.hysteresis
-            .tool_net
-            .validate()
-            .map_err(|e| ExperimentError::config("hysteresis.tool_net", e.to_string()))?;
-        state_prediction::SequenceFamily::validate(&self.hysteresis.grasp_axis_family, 6, 6)
-            .map_err(|e| ExperimentError::config("hysteresis.grasp_axis_family", e.to_string()))?;
-        self.hysteresis.fig9_left.validate("hysteresis.fig9_left")?;
+        self.hysteresis.validate("hysteresis")?;
         self.table1.validate("table1")
     }
 

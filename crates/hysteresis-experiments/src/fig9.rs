@@ -16,10 +16,14 @@ use glam::DVec3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
-use state_prediction::{DynamicElm, SequenceFamily, SpError};
+use state_prediction::{
+    DynamicElm, GaussianFamily, SequenceFamily, SpConfig, SpError, Variance, WideMixture,
+};
 use stick_tool::{Stick, ToolConfig};
 
 use crate::ExperimentError;
+use crate::fig7::Fig7Result;
+use crate::stats::MeanStd;
 
 /// Extra state-prediction sequences for the tool ELM: the position decays as in the paper, the
 /// grasp axis travels along the great circle from a random start direction to the sample's.
@@ -126,34 +130,207 @@ impl SequenceFamily for GraspAxisFamily {
     }
 }
 
-/// The tool-ELM variant trained for Fig. 9 left, beside the paper-local one of Fig. 7.
+/// One extra sequence family of a tool-ELM variant.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default = "HysteresisConfig::prototype", deny_unknown_fields)]
+#[serde(rename_all = "snake_case")]
+pub enum ToolFamily {
+    /// Gaussian sequences with their own S, K, Sigma and row weight.
+    Gaussian(GaussianFamily),
+    /// The great-circle sequences of [`GraspAxisFamily`].
+    GraspAxis(GraspAxisFamily),
+}
+
+impl ToolFamily {
+    /// The family as the trait object the trainer takes.
+    pub fn as_dyn(&self) -> &dyn SequenceFamily {
+        match self {
+            ToolFamily::Gaussian(f) => f,
+            ToolFamily::GraspAxis(f) => f,
+        }
+    }
+}
+
+/// A tool-ELM training scheme compared in Fig. 9 left: its state prediction and ELM, and the
+/// extra sequence families beside the standard ones.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolNetVariant {
+    /// Short name, used in the report and to choose it.
+    pub name: String,
+    /// What it changes against the paper's scheme, and why it is tried.
+    pub description: String,
+    /// S, K, Sigma, dt, unit blocks and the ELM.
+    pub tool_net: SpConfig,
+    /// Extra sequence families (own K, own row weight).
+    #[serde(default)]
+    pub families: Vec<ToolFamily>,
+}
+
+impl ToolNetVariant {
+    /// The extra families as trait objects.
+    pub fn dyn_families(&self) -> Vec<&dyn SequenceFamily> {
+        self.families.iter().map(ToolFamily::as_dyn).collect()
+    }
+
+    /// Checks the state prediction and every family for a tool ELM (p and e of size 6).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `prefix` and the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        if self.name.is_empty() {
+            return Err(ExperimentError::config(
+                format!("{prefix}.name"),
+                "must not be empty",
+            ));
+        }
+        self.tool_net
+            .validate()
+            .map_err(|e| ExperimentError::config(format!("{prefix}.tool_net"), e.to_string()))?;
+        for (i, f) in self.families.iter().enumerate() {
+            f.as_dyn().validate(6, 6).map_err(|e| {
+                ExperimentError::config(format!("{prefix}.families[{i}]"), e.to_string())
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// How `reproduce` picks the variant it reports as Fig. 9 left.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VariantChoice {
+    /// By the rule of [`select_variant`]: among the variants whose loop is open on every
+    /// compared seed, the one with the lowest Fig. 7 error.
+    Rule,
+    /// The variant of this name, whatever the rule says.
+    Named(String),
+}
+
+/// Fig. 9 left: the tool-ELM variants compared, how one is chosen, and the protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "HysteresisConfig::paper", deny_unknown_fields)]
 pub struct HysteresisConfig {
-    /// Its state prediction and ELM: the paper's local sequences with the grasp-axis points
-    /// renormalised (`unit_blocks` = [3..6]), W_in scale 0.15 on the p columns and 0.2 on the
-    /// state columns.
-    pub tool_net: state_prediction::SpConfig,
-    /// The extra great-circle sequences that teach the end morphology.
-    pub grasp_axis_family: GraspAxisFamily,
+    /// The training schemes compared (the paper-local Fig. 7 net is always compared too).
+    pub variants: Vec<ToolNetVariant>,
+    /// How the reported variant is chosen.
+    pub choice: VariantChoice,
+    /// The comparison runs on the first this many network seeds; the chosen variant on all.
+    pub compare_seeds: usize,
     /// The protocol.
     pub fig9_left: Fig9LeftConfig,
 }
 
+fn tool_sp(scales_p: f64, scales_x: f64) -> SpConfig {
+    let mut sp = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
+    sp.elm = sp
+        .elm
+        .with_input_weight_scales([[scales_p; 6], [scales_x; 6]].concat());
+    sp
+}
+
+fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
+    ToolNetVariant {
+        name: format!("grasp-axis family w {weight}"),
+        description: format!(
+            "local sequences on the sphere, W_in 0.15 on p, plus 3 great-circle sequences per \
+             sample from a random direction (K = 10, row weight {weight}; mirrored into the \
+             sample's hemisphere in the range of indifference)"
+        ),
+        tool_net: tool_sp(0.15, 0.2),
+        families: vec![ToolFamily::GraspAxis(GraspAxisFamily {
+            weight,
+            ..GraspAxisFamily::prototype()
+        })],
+    }
+}
+
 impl HysteresisConfig {
-    /// The NumPy prototype's recommendation, re-measured in Rust (`docs/REPRODUCTION.md`).
-    pub fn prototype() -> Self {
-        let mut tool_net = state_prediction::SpConfig::paper()
-            .with_dt(1.0)
-            .with_unit_block(3..6);
-        tool_net.elm = tool_net
-            .elm
-            .with_input_weight_scales([[0.15; 6], [0.2; 6]].concat());
+    /// The variants the issue asks to compare, chosen by rule, on 3 seeds.
+    ///
+    /// - `local on sphere`: the paper's sequences with the grasp-axis points renormalised.
+    /// - `per-block Sigma`: Sigma = diag(0.001 I_3, 0.5 I_3), wide on the grasp axis only.
+    /// - `local + wide mix`: 7 local and 3 wide sequences (grasp-axis variance 2).
+    /// - `grasp-axis family w 0.05` and `w 0.02`: [`GraspAxisFamily`] at two row weights.
+    pub fn paper() -> Self {
+        let mut per_block = tool_sp(0.2, 0.2);
+        per_block.perturbation.variance =
+            Variance::PerComponent(vec![0.001, 0.001, 0.001, 0.5, 0.5, 0.5]);
+        let mut mix = tool_sp(0.2, 0.2);
+        mix.n_sequences = 10;
+        mix.perturbation.wide = Some(WideMixture {
+            n_sequences: 3,
+            variance: Variance::PerComponent(vec![0.001, 0.001, 0.001, 2.0, 2.0, 2.0]),
+        });
         Self {
-            tool_net,
-            grasp_axis_family: GraspAxisFamily::prototype(),
+            variants: vec![
+                ToolNetVariant {
+                    name: "local on sphere".into(),
+                    description: "the paper's 7 local sequences, grasp-axis points put back on \
+                                  the unit sphere (as the closed loop keeps them)"
+                        .into(),
+                    tool_net: tool_sp(0.2, 0.2),
+                    families: Vec::new(),
+                },
+                ToolNetVariant {
+                    name: "per-block Sigma".into(),
+                    description: "one Sigma per state block: 0.001 on the position, 0.5 on the \
+                                  grasp axis, so sequences start far from the sample's direction"
+                        .into(),
+                    tool_net: per_block,
+                    families: Vec::new(),
+                },
+                ToolNetVariant {
+                    name: "local + wide mix".into(),
+                    description: "7 local sequences plus 3 per sample with grasp-axis variance 2 \
+                                  (row weight 1)"
+                        .into(),
+                    tool_net: mix,
+                    families: Vec::new(),
+                },
+                grasp_axis_variant(0.05),
+                grasp_axis_variant(0.02),
+            ],
+            choice: VariantChoice::Rule,
+            compare_seeds: 3,
             fig9_left: Fig9LeftConfig::paper(),
         }
+    }
+
+    /// Checks every variant, the choice and the protocol.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        for (i, v) in self.variants.iter().enumerate() {
+            v.validate(&format!("{prefix}.variants[{i}]"))?;
+            if self.variants[..i].iter().any(|w| w.name == v.name) {
+                return Err(ExperimentError::config(
+                    format!("{prefix}.variants[{i}].name"),
+                    format!("`{}` is used twice", v.name),
+                ));
+            }
+        }
+        if let VariantChoice::Named(name) = &self.choice
+            && !self.variants.iter().any(|v| &v.name == name)
+        {
+            return Err(ExperimentError::config(
+                format!("{prefix}.choice"),
+                format!("no variant is named `{name}`"),
+            ));
+        }
+        if self.variants.is_empty() {
+            return Err(ExperimentError::config(
+                format!("{prefix}.variants"),
+                "needs at least one variant",
+            ));
+        }
+        if self.compare_seeds == 0 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.compare_seeds"),
+                "must be at least 1",
+            ));
+        }
+        self.fig9_left.validate(&format!("{prefix}.fig9_left"))
     }
 }
 
@@ -169,16 +346,24 @@ pub struct Fig9LeftConfig {
     pub steps_per_point: usize,
     /// The ramp's ends (m) (the paper's: -0.5 to 0.5).
     pub e1_range_m: [f64; 2],
+    /// Sweeps there and back, each continuing from the state the previous one left
+    /// (persistence, Sect. 5.1); the traces are those of the first.
+    pub repeats: usize,
+    /// Largest change of a switch point between repeats that still counts as the same loop (m).
+    pub persistence_tolerance_m: f64,
 }
 
 impl Fig9LeftConfig {
-    /// The protocol used: settle 300 steps, 200 points each way, 30 steps per point, -0.5..0.5.
+    /// The protocol used: settle 300 steps, 200 points each way, 30 steps per point, -0.5..0.5,
+    /// 3 repeats, the same loop within 1 cm (two ramp points).
     pub fn paper() -> Self {
         Self {
             settle_steps: 300,
             ramp_points: 200,
             steps_per_point: 30,
             e1_range_m: [-0.5, 0.5],
+            repeats: 3,
+            persistence_tolerance_m: 0.01,
         }
     }
 
@@ -199,6 +384,18 @@ impl Fig9LeftConfig {
                 "must be at least 1",
             ));
         }
+        if self.repeats == 0 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.repeats"),
+                "must be at least 1",
+            ));
+        }
+        if !(self.persistence_tolerance_m.is_finite() && self.persistence_tolerance_m >= 0.0) {
+            return Err(ExperimentError::config(
+                format!("{prefix}.persistence_tolerance_m"),
+                "must be finite and >= 0",
+            ));
+        }
         let [a, b] = self.e1_range_m;
         if !(a.is_finite() && b.is_finite() && a < b) {
             return Err(ExperimentError::config(
@@ -207,6 +404,29 @@ impl Fig9LeftConfig {
             ));
         }
         Ok(())
+    }
+}
+
+/// Where one sweep there and back switched.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Switches {
+    /// e_1 where d_1 first turns negative going right (m) (linear interpolation); `None`: no
+    /// flip.
+    pub forward_m: Option<f64>,
+    /// e_1 where d_1 first turns positive going left (m); `None`: no flip.
+    pub backward_m: Option<f64>,
+}
+
+impl Switches {
+    /// `forward - backward` when both flips happen (m).
+    pub fn loop_width_m(&self) -> Option<f64> {
+        self.forward_m.zip(self.backward_m).map(|(f, b)| f - b)
+    }
+
+    /// Whether the loop is open beyond the range of indifference: a flip each way, going right
+    /// beyond `+half_width`, going left beyond `-half_width`.
+    pub fn open_beyond(&self, half_width: f64) -> bool {
+        matches!((self.forward_m, self.backward_m), (Some(f), Some(b)) if f > half_width && b < -half_width)
     }
 }
 
@@ -221,13 +441,29 @@ pub struct Fig9LeftResult {
     pub e1_backward_m: Vec<f64>,
     /// d_1 after each point going left.
     pub d1_backward: Vec<f64>,
-    /// e_1 where d_1 first turns negative going right (m) (linear interpolation); `None`: no
-    /// flip.
+    /// e_1 where d_1 first turns negative going right (m) (first sweep); `None`: no flip.
     pub switch_forward_m: Option<f64>,
-    /// e_1 where d_1 first turns positive going left (m); `None`: no flip.
+    /// e_1 where d_1 first turns positive going left (m) (first sweep); `None`: no flip.
     pub switch_backward_m: Option<f64>,
     /// `switch_forward_m - switch_backward_m` when both flips happen (m).
     pub loop_width_m: Option<f64>,
+    /// The switches of every sweep, the first included.
+    pub repeats: Vec<Switches>,
+    /// Largest change of a switch point from the first sweep to a later one (m); `None` when
+    /// a later sweep gains or loses a flip.
+    pub max_drift_m: Option<f64>,
+    /// Every sweep traces the same loop: the same flips, each within the tolerance.
+    pub persistent: bool,
+}
+
+impl Fig9LeftResult {
+    /// The first sweep's switches.
+    pub fn switches(&self) -> Switches {
+        Switches {
+            forward_m: self.switch_forward_m,
+            backward_m: self.switch_backward_m,
+        }
+    }
 }
 
 fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
@@ -241,7 +477,23 @@ fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
     })
 }
 
-/// Runs Fig. 9 left on a tool ELM at p = 0.
+/// The largest change of a switch from the first sweep's, `None` if the flips differ.
+fn drift(repeats: &[Switches]) -> Option<f64> {
+    let first = repeats.first()?;
+    let change = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => Some((a - b).abs()),
+        (None, None) => Some(0.0),
+        _ => None,
+    };
+    repeats.iter().try_fold(0.0_f64, |acc, r| {
+        let f = change(first.forward_m, r.forward_m)?;
+        let b = change(first.backward_m, r.backward_m)?;
+        Some(acc.max(f).max(b))
+    })
+}
+
+/// Runs Fig. 9 left on a tool ELM at p = 0: settle at the left end with d = +x, then
+/// `repeats` sweeps right and back, each from the state the previous one left.
 pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Fig9LeftResult {
     let [lo, hi] = cfg.e1_range_m;
     let mut trial = net.trial(&[0.0; 6]);
@@ -265,18 +517,150 @@ pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Fig9LeftResult {
         }
         (e1s, d1s)
     };
-    let (e1_forward_m, d1_forward) = sweep(lo, hi, &mut x);
-    let (e1_backward_m, d1_backward) = sweep(hi, lo, &mut x);
-    let switch_forward_m = first_crossing(&e1_forward_m, &d1_forward, true);
-    let switch_backward_m = first_crossing(&e1_backward_m, &d1_backward, false);
-    let loop_width_m = switch_forward_m.zip(switch_backward_m).map(|(f, b)| f - b);
+    let mut traces = None;
+    let mut repeats = Vec::with_capacity(cfg.repeats);
+    for _ in 0..cfg.repeats.max(1) {
+        let (e1f, d1f) = sweep(lo, hi, &mut x);
+        let (e1b, d1b) = sweep(hi, lo, &mut x);
+        repeats.push(Switches {
+            forward_m: first_crossing(&e1f, &d1f, true),
+            backward_m: first_crossing(&e1b, &d1b, false),
+        });
+        traces.get_or_insert((e1f, d1f, e1b, d1b));
+    }
+    let (e1_forward_m, d1_forward, e1_backward_m, d1_backward) =
+        traces.expect("at least one sweep runs");
+    let first = repeats[0];
+    let max_drift_m = drift(&repeats);
     Fig9LeftResult {
         e1_forward_m,
         d1_forward,
         e1_backward_m,
         d1_backward,
-        switch_forward_m,
-        switch_backward_m,
-        loop_width_m,
+        switch_forward_m: first.forward_m,
+        switch_backward_m: first.backward_m,
+        loop_width_m: first.loop_width_m(),
+        persistent: max_drift_m.is_some_and(|d| d <= cfg.persistence_tolerance_m),
+        max_drift_m,
+        repeats,
     }
+}
+
+/// One variant's numbers on one network seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VariantRun {
+    /// The network seed.
+    pub seed: u64,
+    /// Fig. 7 of this tool ELM (its accuracy).
+    pub fig7: Fig7Result,
+    /// Fig. 9 left: the switches of every sweep.
+    pub repeats: Vec<Switches>,
+    /// Largest change of a switch between sweeps (m), `None` when a sweep gains or loses a flip.
+    pub max_drift_m: Option<f64>,
+    /// Every sweep traced the same loop.
+    pub persistent: bool,
+}
+
+impl VariantRun {
+    /// The numbers of one seed's Fig. 7 and Fig. 9 left.
+    pub fn new(seed: u64, fig7: Fig7Result, fig9: &Fig9LeftResult) -> Self {
+        Self {
+            seed,
+            fig7,
+            repeats: fig9.repeats.clone(),
+            max_drift_m: fig9.max_drift_m,
+            persistent: fig9.persistent,
+        }
+    }
+}
+
+/// A variant compared over seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VariantSummary {
+    /// Its name.
+    pub name: String,
+    /// What it changes.
+    pub description: String,
+    /// Per seed.
+    pub runs: Vec<VariantRun>,
+    /// On every seed a flip each way, beyond the range of indifference.
+    pub open_loop_on_every_seed: bool,
+    /// On every seed every sweep traced the same loop.
+    pub persistent_on_every_seed: bool,
+    /// Smallest and largest switch going right over the seeds (m), where it flipped.
+    pub switch_forward_range_m: Option<[f64; 2]>,
+    /// Smallest and largest switch going left (m).
+    pub switch_backward_range_m: Option<[f64; 2]>,
+    /// Fig. 7 position error over all trials, mean and std across seeds of the seed means (cm).
+    pub fig7_position_cm: MeanStd,
+    /// Fig. 7 orientation error, as the position (deg).
+    pub fig7_orientation_deg: MeanStd,
+    /// Fraction of Fig. 7 trials within 1 cm and 1 deg, across seeds.
+    pub fig7_within: MeanStd,
+}
+
+fn range_of(values: impl Iterator<Item = Option<f64>>) -> Option<[f64; 2]> {
+    values.flatten().fold(None, |acc, v| match acc {
+        None => Some([v, v]),
+        Some([a, b]) => Some([a.min(v), b.max(v)]),
+    })
+}
+
+/// The mean over all trials of both solutions.
+fn pooled(f: &Fig7Result, pick: impl Fn(&crate::fig7::SolutionStats) -> f64) -> f64 {
+    let n = (f.left.trials + f.right.trials) as f64;
+    let part = |s: &crate::fig7::SolutionStats| {
+        if s.trials == 0 {
+            0.0
+        } else {
+            pick(s) * s.trials as f64
+        }
+    };
+    (part(&f.left) + part(&f.right)) / n
+}
+
+impl VariantSummary {
+    /// Summarises the runs of one variant; a loop is open when both switches lie beyond
+    /// `half_width` (the range of indifference, m).
+    pub fn new(name: &str, description: &str, runs: Vec<VariantRun>, half_width: f64) -> Self {
+        let first = |r: &VariantRun| r.repeats.first().copied().unwrap_or_default();
+        let over =
+            |f: &dyn Fn(&VariantRun) -> f64| MeanStd::of(&runs.iter().map(f).collect::<Vec<_>>());
+        Self {
+            name: name.to_owned(),
+            description: description.to_owned(),
+            open_loop_on_every_seed: runs.iter().all(|r| first(r).open_beyond(half_width)),
+            persistent_on_every_seed: runs.iter().all(|r| r.persistent),
+            switch_forward_range_m: range_of(runs.iter().map(|r| first(r).forward_m)),
+            switch_backward_range_m: range_of(runs.iter().map(|r| first(r).backward_m)),
+            fig7_position_cm: over(&|r| pooled(&r.fig7, |s| s.position_cm.mean)),
+            fig7_orientation_deg: over(&|r| pooled(&r.fig7, |s| s.orientation_deg.mean)),
+            fig7_within: over(&|r| r.fig7.within_1cm_1deg),
+            runs,
+        }
+    }
+
+    /// Eligible under [`select_variant`]'s rule.
+    pub fn eligible(&self) -> bool {
+        self.open_loop_on_every_seed && self.persistent_on_every_seed
+    }
+}
+
+/// The rule by which `reproduce` chooses the Fig. 9 left variant: among the variants whose loop
+/// is open beyond the range of indifference and persistent on every compared seed, the one with
+/// the largest fraction of Fig. 7 trials within 1 cm and 1 deg (ties: the lower orientation
+/// error). `None` if no variant qualifies.
+pub fn select_variant(summaries: &[VariantSummary]) -> Option<usize> {
+    summaries
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.eligible())
+        .max_by(|(_, a), (_, b)| {
+            a.fig7_within.mean.total_cmp(&b.fig7_within.mean).then(
+                b.fig7_orientation_deg
+                    .mean
+                    .total_cmp(&a.fig7_orientation_deg.mean),
+            )
+        })
+        .map(|(i, _)| i)
 }

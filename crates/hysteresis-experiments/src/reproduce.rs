@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use icub_kinematics::icub::{self, Family};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stick_tool::Stick;
 
@@ -12,7 +13,9 @@ use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::{self, Sidecar, ToolSample};
 use crate::fig7::{self, Fig7Result};
-use crate::fig9::{self, Fig9LeftResult, GraspAxisFamily};
+use crate::fig9::{
+    self, Fig9LeftResult, ToolNetVariant, VariantChoice, VariantRun, VariantSummary,
+};
 use crate::io::write_atomic;
 use crate::model;
 use crate::report::{self, PAPER_FIG7, PAPER_TABLE1, Row};
@@ -93,9 +96,9 @@ pub struct SeedResult {
     pub table1: Table1Result,
     /// Fig. 9 left with the paper-local tool ELM.
     pub fig9_left_paper_local: Fig9LeftResult,
-    /// Fig. 9 left with the hysteresis variant.
+    /// Fig. 9 left with the chosen variant.
     pub fig9_left: Fig9LeftResult,
-    /// Fig. 7 of the hysteresis variant (its accuracy cost).
+    /// Fig. 7 of the chosen variant (its accuracy cost).
     pub fig7_hysteresis: Fig7Result,
 }
 
@@ -130,8 +133,14 @@ pub struct DatasetStats {
 pub struct Results {
     /// Fig. 7 of the first network seed.
     pub fig7: Fig7Result,
-    /// Fig. 9 left of the first network seed, hysteresis variant.
+    /// Fig. 9 left of the first network seed, chosen variant.
     pub fig9_left: Fig9LeftResult,
+    /// The tool-ELM variants compared for Fig. 9 left (the paper-local net first).
+    pub fig9_variants: Vec<VariantSummary>,
+    /// The name of the variant reported as Fig. 9 left.
+    pub fig9_chosen: String,
+    /// Why it was chosen.
+    pub fig9_choice_reason: String,
     /// Table 1 of the first network seed.
     pub table1: Table1Result,
     /// Every seed's results.
@@ -355,6 +364,61 @@ fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
         .collect()
 }
 
+/// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
+pub const PAPER_LOCAL: &str = "paper-local";
+
+/// Trains one Fig. 9 left variant for one seed and runs Fig. 7 and Fig. 9 left on it.
+fn run_variant(
+    cfg: &ExperimentConfig,
+    v: &ToolNetVariant,
+    tool: &[ToolSample],
+    stick: &Stick,
+    seed: u64,
+) -> Result<(Fig7Result, Fig9LeftResult), ExperimentError> {
+    let net = model::train_tool_net_with(&v.tool_net, &v.dyn_families(), tool, seed)?;
+    let fig7 = fig7::summarize(&fig7::run_trials(&cfg.fig7, &net, stick));
+    Ok((fig7, fig9::run(&cfg.hysteresis.fig9_left, &net)))
+}
+
+/// The index into `summaries` of the reported variant, and why.
+fn choose(
+    choice: &VariantChoice,
+    summaries: &[VariantSummary],
+) -> Result<(usize, String), ExperimentError> {
+    let by_rule = fig9::select_variant(summaries);
+    match choice {
+        VariantChoice::Named(name) => {
+            let i = summaries
+                .iter()
+                .position(|s| &s.name == name)
+                .ok_or_else(|| {
+                    ExperimentError::config("hysteresis.choice", format!("no variant `{name}`"))
+                })?;
+            let rule = by_rule.map_or("no variant".to_owned(), |j| {
+                format!("`{}`", summaries[j].name)
+            });
+            Ok((
+                i,
+                format!("named in the config (the rule would choose {rule})"),
+            ))
+        }
+        VariantChoice::Rule => match by_rule {
+            Some(i) => Ok((
+                i,
+                "the rule: of the variants with an open, persistent loop on every compared seed, \
+                 the one with the most Fig. 7 trials within 1 cm and 1 deg"
+                    .to_owned(),
+            )),
+            None => Ok((
+                0,
+                "no variant has an open, persistent loop on every compared seed; the paper-local \
+                 net is shown"
+                    .to_owned(),
+            )),
+        },
+    }
+}
+
 /// Runs the whole reproduction.
 ///
 /// # Errors
@@ -388,8 +452,15 @@ pub fn run(
         datasets(&cfg, opts, &chain)
     })?;
     let start = table1::start_postures(&cfg.table1, &train);
+    let hyst = &cfg.hysteresis;
+    let half_width = stick.morphology.indifference_half_width_m;
+    let n_compare = hyst.compare_seeds.min(cfg.network_seeds.len());
     let mut per_seed = Vec::new();
-    for &seed in &cfg.network_seeds {
+    let mut paper_local_runs = Vec::new();
+    // variant_runs[v][i]: variant v on compared seed i, with its full Fig. 9 left traces.
+    let mut variant_runs: Vec<Vec<(Fig7Result, Fig9LeftResult)>> =
+        vec![Vec::new(); hyst.variants.len()];
+    for (i, &seed) in cfg.network_seeds.iter().enumerate() {
         let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {
             model::train_tool_net(&cfg.tool_net, &cfg.tool_families, &tool, seed)
         })?;
@@ -400,6 +471,10 @@ pub fn run(
                     &cfg.fig7, &tool_net, &stick,
                 )))
             },
+        )?;
+        let fig9_left_paper_local = clock.phase(
+            &format!("seed {seed}: Fig. 9 left, paper-local tool ELM"),
+            || Ok(fig9::run(&hyst.fig9_left, &tool_net)),
         )?;
         let ik_net = clock.phase(&format!("seed {seed}: train IK ELM"), || {
             model::train_ik_net(&cfg.ik_net, &cfg.ik_families, &train, seed)
@@ -412,24 +487,68 @@ pub fn run(
                 Ok(table1_result(&a, &b))
             },
         )?;
-        let fig9_left_paper_local = clock.phase(
-            &format!("seed {seed}: Fig. 9 left, paper-local tool ELM"),
-            || Ok(fig9::run(&cfg.hysteresis.fig9_left, &tool_net)),
-        )?;
-        let family: &GraspAxisFamily = &cfg.hysteresis.grasp_axis_family;
-        let hyst_net = clock.phase(&format!("seed {seed}: train hysteresis tool ELM"), || {
-            model::train_tool_net_with(&cfg.hysteresis.tool_net, &[family], &tool, seed)
-        })?;
-        let fig7_hysteresis = clock.phase(
-            &format!("seed {seed}: Fig. 7 + 9 left, hysteresis variant"),
-            || {
-                Ok(fig7::summarize(&fig7::run_trials(
-                    &cfg.fig7, &hyst_net, &stick,
-                )))
-            },
-        )?;
-        let fig9_left = fig9::run(&cfg.hysteresis.fig9_left, &hyst_net);
-        per_seed.push(SeedResult {
+        if i < n_compare {
+            paper_local_runs.push(VariantRun::new(seed, fig7.clone(), &fig9_left_paper_local));
+            let runs = clock.phase(
+                &format!(
+                    "seed {seed}: Fig. 9 left variants ({}: train, Fig. 7, sweeps)",
+                    hyst.variants.len()
+                ),
+                || {
+                    hyst.variants
+                        .par_iter()
+                        .map(|v| run_variant(&cfg, v, &tool, &stick, seed))
+                        .collect::<Result<Vec<_>, _>>()
+                },
+            )?;
+            for (slot, run) in variant_runs.iter_mut().zip(runs) {
+                slot.push(run);
+            }
+        }
+        per_seed.push((seed, fig7, table1, fig9_left_paper_local));
+    }
+    let mut summaries = vec![VariantSummary::new(
+        PAPER_LOCAL,
+        "the Fig. 7 tool ELM: the paper's 7 local sequences (Sigma = 0.001 I)",
+        paper_local_runs,
+        half_width,
+    )];
+    for (v, runs) in hyst.variants.iter().zip(&variant_runs) {
+        let runs = cfg
+            .network_seeds
+            .iter()
+            .zip(runs)
+            .map(|(&seed, (f7, f9))| VariantRun::new(seed, f7.clone(), f9))
+            .collect();
+        summaries.push(VariantSummary::new(
+            &v.name,
+            &v.description,
+            runs,
+            half_width,
+        ));
+    }
+    let (chosen, choice_reason) = choose(&hyst.choice, &summaries)?;
+    // The chosen variant on every seed: reuse the compared seeds' runs, train the rest.
+    let chosen_variant = (chosen > 0).then(|| &hyst.variants[chosen - 1]);
+    let mut chosen_runs: Vec<(Fig7Result, Fig9LeftResult)> = match chosen_variant {
+        Some(_) => variant_runs[chosen - 1].clone(),
+        None => Vec::new(),
+    };
+    let mut seeds_out = Vec::new();
+    for (i, (seed, fig7, table1, fig9_left_paper_local)) in per_seed.into_iter().enumerate() {
+        let (fig7_hysteresis, fig9_left) = match chosen_variant {
+            None => (fig7.clone(), fig9_left_paper_local.clone()),
+            Some(v) if i >= chosen_runs.len() => {
+                let run = clock.phase(
+                    &format!("seed {seed}: Fig. 9 left, chosen variant `{}`", v.name),
+                    || run_variant(&cfg, v, &tool, &stick, seed),
+                )?;
+                chosen_runs.push(run.clone());
+                run
+            }
+            Some(_) => chosen_runs[i].clone(),
+        };
+        seeds_out.push(SeedResult {
             seed,
             fig7,
             table1,
@@ -438,12 +557,16 @@ pub fn run(
             fig7_hysteresis,
         });
     }
+    let per_seed = seeds_out;
     let rows = comparison(&per_seed);
     timing.push(("total".to_owned(), total.elapsed().as_secs_f64()));
     let n_seeds = per_seed.len();
     let results = Results {
         fig7: per_seed[0].fig7.clone(),
         fig9_left: per_seed[0].fig9_left.clone(),
+        fig9_chosen: summaries[chosen].name.clone(),
+        fig9_choice_reason: choice_reason,
+        fig9_variants: summaries,
         table1: per_seed[0].table1.clone(),
         comparison: rows.clone(),
         per_seed,
@@ -471,8 +594,8 @@ pub fn run(
             .morphology
             .indifference_half_width_m,
         &format!(
-            "Fig. 9 left: grasp-axis family, network seed {}",
-            results.seeds.networks[0]
+            "Fig. 9 left: `{}`, network seed {}",
+            results.fig9_chosen, results.seeds.networks[0]
         ),
         &opts.out_dir.join("figures/fig9_left.svg"),
     )?;
@@ -536,36 +659,84 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         100.0 * t.lower.test.within_1cm
     );
     let _ = writeln!(md, "## Fig. 9 left: the motor hysteresis of the tool ELM\n");
+    let f9 = &results.config.hysteresis.fig9_left;
     let _ = writeln!(
         md,
-        "e_1 imposed from -0.5 to 0.5 m and back at p = 0; switch = e_1 where d_1 changes sign. The \
-         morphology allows one direction only beyond ±0.25 m, so a loop of the paper's kind switches \
-         there. Fig. 7 of each variant beside it (position cm / orientation deg, mean of both \
-         solutions; within 1 cm and 1 deg).\n"
+        "e_1 imposed from {} to {} m and back at p = 0, {} sweeps there and back, each from the \
+         state the last one left; switch = e_1 where d_1 changes sign. The morphology allows one \
+         direction only beyond ±0.25 m, so a loop of the paper's kind switches there (*open*: a \
+         flip each way, beyond ±0.25 m). *Persistent*: every sweep switches within {} m of the \
+         first. Fig. 7 of each variant beside it (mean over all trials; across seeds).\n",
+        f9.e1_range_m[0], f9.e1_range_m[1], f9.repeats, f9.persistence_tolerance_m
     );
     let _ = writeln!(
         md,
-        "| seed | variant | switch going right [m] | switch going left [m] | loop width [m] | Fig. 7 pos. [cm] | Fig. 7 ori. [deg] | within |"
+        "| variant | seeds | open loop | persistent | switch going right (m) | switch going left (m) | Fig. 7 position (cm) | Fig. 7 orientation (deg) | within 1 cm and 1 deg |"
     );
-    let _ = writeln!(md, "|---|---|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(md, "|---|---:|---|---|---:|---:|---:|---:|---:|");
+    let range = |r: Option<[f64; 2]>| {
+        r.map_or_else(
+            || "no flip".to_owned(),
+            |[a, b]| format!("{a:+.3} .. {b:+.3}"),
+        )
+    };
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    for v in &results.fig9_variants {
+        let mark = if v.name == results.fig9_chosen {
+            " **(chosen)**"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            md,
+            "| {}{mark} | {} | {} | {} | {} | {} | {} | {} | {:.0}% ± {:.0}% |",
+            v.name,
+            v.runs.len(),
+            yes(v.open_loop_on_every_seed),
+            yes(v.persistent_on_every_seed),
+            range(v.switch_forward_range_m),
+            range(v.switch_backward_range_m),
+            v.fig7_position_cm.display(2),
+            v.fig7_orientation_deg.display(2),
+            100.0 * v.fig7_within.mean,
+            100.0 * v.fig7_within.std
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nReported as Fig. 9 left: `{}`, chosen by {}.\n",
+        results.fig9_chosen, results.fig9_choice_reason
+    );
+    for v in &results.fig9_variants {
+        let _ = writeln!(md, "- `{}`: {}.", v.name, v.description);
+    }
+    let _ = writeln!(
+        md,
+        "\n![Fig. 9 left](figures/fig9_left.svg)\n\nThe chosen variant on every network seed \
+         (sweep 1; the drift is the largest change of a switch over the {} sweeps):\n",
+        f9.repeats
+    );
+    let _ = writeln!(
+        md,
+        "| seed | switch going right (m) | switch going left (m) | loop width (m) | drift (m) | Fig. 7 position (cm) | Fig. 7 orientation (deg) | within |"
+    );
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|");
     let opt = |v: Option<f64>| v.map_or_else(|| "no flip".to_owned(), |v| format!("{v:+.3}"));
     for s in &results.per_seed {
-        for (name, f9, f7) in [
-            ("paper-local", &s.fig9_left_paper_local, &s.fig7),
-            ("grasp-axis family", &s.fig9_left, &s.fig7_hysteresis),
-        ] {
-            let _ = writeln!(
-                md,
-                "| {} | {name} | {} | {} | {} | {:.2} | {:.2} | {:.0}% |",
-                s.seed,
-                opt(f9.switch_forward_m),
-                opt(f9.switch_backward_m),
-                opt(f9.loop_width_m),
-                0.5 * (f7.left.position_cm.mean + f7.right.position_cm.mean),
-                0.5 * (f7.left.orientation_deg.mean + f7.right.orientation_deg.mean),
-                100.0 * f7.within_1cm_1deg
-            );
-        }
+        let (f9, f7) = (&s.fig9_left, &s.fig7_hysteresis);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.0}% |",
+            s.seed,
+            opt(f9.switch_forward_m),
+            opt(f9.switch_backward_m),
+            opt(f9.loop_width_m),
+            f9.max_drift_m
+                .map_or_else(|| "flips change".to_owned(), |d| format!("{d:.3}")),
+            0.5 * (f7.left.position_cm.mean + f7.right.position_cm.mean),
+            0.5 * (f7.left.orientation_deg.mean + f7.right.orientation_deg.mean),
+            100.0 * f7.within_1cm_1deg
+        );
     }
     let _ = writeln!(md, "\n## Datasets\n");
     let _ = writeln!(

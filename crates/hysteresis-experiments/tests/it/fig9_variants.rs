@@ -1,0 +1,203 @@
+//! Fig. 9 left: repeated sweeps, the variant comparison and the rule that picks one.
+
+use hysteresis_experiments::config::ExperimentConfig;
+use hysteresis_experiments::dataset::{self, ToolDataConfig};
+use hysteresis_experiments::fig7::{Fig7Result, SolutionStats};
+use hysteresis_experiments::fig9::{
+    self, Fig9LeftConfig, HysteresisConfig, Switches, VariantChoice, VariantRun, VariantSummary,
+};
+use hysteresis_experiments::model;
+use hysteresis_experiments::stats::MeanStd;
+
+fn fig7_with(within: f64, orientation_deg: f64) -> Fig7Result {
+    let s = SolutionStats {
+        trials: 50,
+        position_cm: MeanStd {
+            mean: 0.4,
+            std: 0.1,
+        },
+        orientation_deg: MeanStd {
+            mean: orientation_deg,
+            std: 0.1,
+        },
+    };
+    Fig7Result {
+        left: s,
+        right: s,
+        within_1cm_1deg: within,
+        morphology_violations: 0.0,
+    }
+}
+
+fn run(seed: u64, fwd: Option<f64>, bwd: Option<f64>, persistent: bool, within: f64) -> VariantRun {
+    let sw = Switches {
+        forward_m: fwd,
+        backward_m: bwd,
+    };
+    VariantRun {
+        seed,
+        fig7: fig7_with(within, 1.0 - within),
+        repeats: vec![sw; 3],
+        max_drift_m: persistent.then_some(0.0),
+        persistent,
+    }
+}
+
+#[test]
+fn an_open_loop_needs_a_flip_each_way_beyond_the_range_of_indifference() {
+    let s = |f, b| Switches {
+        forward_m: f,
+        backward_m: b,
+    };
+    assert!(s(Some(0.3), Some(-0.3)).open_beyond(0.25));
+    assert!(
+        !s(Some(0.2), Some(-0.3)).open_beyond(0.25),
+        "flip in the middle"
+    );
+    assert!(!s(Some(0.3), Some(-0.1)).open_beyond(0.25));
+    assert!(!s(Some(0.3), None).open_beyond(0.25), "no flip back");
+    assert!(!s(None, None).open_beyond(0.25));
+    assert_eq!(s(Some(0.4), Some(-0.35)).loop_width_m(), Some(0.75));
+    assert_eq!(s(Some(0.4), None).loop_width_m(), None);
+}
+
+#[test]
+fn the_rule_picks_the_most_accurate_variant_with_an_open_persistent_loop_on_every_seed() {
+    let h = 0.25;
+    let closed = VariantSummary::new(
+        "no loop, most accurate",
+        "",
+        vec![
+            run(1, None, None, true, 0.99),
+            run(2, None, None, true, 0.99),
+        ],
+        h,
+    );
+    let one_seed_open = VariantSummary::new(
+        "open on one seed only",
+        "",
+        vec![
+            run(1, Some(0.4), Some(-0.4), true, 0.95),
+            run(2, None, None, true, 0.95),
+        ],
+        h,
+    );
+    let drifting = VariantSummary::new(
+        "open but drifting",
+        "",
+        vec![
+            run(1, Some(0.4), Some(-0.4), false, 0.9),
+            run(2, Some(0.4), Some(-0.4), true, 0.9),
+        ],
+        h,
+    );
+    let good = VariantSummary::new(
+        "open and persistent",
+        "",
+        vec![
+            run(1, Some(0.38), Some(-0.42), true, 0.85),
+            run(2, Some(0.41), Some(-0.39), true, 0.81),
+        ],
+        h,
+    );
+    let worse = VariantSummary::new(
+        "open, less accurate",
+        "",
+        vec![
+            run(1, Some(0.35), Some(-0.35), true, 0.5),
+            run(2, Some(0.35), Some(-0.35), true, 0.5),
+        ],
+        h,
+    );
+    assert!(!closed.eligible() && !one_seed_open.eligible() && !drifting.eligible());
+    assert!(good.eligible() && worse.eligible());
+    assert_eq!(good.switch_forward_range_m, Some([0.38, 0.41]));
+    assert_eq!(good.switch_backward_range_m, Some([-0.42, -0.39]));
+    assert!((good.fig7_within.mean - 0.83).abs() < 1e-12);
+    let all = [closed, one_seed_open, drifting, worse, good];
+    assert_eq!(fig9::select_variant(&all), Some(4));
+    assert_eq!(fig9::select_variant(&all[..3]), None);
+}
+
+#[test]
+fn repeated_sweeps_report_every_switch_and_the_drift_between_them() {
+    let data = dataset::generate_tool_dataset(&ToolDataConfig {
+        n_samples: 60,
+        ..ToolDataConfig::paper()
+    });
+    let v = &HysteresisConfig::paper().variants[3];
+    let mut sp = v.tool_net.clone();
+    sp.elm = sp.elm.with_n_hidden(80);
+    let net = model::train_tool_net_with(&sp, &v.dyn_families(), &data, 2).unwrap();
+    let cfg = Fig9LeftConfig {
+        settle_steps: 10,
+        ramp_points: 30,
+        steps_per_point: 4,
+        repeats: 3,
+        ..Fig9LeftConfig::paper()
+    };
+    let r = fig9::run(&cfg, &net);
+    assert_eq!(r.repeats.len(), 3);
+    assert_eq!(r.repeats[0], r.switches());
+    // The drift is measured from the repeats: recompute it here.
+    let same_flips = r.repeats.iter().all(|s| {
+        s.forward_m.is_some() == r.switch_forward_m.is_some()
+            && s.backward_m.is_some() == r.switch_backward_m.is_some()
+    });
+    assert_eq!(r.max_drift_m.is_some(), same_flips);
+    if let Some(d) = r.max_drift_m {
+        let biggest = r
+            .repeats
+            .iter()
+            .flat_map(|s| {
+                [
+                    s.forward_m
+                        .zip(r.switch_forward_m)
+                        .map(|(a, b)| (a - b).abs()),
+                    s.backward_m
+                        .zip(r.switch_backward_m)
+                        .map(|(a, b)| (a - b).abs()),
+                ]
+            })
+            .flatten()
+            .fold(0.0_f64, f64::max);
+        assert_eq!(d, biggest);
+        assert_eq!(r.persistent, d <= cfg.persistence_tolerance_m);
+    } else {
+        assert!(!r.persistent);
+    }
+    // Deterministic: the same net gives the same sweeps.
+    assert_eq!(fig9::run(&cfg, &net), r);
+}
+
+#[test]
+fn hysteresis_config_errors_name_the_field() {
+    let err = |f: &dyn Fn(&mut ExperimentConfig)| {
+        let mut cfg = ExperimentConfig::paper();
+        f(&mut cfg);
+        cfg.validate().unwrap_err().to_string()
+    };
+    assert!(
+        err(&|c| {
+            let v = c.hysteresis.variants[0].clone();
+            c.hysteresis.variants.push(v);
+        })
+        .contains("used twice")
+    );
+    assert!(
+        err(&|c| c.hysteresis.choice = VariantChoice::Named("nope".into()))
+            .contains("hysteresis.choice")
+    );
+    assert!(err(&|c| c.hysteresis.compare_seeds = 0).contains("hysteresis.compare_seeds"));
+    assert!(err(&|c| c.hysteresis.fig9_left.repeats = 0).contains("hysteresis.fig9_left.repeats"));
+    assert!(
+        err(&|c| c.hysteresis.variants[1].tool_net.n_steps = 1)
+            .contains("hysteresis.variants[1].tool_net")
+    );
+    // The preset and its JSON round trip.
+    let cfg = ExperimentConfig::paper();
+    cfg.validate().unwrap();
+    let json = serde_json::to_string(&cfg).unwrap();
+    let back: ExperimentConfig = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, cfg);
+}
