@@ -50,7 +50,9 @@ pub struct ExperimentConfig {
 impl ExperimentConfig {
     /// The reproduction's preset.
     pub fn paper() -> Self {
-        let mut tool_net = SpConfig::paper().with_dt(1.0);
+        // The tool ELM: the paper's sequences with the perturbed grasp axes put back on the unit
+        // sphere, where the closed loop keeps them (docs/REPRODUCTION.md).
+        let mut tool_net = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
         tool_net.elm = tool_net.elm.with_input_weight_scale(0.2);
         // The IK ELM: the paper's 7 local sequences plus 3 wide ones (variance 0.3 rad^2 per
         // joint), so that runs from a family's mean posture fall into the sample's basin

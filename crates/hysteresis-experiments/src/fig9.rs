@@ -247,11 +247,13 @@ fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
 impl HysteresisConfig {
     /// The variants the issue asks to compare, chosen by rule, on 3 seeds.
     ///
-    /// - `local on sphere`: the paper's sequences with the grasp-axis points renormalised.
+    /// - `paper-local, raw`: the paper's sequences with the grasp-axis points left off the sphere.
     /// - `per-block Sigma`: Sigma = diag(0.001 I_3, 0.5 I_3), wide on the grasp axis only.
     /// - `local + wide mix`: 7 local and 3 wide sequences (grasp-axis variance 2).
     /// - `grasp-axis family w 0.05` and `w 0.02`: [`GraspAxisFamily`] at two row weights.
     pub fn paper() -> Self {
+        let mut raw = SpConfig::paper().with_dt(1.0);
+        raw.elm = raw.elm.with_input_weight_scale(0.2);
         let mut per_block = tool_sp(0.2, 0.2);
         per_block.perturbation.variance =
             Variance::PerComponent(vec![0.001, 0.001, 0.001, 0.5, 0.5, 0.5]);
@@ -264,11 +266,11 @@ impl HysteresisConfig {
         Self {
             variants: vec![
                 ToolNetVariant {
-                    name: "local on sphere".into(),
-                    description: "the paper's 7 local sequences, grasp-axis points put back on \
-                                  the unit sphere (as the closed loop keeps them)"
+                    name: "paper-local, raw".into(),
+                    description: "the paper's 7 local sequences exactly: perturbed grasp axes \
+                                  left off the unit sphere"
                         .into(),
-                    tool_net: tool_sp(0.2, 0.2),
+                    tool_net: raw,
                     families: Vec::new(),
                 },
                 ToolNetVariant {
@@ -583,10 +585,10 @@ pub struct VariantSummary {
     pub description: String,
     /// Per seed.
     pub runs: Vec<VariantRun>,
-    /// On every seed a flip each way, beyond the range of indifference.
-    pub open_loop_on_every_seed: bool,
-    /// On every seed every sweep traced the same loop.
-    pub persistent_on_every_seed: bool,
+    /// Seeds with a flip each way, beyond the range of indifference (first sweep).
+    pub open_loop_seeds: usize,
+    /// Seeds on which every sweep traced the same loop.
+    pub persistent_seeds: usize,
     /// Smallest and largest switch going right over the seeds (m), where it flipped.
     pub switch_forward_range_m: Option<[f64; 2]>,
     /// Smallest and largest switch going left (m).
@@ -629,8 +631,11 @@ impl VariantSummary {
         Self {
             name: name.to_owned(),
             description: description.to_owned(),
-            open_loop_on_every_seed: runs.iter().all(|r| first(r).open_beyond(half_width)),
-            persistent_on_every_seed: runs.iter().all(|r| r.persistent),
+            open_loop_seeds: runs
+                .iter()
+                .filter(|r| first(r).open_beyond(half_width))
+                .count(),
+            persistent_seeds: runs.iter().filter(|r| r.persistent).count(),
             switch_forward_range_m: range_of(runs.iter().map(|r| first(r).forward_m)),
             switch_backward_range_m: range_of(runs.iter().map(|r| first(r).backward_m)),
             fig7_position_cm: over(&|r| pooled(&r.fig7, |s| s.position_cm.mean)),
@@ -642,7 +647,9 @@ impl VariantSummary {
 
     /// Eligible under [`select_variant`]'s rule.
     pub fn eligible(&self) -> bool {
-        self.open_loop_on_every_seed && self.persistent_on_every_seed
+        !self.runs.is_empty()
+            && self.open_loop_seeds == self.runs.len()
+            && self.persistent_seeds == self.runs.len()
     }
 }
 

@@ -365,7 +365,7 @@ fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
 }
 
 /// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
-pub const PAPER_LOCAL: &str = "paper-local";
+pub const PAPER_LOCAL: &str = "Fig. 7 preset";
 
 /// Trains one Fig. 9 left variant for one seed and runs Fig. 7 and Fig. 9 left on it.
 fn run_variant(
@@ -509,7 +509,8 @@ pub fn run(
     }
     let mut summaries = vec![VariantSummary::new(
         PAPER_LOCAL,
-        "the Fig. 7 tool ELM: the paper's 7 local sequences (Sigma = 0.001 I)",
+        "the Fig. 7 tool ELM: the paper's 7 local sequences (Sigma = 0.001 I), perturbed grasp \
+         axes put back on the unit sphere (as the closed loop keeps them)",
         paper_local_runs,
         half_width,
     )];
@@ -671,17 +672,17 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
     );
     let _ = writeln!(
         md,
-        "| variant | seeds | open loop | persistent | switch going right (m) | switch going left (m) | Fig. 7 position (cm) | Fig. 7 orientation (deg) | within 1 cm and 1 deg |"
+        "| variant | seeds | open loop (seeds) | persistent (seeds) | switch going right (m) | switch going left (m) | Fig. 7 position (cm) | Fig. 7 orientation (deg) | within 1 cm and 1 deg |"
     );
-    let _ = writeln!(md, "|---|---:|---|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     let range = |r: Option<[f64; 2]>| {
         r.map_or_else(
             || "no flip".to_owned(),
             |[a, b]| format!("{a:+.3} .. {b:+.3}"),
         )
     };
-    let yes = |b: bool| if b { "yes" } else { "no" };
     for v in &results.fig9_variants {
+        let n = v.runs.len();
         let mark = if v.name == results.fig9_chosen {
             " **(chosen)**"
         } else {
@@ -689,11 +690,11 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         };
         let _ = writeln!(
             md,
-            "| {}{mark} | {} | {} | {} | {} | {} | {} | {} | {:.0}% ± {:.0}% |",
+            "| {}{mark} | {} | {}/{n} | {}/{n} | {} | {} | {} | {} | {:.0}% ± {:.0}% |",
             v.name,
-            v.runs.len(),
-            yes(v.open_loop_on_every_seed),
-            yes(v.persistent_on_every_seed),
+            n,
+            v.open_loop_seeds,
+            v.persistent_seeds,
             range(v.switch_forward_range_m),
             range(v.switch_backward_range_m),
             v.fig7_position_cm.display(2),
