@@ -371,6 +371,59 @@ impl NormalEquations {
             .transpose()
     }
 
+    /// `sum_i w_i N_i`: the normal equations of the union of the parts' rows, the rows of
+    /// part i weighted by `w_i` (finite, `>= 0`). With the parts accumulated once, any number
+    /// of row-weight settings is then a sum and a solve, not a new pass over the data. Equals
+    /// accumulating the weighted rows directly up to rounding (the sums are grouped by part).
+    ///
+    /// # Errors
+    /// [`ElmError::EmptyTrainingSet`] without parts, [`ElmError::DimensionMismatch`] if the
+    /// parts differ in R or O, [`ElmError::NonFinite`] (`what` = "part weights") or
+    /// [`ElmError::NegativeWeight`] for a bad weight.
+    pub fn weighted_sum(parts: &[(&NormalEquations, f64)]) -> Result<NormalEquations, ElmError> {
+        let Some(((first, _), rest)) = parts.split_first() else {
+            return Err(ElmError::EmptyTrainingSet);
+        };
+        for (k, (part, w)) in parts.iter().enumerate() {
+            if !w.is_finite() {
+                return Err(ElmError::NonFinite {
+                    what: "part weights",
+                    row: k,
+                    col: 0,
+                });
+            }
+            if *w < 0.0 {
+                return Err(ElmError::NegativeWeight { row: k, weight: *w });
+            }
+            if part.n_hidden != first.n_hidden || part.aug.nrows() != first.aug.nrows() {
+                return Err(ElmError::DimensionMismatch {
+                    what: "normal equations of the parts (R + O)",
+                    expected: first.aug.nrows(),
+                    found: part.aug.nrows(),
+                });
+            }
+        }
+        let n = first.aug.nrows();
+        let w0 = parts[0].1;
+        let mut aug = Mat::from_fn(
+            n,
+            n,
+            |i, j| if j <= i { w0 * first.aug[(i, j)] } else { 0.0 },
+        );
+        for (part, w) in rest {
+            for j in 0..n {
+                for i in j..n {
+                    aug[(i, j)] += w * part.aug[(i, j)];
+                }
+            }
+        }
+        Ok(NormalEquations {
+            aug,
+            n_hidden: first.n_hidden,
+            n_rows: parts.iter().map(|(p, _)| p.n_rows).sum(),
+        })
+    }
+
     /// Solves `(H^T H + alpha I) W = H^T Y` by a sequential Cholesky factorisation (the
     /// lower-triangular `llt` of faer) and returns `W = W_out^T` (R x O).
     ///

@@ -61,5 +61,5 @@ pub use error::SpError;
 pub use synth::{
     GaussianFamily, GaussianPerturbation, PerturbationSampler, SequenceFamily, SpDataset,
     fit_scaling, synthesize, synthesize_families, train, train_families,
-    train_families_with_sampler, train_with_sampler,
+    train_families_with_sampler, train_family_weights, train_with_sampler,
 };

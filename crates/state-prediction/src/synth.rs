@@ -497,6 +497,126 @@ pub fn train_families<R: Rng + ?Sized>(
     train_families_with_sampler(cfg, params, states, scaling, &sampler, families, rng)
 }
 
+/// [`train_families`] for several settings of the families' row weights at once: one net per
+/// entry of `weights` (`weights[i][f]` replaces family f's [`SequenceFamily::weight`]),
+/// sharing the hidden layer, the synthesised sequences and the passes over the data.
+///
+/// The standard rows and each family's rows are accumulated once into their own normal
+/// equations; each setting is then a weighted sum and a Cholesky solve
+/// ([`elm_core::NormalEquations::weighted_sum`]). The row weight is the knob between
+/// competing goals (e.g. a wide family's basin against the accuracy near the samples), so
+/// scanning it costs a few solves instead of a training per value. Draw order as
+/// [`train_families`]; the nets equal those of [`train_families`] with the same weights up
+/// to rounding (the sums are grouped by family), and each net's bits do not depend on
+/// which other settings are trained beside it.
+///
+/// # Errors
+/// As [`train_families`]; [`SpError::InvalidConfig`] (`family_weights`) if a setting has the
+/// wrong length or a weight that is not finite and `>= 0`.
+///
+/// ```
+/// use faer::Mat;
+/// use rand::SeedableRng;
+/// use state_prediction::{GaussianFamily, SpConfig, Variance, train_family_weights};
+///
+/// let p = Mat::from_fn(51, 1, |i, _| -1.0 + i as f64 / 25.0);
+/// let x = Mat::from_fn(51, 1, |i, _| 0.5 * p[(i, 0)]);
+/// let cfg = SpConfig::paper().with_elm(elm_core::ElmConfig::cor_lab(60));
+/// let wide = GaussianFamily {
+///     n_sequences: 3,
+///     n_steps: 10,
+///     weight: 1.0, // replaced by each setting
+///     variance: Variance::Isotropic(1.0),
+///     unit_blocks: Vec::new(),
+/// };
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+/// let nets = train_family_weights(
+///     &cfg, p.as_ref(), x.as_ref(), &[&wide], &[vec![0.0], vec![0.05], vec![0.2]], &mut rng,
+/// )?;
+/// assert_eq!(nets.len(), 3);
+/// # Ok::<(), state_prediction::SpError>(())
+/// ```
+pub fn train_family_weights<R: Rng + ?Sized>(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    families: &[&dyn SequenceFamily],
+    weights: &[Vec<f64>],
+    rng: &mut R,
+) -> Result<Vec<DynamicElm>, SpError> {
+    check_all(cfg, params, states, families)?;
+    for setting in weights {
+        if setting.len() != families.len() {
+            return Err(SpError::InvalidConfig {
+                field: "family_weights",
+                reason: format!(
+                    "each setting needs one weight per family ({}), got {}",
+                    families.len(),
+                    setting.len()
+                ),
+            });
+        }
+        if let Some(w) = setting.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+            return Err(SpError::InvalidConfig {
+                field: "family_weights",
+                reason: format!("must be finite and >= 0, got {w}"),
+            });
+        }
+    }
+    let scaling = fit_scaling(params, states)?;
+    let sampler = GaussianPerturbation::from_config(
+        &cfg.perturbation,
+        cfg.n_sequences,
+        &scaling.scale()[params.ncols()..],
+    )?;
+    let mut hidden = HiddenLayer::random(&cfg.elm, scaling, rng)?;
+    let data = synthesize_families(cfg, params, states, &sampler, families, rng)?;
+    if let Some(bip) = &cfg.elm.bip {
+        hidden.apply_bip(bip, data.inputs.as_ref(), rng)?;
+    }
+    // Row ranges: the standard rows, then each family's (see `SpDataset`).
+    let n = states.nrows();
+    let mut lengths = vec![n * cfg.rows_per_sample()];
+    lengths.extend(
+        families
+            .iter()
+            .map(|f| n * f.n_sequences() * (f.n_steps() - 1)),
+    );
+    let mut parts = Vec::with_capacity(lengths.len());
+    let mut start = 0;
+    for len in lengths {
+        let part = (len > 0)
+            .then(|| {
+                let mut acc = RidgeAccumulator::new(&hidden, states.ncols());
+                acc.push(
+                    data.inputs.as_ref().subrows(start, len),
+                    data.targets.as_ref().subrows(start, len),
+                )?;
+                acc.finish()
+            })
+            .transpose()?;
+        parts.push(part);
+        start += len;
+    }
+    weights
+        .iter()
+        .map(|setting| {
+            let terms: Vec<_> = std::iter::once(1.0)
+                .chain(setting.iter().copied())
+                .zip(&parts)
+                .filter_map(|(w, part)| part.as_ref().map(|p| (p, w)))
+                .collect();
+            let normal = elm_core::NormalEquations::weighted_sum(&terms)?;
+            let elm = Elm::from_normal_equations(hidden.clone(), &normal, cfg.elm.ridge_alpha)?;
+            let mut net = DynamicElm::new(elm, params.ncols(), cfg.dt)?;
+            for b in &cfg.unit_blocks {
+                net = net.with_unit_block(b.clone())?;
+            }
+            Ok(net)
+        })
+        .collect()
+}
+
 /// [`train`] with a caller's scaling and perturbation sampler.
 pub fn train_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
     cfg: &SpConfig,

@@ -871,3 +871,63 @@ proptest! {
         prop_assert_eq!(bits(solve(1500).as_ref()), bits(solve(piece).as_ref()));
     }
 }
+
+#[test]
+fn weighted_sum_of_parts_equals_weighted_rows_and_rejects_bad_parts() {
+    use elm_core::NormalEquations;
+    let cfg = ElmConfig::cor_lab(30);
+    let x = Mat::from_fn(300, 2, |i, j| ((i * (j + 3)) as f64 * 0.37).sin());
+    let y = Mat::from_fn(300, 1, |i, _| x[(i, 0)] * x[(i, 1)]);
+    let hidden = elm_core::HiddenLayer::random(
+        &cfg,
+        elm_core::InputScaling::fit(x.as_ref()).unwrap(),
+        &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
+    )
+    .unwrap();
+    let part = |rows: std::ops::Range<usize>| {
+        let mut acc = RidgeAccumulator::new(&hidden, 1);
+        acc.push(
+            x.as_ref().subrows(rows.start, rows.len()),
+            y.as_ref().subrows(rows.start, rows.len()),
+        )
+        .unwrap();
+        acc.finish().unwrap()
+    };
+    let (a, b) = (part(0..200), part(200..300));
+    let sum = NormalEquations::weighted_sum(&[(&a, 1.0), (&b, 0.3)]).unwrap();
+    let weights: Vec<f64> = (0..300).map(|i| if i < 200 { 1.0 } else { 0.3 }).collect();
+    let mut acc = RidgeAccumulator::new(&hidden, 1);
+    acc.push_weighted(x.as_ref(), y.as_ref(), &weights).unwrap();
+    let direct = acc.finish().unwrap();
+    assert_eq!(sum.n_rows(), 300);
+    let g = (sum.gram_lower() - direct.gram_lower()).norm_max();
+    let c = (sum.cross() - direct.cross()).norm_max();
+    assert!(g <= 1e-12 * direct.gram_lower().norm_max(), "{g}");
+    assert!(c <= 1e-12 * direct.cross().norm_max(), "{c}");
+    assert!(matches!(
+        NormalEquations::weighted_sum(&[]),
+        Err(ElmError::EmptyTrainingSet)
+    ));
+    assert!(matches!(
+        NormalEquations::weighted_sum(&[(&a, -0.1)]),
+        Err(ElmError::NegativeWeight { .. })
+    ));
+    assert!(matches!(
+        NormalEquations::weighted_sum(&[(&a, f64::INFINITY)]),
+        Err(ElmError::NonFinite { .. })
+    ));
+    let other = ElmConfig::cor_lab(31);
+    let h2 = elm_core::HiddenLayer::random(
+        &other,
+        elm_core::InputScaling::fit(x.as_ref()).unwrap(),
+        &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
+    )
+    .unwrap();
+    let mut acc = RidgeAccumulator::new(&h2, 1);
+    acc.push(x.as_ref(), y.as_ref()).unwrap();
+    let c = acc.finish().unwrap();
+    assert!(matches!(
+        NormalEquations::weighted_sum(&[(&a, 1.0), (&c, 1.0)]),
+        Err(ElmError::DimensionMismatch { .. })
+    ));
+}

@@ -1221,3 +1221,70 @@ mod laws {
         .clone()
     }
 }
+
+#[test]
+fn family_weight_settings_equal_separate_trainings_and_do_not_depend_on_each_other() {
+    let p = grid(120, -1.0, 1.0);
+    let x = Mat::from_fn(120, 2, |i, j| toy_attractor(p[(i, 0)])[j]);
+    let cfg = SpConfig::paper().with_elm(ElmConfig::cor_lab(80));
+    let family = |weight| GaussianFamily {
+        n_sequences: 2,
+        n_steps: 8,
+        weight,
+        variance: Variance::Isotropic(0.5),
+        unit_blocks: Vec::new(),
+    };
+    let (w1, w2) = (family(1.0), family(1.0));
+    let fams: [&dyn SequenceFamily; 2] = [&w1, &w2];
+    let settings = [vec![0.05, 0.0], vec![0.2, 0.01], vec![0.0, 0.0]];
+    let nets = state_prediction::train_family_weights(
+        &cfg,
+        p.as_ref(),
+        x.as_ref(),
+        &fams,
+        &settings,
+        &mut rng(9),
+    )
+    .unwrap();
+    assert_eq!(nets.len(), 3);
+    for (net, w) in nets.iter().zip(&settings) {
+        // The same weights trained in one pass over weighted rows: equal up to rounding.
+        let (a, b) = (family(w[0]), family(w[1]));
+        let direct = train_families(&cfg, p.as_ref(), x.as_ref(), &[&a, &b], &mut rng(9)).unwrap();
+        // Compared is the function the nets compute, not W_out: the ridge system is
+        // ill-conditioned (alpha 1e-6, 80 neurons), so rounding-level differences in the sums move
+        // W_out along near-null directions that change no prediction.
+        let (mut s1, mut s2) = ([0.3, -0.2], [0.3, -0.2]);
+        net.run(&[0.4], &mut s1, 500, 0.0);
+        direct.run(&[0.4], &mut s2, 500, 0.0);
+        eprintln!(
+            "setting {w:?}: end states differ by {:e}",
+            (s1[0] - s2[0]).abs().max((s1[1] - s2[1]).abs())
+        );
+        assert!((s1[0] - s2[0]).abs() < 1e-9 && (s1[1] - s2[1]).abs() < 1e-9);
+    }
+    // A setting's net does not depend on the others trained beside it.
+    let alone = state_prediction::train_family_weights(
+        &cfg,
+        p.as_ref(),
+        x.as_ref(),
+        &fams,
+        &settings[1..2],
+        &mut rng(9),
+    )
+    .unwrap();
+    assert_eq!(bits_of(&alone[0]), bits_of(&nets[1]));
+    // A setting with the wrong length or a bad weight is an error naming the field.
+    for bad in [vec![0.1], vec![0.1, f64::NAN], vec![-1.0, 0.0]] {
+        let err = state_prediction::train_family_weights(
+            &cfg,
+            p.as_ref(),
+            x.as_ref(),
+            &fams,
+            &[bad],
+            &mut rng(9),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("family_weights"), "{err}");
+    }
+}
