@@ -141,6 +141,24 @@ pub enum ToolFamily {
 }
 
 impl ToolFamily {
+    /// Its row weight.
+    pub fn weight(&self) -> f64 {
+        match self {
+            ToolFamily::Gaussian(f) => f.weight,
+            ToolFamily::GraspAxis(f) => f.weight,
+        }
+    }
+
+    /// The same family with another row weight.
+    pub fn with_weight(&self, weight: f64) -> Self {
+        let mut f = self.clone();
+        match &mut f {
+            ToolFamily::Gaussian(g) => g.weight = weight,
+            ToolFamily::GraspAxis(g) => g.weight = weight,
+        }
+        f
+    }
+
     /// The family as the trait object the trainer takes.
     pub fn as_dyn(&self) -> &dyn SequenceFamily {
         match self {
@@ -167,6 +185,24 @@ pub struct ToolNetVariant {
 }
 
 impl ToolNetVariant {
+    /// Whether `other` differs from this variant at most in its name, description and the
+    /// families' row weights: then both train from the same sequences
+    /// ([`model::train_tool_net_weights`](crate::model::train_tool_net_weights)).
+    pub fn same_but_weights(&self, other: &ToolNetVariant) -> bool {
+        self.tool_net == other.tool_net
+            && self.families.len() == other.families.len()
+            && self
+                .families
+                .iter()
+                .zip(&other.families)
+                .all(|(a, b)| a.with_weight(1.0) == b.with_weight(1.0))
+    }
+
+    /// The families' row weights.
+    pub fn weights(&self) -> Vec<f64> {
+        self.families.iter().map(ToolFamily::weight).collect()
+    }
+
     /// The extra families as trait objects.
     pub fn dyn_families(&self) -> Vec<&dyn SequenceFamily> {
         self.families.iter().map(ToolFamily::as_dyn).collect()
@@ -250,7 +286,8 @@ impl HysteresisConfig {
     /// - `paper-local, raw`: the paper's sequences with the grasp-axis points left off the sphere.
     /// - `per-block Sigma`: Sigma = diag(0.001 I_3, 0.5 I_3), wide on the grasp axis only.
     /// - `local + wide mix`: 7 local and 3 wide sequences (grasp-axis variance 2).
-    /// - `grasp-axis family w 0.05` and `w 0.02`: [`GraspAxisFamily`] at two row weights.
+    /// - `grasp-axis family w 0.1` .. `w 0.02`: [`GraspAxisFamily`] at four row weights (the
+    ///   dial between the loop and the accuracy; trained from one set of sequences).
     pub fn paper() -> Self {
         let mut raw = SpConfig::paper().with_dt(1.0);
         raw.elm = raw.elm.with_input_weight_scale(0.2);
@@ -289,7 +326,9 @@ impl HysteresisConfig {
                     tool_net: mix,
                     families: Vec::new(),
                 },
+                grasp_axis_variant(0.1),
                 grasp_axis_variant(0.05),
+                grasp_axis_variant(0.03),
                 grasp_axis_variant(0.02),
             ],
             choice: VariantChoice::Rule,

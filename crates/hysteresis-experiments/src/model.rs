@@ -71,6 +71,36 @@ pub fn train_tool_net_with(
     Ok(net.with_unit_block(3..6)?)
 }
 
+/// [`train_tool_net_with`] for several settings of the families' row weights (one net per
+/// entry of `weights`), sharing the hidden layer and the sequences
+/// ([`state_prediction::train_family_weights`]). A setting's net does not depend on the
+/// others trained beside it.
+///
+/// # Errors
+/// As [`train_tool_net`], and a setting of the wrong length.
+pub fn train_tool_net_weights(
+    cfg: &SpConfig,
+    families: &[&dyn SequenceFamily],
+    weights: &[Vec<f64>],
+    data: &[ToolSample],
+    seed: u64,
+) -> Result<Vec<DynamicElm>, ExperimentError> {
+    let p = matrix(data.iter().map(|s| s.config.to_array()));
+    let e = matrix(data.iter().map(|s| s.grasp.to_array()));
+    let mut rng = rng_for(seed, TOOL_NET_STREAM);
+    let nets = state_prediction::train_family_weights(
+        cfg,
+        p.as_ref(),
+        e.as_ref(),
+        families,
+        weights,
+        &mut rng,
+    )?;
+    nets.into_iter()
+        .map(|net| Ok(net.with_unit_block(3..6)?))
+        .collect()
+}
+
 /// Trains the IK ELM on D2 with network seed `seed` (standard sequences plus `families`).
 ///
 /// # Errors

@@ -367,17 +367,63 @@ fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
 /// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
 pub const PAPER_LOCAL: &str = "Fig. 7 preset";
 
-/// Trains one Fig. 9 left variant for one seed and runs Fig. 7 and Fig. 9 left on it.
-fn run_variant(
+/// Trains the Fig. 9 left variants `group` (which differ at most in their families' row
+/// weights) for one seed from one set of sequences, and runs Fig. 7 and Fig. 9 left on each.
+fn run_variant_group(
     cfg: &ExperimentConfig,
-    v: &ToolNetVariant,
+    group: &[&ToolNetVariant],
     tool: &[ToolSample],
     stick: &Stick,
     seed: u64,
-) -> Result<(Fig7Result, Fig9LeftResult), ExperimentError> {
-    let net = model::train_tool_net_with(&v.tool_net, &v.dyn_families(), tool, seed)?;
-    let fig7 = fig7::summarize(&fig7::run_trials(&cfg.fig7, &net, stick));
-    Ok((fig7, fig9::run(&cfg.hysteresis.fig9_left, &net)))
+) -> Result<Vec<(Fig7Result, Fig9LeftResult)>, ExperimentError> {
+    let v = group[0];
+    let weights: Vec<Vec<f64>> = group.iter().map(|v| v.weights()).collect();
+    let nets = model::train_tool_net_weights(&v.tool_net, &v.dyn_families(), &weights, tool, seed)?;
+    Ok(nets
+        .par_iter()
+        .map(|net| {
+            let fig7 = fig7::summarize(&fig7::run_trials(&cfg.fig7, net, stick));
+            (fig7, fig9::run(&cfg.hysteresis.fig9_left, net))
+        })
+        .collect())
+}
+
+/// Runs every variant for one seed, those that differ only in row weights trained together;
+/// the results in the variants' order.
+fn run_variants(
+    cfg: &ExperimentConfig,
+    tool: &[ToolSample],
+    stick: &Stick,
+    seed: u64,
+) -> Result<Vec<(Fig7Result, Fig9LeftResult)>, ExperimentError> {
+    let variants = &cfg.hysteresis.variants;
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, v) in variants.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|g| variants[g[0]].same_but_weights(v))
+        {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    let results = groups
+        .par_iter()
+        .map(|g| {
+            let members: Vec<&ToolNetVariant> = g.iter().map(|&i| &variants[i]).collect();
+            run_variant_group(cfg, &members, tool, stick, seed)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut out: Vec<Option<(Fig7Result, Fig9LeftResult)>> = vec![None; variants.len()];
+    for (g, rs) in groups.iter().zip(results) {
+        for (&i, r) in g.iter().zip(rs) {
+            out[i] = Some(r);
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|r| r.expect("every variant is in a group"))
+        .collect())
 }
 
 /// The index into `summaries` of the reported variant, and why.
@@ -494,12 +540,7 @@ pub fn run(
                     "seed {seed}: Fig. 9 left variants ({}: train, Fig. 7, sweeps)",
                     hyst.variants.len()
                 ),
-                || {
-                    hyst.variants
-                        .par_iter()
-                        .map(|v| run_variant(&cfg, v, &tool, &stick, seed))
-                        .collect::<Result<Vec<_>, _>>()
-                },
+                || run_variants(&cfg, &tool, &stick, seed),
             )?;
             for (slot, run) in variant_runs.iter_mut().zip(runs) {
                 slot.push(run);
@@ -542,8 +583,9 @@ pub fn run(
             Some(v) if i >= chosen_runs.len() => {
                 let run = clock.phase(
                     &format!("seed {seed}: Fig. 9 left, chosen variant `{}`", v.name),
-                    || run_variant(&cfg, v, &tool, &stick, seed),
+                    || run_variant_group(&cfg, &[v], &tool, &stick, seed),
                 )?;
+                let run = run.into_iter().next().expect("one variant, one result");
                 chosen_runs.push(run.clone());
                 run
             }
