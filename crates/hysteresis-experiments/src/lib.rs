@@ -11,6 +11,8 @@
 //! - [`model`]: training the tool ELM and the IK ELM by state prediction, and the map between
 //!   them (Eq. 7-8);
 //! - [`fig7`], [`table1`]: the protocols of Fig. 7 and Table 1;
+//! - [`fig5`], [`fig6`]: the tool ELM's attractor and flow fields (Fig. 5, 6), drawn by
+//!   [`plots_tool`];
 //! - [`config`], [`reproduce`], [`report`]: everything `cargo xtask reproduce` runs and writes.
 //!
 //! Deliberately ignored: plotting back-ends beyond SVG, the right arm, the torso.
@@ -41,12 +43,15 @@
 pub mod config;
 pub mod dataset;
 mod error;
+pub mod fig5;
+pub mod fig6;
 pub mod fig7;
 pub mod fig9;
 pub mod figures;
 pub mod io;
 pub mod model;
 pub mod placement;
+pub mod plots_tool;
 pub mod report;
 pub mod reproduce;
 pub mod robot_data;

@@ -12,6 +12,8 @@ use hysteresis_experiments::robot_data::{self, RobotDataConfig};
 use icub_kinematics::icub;
 use stick_tool::{Grasp, Stick, Tool};
 
+mod fig56;
+
 /// A fresh folder under the target directory for one test.
 fn scratch_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -1,0 +1,526 @@
+//! Fig. 5: the tool ELM's continuous attractor at p = 0 (paper Sect. 4.1).
+//!
+//! From `starts` random hand configurations (position uniform in `[-start_box_m, start_box_m]^3`
+//! of the nominal tool frame, grasp axis uniform on the unit sphere) the tool ELM is iterated for
+//! `steps` steps at a fixed tool configuration (the paper's: p = 0), the grasp axis renormalised
+//! after each step by the net's unit block. The paper shows the position trajectories running "on
+//! an almost straight trajectory" onto a "continuous attractor with finite length" (Fig. 5 left)
+//! and the grasp axes running on the unit sphere to one of the two stick directions (right).
+//!
+//! The numbers: the fraction of starts that end within `within_m` of the stick and `within_rad`
+//! of its axis, the median straightness of the position paths (path length over start-to-end
+//! distance, 1 for a straight line), and the span of the converged end points along the stick
+//! ([`StickSpan`]: their extent, the 5 cm bins they cover and the largest gap between them), which
+//! tells a continuous attractor from a few fixpoints. The same span of the *landing points* (where
+//! each trajectory first comes within `within_m` of the stick) shows where the trajectories reach
+//! the attractor before any slow drift along it: a line of slow points that drift to a few
+//! fixpoints over 1000 steps has a wide landing span and a narrow end span.
+//!
+//! The trajectories are stored for plotting ([`crate::plots_tool::fig5_svg`]) at `recorded_points`
+//! quasi-geometrically spaced steps ([`recorded_steps`]: dense early, where the motion is fast),
+//! rounded to 5 significant digits so that `results.json` stays small; every number is computed
+//! from the full-precision, every-step trajectory.
+
+use glam::DVec3;
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use state_prediction::DynamicElm;
+use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
+
+use crate::ExperimentError;
+use crate::model::rng_for;
+
+/// ChaCha8 stream base of Fig. 5: start `i` draws from stream `FIG5_STREAM + i` of `seed`.
+pub const FIG5_STREAM: u64 = 5 << 32;
+
+/// The protocol of Fig. 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "Fig5Config::paper", deny_unknown_fields)]
+pub struct Fig5Config {
+    /// Number of random starts (the paper shows "various"; the issue asks for at least 50).
+    pub starts: usize,
+    /// Closed-loop steps per start; as Fig. 7's "1000 convergence steps".
+    pub steps: usize,
+    /// Half-width of the start-position box (m); as Fig. 7's [-1, 1]^3.
+    pub start_box_m: f64,
+    /// The tool configuration; the paper's Fig. 5 is at s = θ = 0.
+    pub tool_config: ToolConfig,
+    /// A start counts as converged within this distance of the stick (m); 1 cm as Fig. 7.
+    pub within_m: f64,
+    /// ... and within this angle of the stick axis (rad); 1 degree as Fig. 7.
+    pub within_rad: f64,
+    /// Bin width (m) of [`StickSpan::bins_covered`].
+    pub span_bin_m: f64,
+    /// Points stored per trajectory for the plot (at least 2: the start and the end).
+    pub recorded_points: usize,
+    /// Seed of the starts' generator.
+    pub seed: u64,
+}
+
+impl Fig5Config {
+    /// The protocol used: 60 starts, 1000 steps, [-1, 1]^3, p = 0, 1 cm and 1 degree, 5 cm bins,
+    /// 30 stored points per trajectory, seed 5.
+    ///
+    /// ```
+    /// let cfg = hysteresis_experiments::fig5::Fig5Config::paper();
+    /// assert!(cfg.starts >= 50);
+    /// assert_eq!((cfg.steps, cfg.start_box_m, cfg.within_m), (1000, 1.0, 0.01));
+    /// assert_eq!(cfg.tool_config, stick_tool::ToolConfig::NOMINAL);
+    /// cfg.validate("fig5").unwrap();
+    /// ```
+    pub fn paper() -> Self {
+        Self {
+            starts: 60,
+            steps: 1000,
+            start_box_m: 1.0,
+            tool_config: ToolConfig::NOMINAL,
+            within_m: 0.01,
+            within_rad: 1f64.to_radians(),
+            span_bin_m: 0.05,
+            recorded_points: 30,
+            seed: 5,
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field (with `prefix`).
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        let err = |field: &str, reason: &str| {
+            Err(ExperimentError::config(format!("{prefix}.{field}"), reason))
+        };
+        if self.starts == 0 {
+            return err("starts", "must be at least 1");
+        }
+        if self.steps == 0 {
+            return err("steps", "must be at least 1");
+        }
+        if !(self.start_box_m.is_finite() && self.start_box_m >= 0.0) {
+            return err("start_box_m", "must be finite and >= 0");
+        }
+        if !self.tool_config.to_array().iter().all(|v| v.is_finite()) {
+            return err("tool_config", "must be finite");
+        }
+        for (field, v) in [
+            ("within_m", self.within_m),
+            ("within_rad", self.within_rad),
+            ("span_bin_m", self.span_bin_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return err(field, "must be finite and > 0");
+            }
+        }
+        if !(2..=10_000).contains(&self.recorded_points) {
+            return err("recorded_points", "must lie in 2..=10000");
+        }
+        Ok(())
+    }
+}
+
+/// The extent of a set of points along the stick: a continuous attractor covers the stick's
+/// length without gaps; a few fixpoints cover a few bins with wide gaps between them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StickSpan {
+    /// Points counted.
+    pub points: usize,
+    /// Smallest stick coordinate (m) (NaN without points).
+    pub min_m: f64,
+    /// Largest stick coordinate (m) (NaN without points).
+    pub max_m: f64,
+    /// Bins of width `bin_m` over the stick, from its left end, that hold at least one point.
+    pub bins_covered: usize,
+    /// Bins over the whole stick (its length over `bin_m`, rounded up).
+    pub bins_total: usize,
+    /// The bin width (m).
+    pub bin_m: f64,
+    /// Largest gap between neighbouring points, sorted along the stick (m) (0 for one point, NaN
+    /// without points).
+    pub largest_gap_m: f64,
+}
+
+impl StickSpan {
+    /// The span of stick coordinates `coords` (m, each in `[-half_length_m, half_length_m]`;
+    /// values outside are clamped into the end bins, non-finite ones skipped).
+    ///
+    /// ```
+    /// use hysteresis_experiments::fig5::StickSpan;
+    /// let s = StickSpan::of(&[-0.48, 0.0, 0.01, 0.3], 0.5, 0.05);
+    /// assert_eq!((s.points, s.min_m, s.max_m), (4, -0.48, 0.3));
+    /// assert_eq!((s.bins_covered, s.bins_total), (3, 20));
+    /// assert!((s.largest_gap_m - 0.48).abs() < 1e-12);
+    /// ```
+    pub fn of(coords: &[f64], half_length_m: f64, bin_m: f64) -> Self {
+        let mut sorted: Vec<f64> = coords.iter().copied().filter(|v| v.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        let bins_total = ((2.0 * half_length_m / bin_m).ceil() as usize).max(1);
+        let mut covered = vec![false; bins_total];
+        for &t in &sorted {
+            let b = ((t + half_length_m) / bin_m).floor().max(0.0) as usize;
+            covered[b.min(bins_total - 1)] = true;
+        }
+        let (min_m, max_m, largest_gap_m) = match (sorted.first(), sorted.last()) {
+            (Some(&a), Some(&b)) => {
+                let gap = sorted.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+                (a, b, gap)
+            }
+            _ => (f64::NAN, f64::NAN, f64::NAN),
+        };
+        Self {
+            points: sorted.len(),
+            min_m,
+            max_m,
+            bins_covered: covered.iter().filter(|&&c| c).count(),
+            bins_total,
+            bin_m,
+            largest_gap_m,
+        }
+    }
+}
+
+/// One start of Fig. 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fig5Trajectory {
+    /// Positions (m) at [`Fig5Result::recorded_steps`] (5 significant digits).
+    pub positions_m: Vec<[f64; 3]>,
+    /// Grasp axes at [`Fig5Result::recorded_steps`] (5 significant digits).
+    pub axes: Vec<[f64; 3]>,
+    /// The end position (m) at full precision.
+    pub end_position_m: [f64; 3],
+    /// The end grasp axis at full precision.
+    pub end_axis: [f64; 3],
+    /// Distance from the end position to the stick (m).
+    pub position_error_m: f64,
+    /// Angle between the end grasp axis and the stick axis (rad).
+    pub orientation_error_rad: f64,
+    /// Within both tolerances of the config.
+    pub converged: bool,
+    /// The side the end thumb points to.
+    pub solution: Solution,
+    /// Stick coordinate of the end position's nearest stick point (m).
+    pub stick_coordinate_m: f64,
+    /// Path length of the every-step position trajectory over its start-to-end distance (NaN if
+    /// the position did not move).
+    pub straightness: f64,
+    /// The first step whose position is within `within_m` of the stick (0 = the start), if any.
+    pub landing_step: Option<usize>,
+    /// The position at `landing_step` (m).
+    pub landing_position_m: Option<[f64; 3]>,
+    /// Its stick coordinate (m).
+    pub landing_coordinate_m: Option<f64>,
+}
+
+/// The numbers and trajectories of Fig. 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fig5Result {
+    /// The tool configuration.
+    pub tool_config: ToolConfig,
+    /// The placed stick's left and right end (m), for plotting.
+    pub stick_ends_m: [[f64; 3]; 2],
+    /// The steps at which trajectories were stored (0 is the start, the last is `steps`).
+    pub recorded_steps: Vec<usize>,
+    /// One entry per start.
+    pub trajectories: Vec<Fig5Trajectory>,
+    /// Fraction of starts within 1 cm of the stick and 1 degree of its axis (the config's
+    /// tolerances).
+    pub converged_fraction: f64,
+    /// Median [`Fig5Trajectory::straightness`] over all starts (finite values only).
+    pub median_straightness: f64,
+    /// 90th percentile of the straightness (nearest rank).
+    pub p90_straightness: f64,
+    /// The span of the converged end points along the stick.
+    pub span: StickSpan,
+    /// The span of the landing points (the first point within `within_m` of the stick, of every
+    /// start that gets there): where the trajectories reach the attractor, before any slow drift
+    /// along it.
+    pub landing_span: StickSpan,
+    /// Median [`Fig5Trajectory::landing_step`] of the starts that land.
+    pub median_landing_step: f64,
+    /// Converged starts ending with the thumb toward the left end.
+    pub converged_left: usize,
+    /// Converged starts ending with the thumb toward the right end.
+    pub converged_right: usize,
+    /// Median distance of the end positions to the stick (cm), over all starts.
+    pub median_position_error_cm: f64,
+    /// Median angle of the end grasp axes to the stick axis (deg), over all starts.
+    pub median_orientation_error_deg: f64,
+}
+
+/// A direction uniform on the unit sphere (normalised standard normals).
+pub(crate) fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
+    loop {
+        let v = DVec3::new(
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+        );
+        if let Some(u) = v.try_normalize() {
+            return u;
+        }
+    }
+}
+
+/// `v` rounded to 5 significant digits (for stored plot data only).
+pub(crate) fn round5(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    format!("{v:.4e}").parse().unwrap_or(v)
+}
+
+/// The steps at which `points` trajectory points are stored over `steps` steps: 0, then
+/// `round(steps^(j / (points - 1)))` for j = 1..points-1 with duplicates removed (so fewer than
+/// `points` when `steps` is small); always ends with `steps`.
+///
+/// ```
+/// let s = hysteresis_experiments::fig5::recorded_steps(1000, 4);
+/// assert_eq!(s, vec![0, 10, 100, 1000]);
+/// ```
+pub fn recorded_steps(steps: usize, points: usize) -> Vec<usize> {
+    let mut out = vec![0];
+    let n = points.max(2) - 1;
+    for j in 1..=n {
+        let k = (steps as f64).powf(j as f64 / n as f64).round() as usize;
+        let k = k.clamp(1, steps.max(1));
+        if out.last() != Some(&k) {
+            out.push(k);
+        }
+    }
+    if steps == 0 {
+        out.truncate(1);
+    }
+    out
+}
+
+/// The median of the finite values (NaN if there are none).
+pub(crate) fn median(values: impl IntoIterator<Item = f64>) -> f64 {
+    quantile(values, 0.5)
+}
+
+/// The `q` quantile by nearest rank of the finite values (the median averages the middle two).
+pub(crate) fn quantile(values: impl IntoIterator<Item = f64>, q: f64) -> f64 {
+    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if q == 0.5 {
+        return if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        };
+    }
+    let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
+    v[rank - 1]
+}
+
+/// The placed stick as a segment, for a distance test in the step loop without trigonometry.
+pub(crate) struct Segment {
+    centre: DVec3,
+    axis: DVec3,
+    half_length_m: f64,
+    within_m: f64,
+}
+
+impl Segment {
+    /// The stick placed by `config`; a point has landed within `within_m` (m) of it.
+    pub(crate) fn new(stick: &Stick, config: &ToolConfig, within_m: f64) -> Self {
+        Self {
+            centre: config.s,
+            axis: stick.axis(config),
+            half_length_m: stick.half_length(),
+            within_m,
+        }
+    }
+
+    fn has_landed(&self, p: DVec3) -> bool {
+        let d = p - self.centre;
+        let t = d
+            .dot(self.axis)
+            .clamp(-self.half_length_m, self.half_length_m);
+        d.distance(t * self.axis) <= self.within_m
+    }
+}
+
+/// Result of one closed-loop run from one start: the stored points, the every-step path length
+/// and where the run first came within the segment's distance.
+pub(crate) struct Run {
+    pub positions: Vec<[f64; 3]>,
+    pub axes: Vec<[f64; 3]>,
+    pub end: [f64; 6],
+    pub path_length_m: f64,
+    /// The first step (0 = the start) whose position is within the distance, and the position.
+    pub landing: Option<(usize, [f64; 3])>,
+}
+
+/// Runs `steps` steps of `net` at `config` from `start`, storing the state at `recorded` (sorted
+/// step indices), summing the position path length and noting the first step within `segment`'s
+/// distance (no allocation in the loop).
+pub(crate) fn run_from(
+    net: &DynamicElm,
+    config: &ToolConfig,
+    start: [f64; 6],
+    steps: usize,
+    recorded: &[usize],
+    segment: &Segment,
+) -> Run {
+    let mut trial = net.trial(&config.to_array());
+    let mut x = start;
+    net.project(&mut x);
+    let mut positions = Vec::with_capacity(recorded.len());
+    let mut axes = Vec::with_capacity(recorded.len());
+    let mut next = 0;
+    let mut record = |k: usize, x: &[f64; 6], next: &mut usize| {
+        if recorded.get(*next) == Some(&k) {
+            positions.push([round5(x[0]), round5(x[1]), round5(x[2])]);
+            axes.push([round5(x[3]), round5(x[4]), round5(x[5])]);
+            *next += 1;
+        }
+    };
+    record(0, &x, &mut next);
+    let position = |x: &[f64; 6]| DVec3::new(x[0], x[1], x[2]);
+    let mut landing = segment
+        .has_landed(position(&x))
+        .then(|| (0, position(&x).to_array()));
+    let mut path_length_m = 0.0;
+    for k in 1..=steps {
+        let before = position(&x);
+        trial.step(&mut x);
+        let now = position(&x);
+        path_length_m += now.distance(before);
+        if landing.is_none() && segment.has_landed(now) {
+            landing = Some((k, now.to_array()));
+        }
+        record(k, &x, &mut next);
+    }
+    Run {
+        positions,
+        axes,
+        end: x,
+        path_length_m,
+        landing,
+    }
+}
+
+/// Runs Fig. 5 (starts in parallel; start `i` draws from stream [`FIG5_STREAM`]` + i` of
+/// `cfg.seed`: three uniform position coordinates, then three normals for the axis).
+///
+/// # Errors
+/// [`ExperimentError::Config`] if `cfg` or `stick` is invalid or `net` is not a tool ELM (6
+/// parameters, 6 state components).
+pub fn run(
+    cfg: &Fig5Config,
+    net: &DynamicElm,
+    stick: &Stick,
+) -> Result<Fig5Result, ExperimentError> {
+    cfg.validate("fig5")?;
+    check_tool_net(net, "fig5")?;
+    stick
+        .validate()
+        .map_err(|e| ExperimentError::config("fig5.stick", e.to_string()))?;
+    let config = cfg.tool_config;
+    let recorded = recorded_steps(cfg.steps, cfg.recorded_points);
+    let segment = Segment::new(stick, &config, cfg.within_m);
+    let trajectories: Vec<Fig5Trajectory> = (0..cfg.starts)
+        .into_par_iter()
+        .map(|i| {
+            let mut rng = rng_for(cfg.seed, FIG5_STREAM + i as u64);
+            let b = cfg.start_box_m;
+            let mut u = || {
+                if b > 0.0 {
+                    rng.random_range(-b..=b)
+                } else {
+                    0.0
+                }
+            };
+            let position = DVec3::new(u(), u(), u());
+            let axis = uniform_on_sphere(&mut rng);
+            let start = Grasp::new(position, axis).to_array();
+            let run = run_from(net, &config, start, cfg.steps, &recorded, &segment);
+            let x = run.end;
+            let end = Grasp::new(DVec3::new(x[0], x[1], x[2]), DVec3::new(x[3], x[4], x[5]));
+            let position_error_m = stick.position_error(&config, &end);
+            let orientation_error_rad = stick.orientation_error(&config, &end);
+            let chord = end.position.distance(position);
+            Fig5Trajectory {
+                positions_m: run.positions,
+                axes: run.axes,
+                end_position_m: end.position.to_array(),
+                end_axis: end.axis.to_array(),
+                position_error_m,
+                orientation_error_rad,
+                converged: position_error_m <= cfg.within_m
+                    && orientation_error_rad <= cfg.within_rad,
+                solution: stick.solution_of(&config, &end),
+                stick_coordinate_m: stick.coordinate_of(&config, end.position),
+                straightness: if chord > 0.0 {
+                    run.path_length_m / chord
+                } else {
+                    f64::NAN
+                },
+                landing_step: run.landing.map(|(k, _)| k),
+                landing_position_m: run.landing.map(|(_, p)| p),
+                landing_coordinate_m: run
+                    .landing
+                    .map(|(_, p)| stick.coordinate_of(&config, DVec3::from_array(p))),
+            }
+        })
+        .collect();
+    let converged: Vec<&Fig5Trajectory> = trajectories.iter().filter(|t| t.converged).collect();
+    let coords: Vec<f64> = converged.iter().map(|t| t.stick_coordinate_m).collect();
+    let landing_coords: Vec<f64> = trajectories
+        .iter()
+        .filter_map(|t| t.landing_coordinate_m)
+        .collect();
+    let (left, right) = stick.ends(&config);
+    Ok(Fig5Result {
+        tool_config: config,
+        stick_ends_m: [left.to_array(), right.to_array()],
+        recorded_steps: recorded,
+        converged_fraction: converged.len() as f64 / trajectories.len() as f64,
+        median_straightness: median(trajectories.iter().map(|t| t.straightness)),
+        p90_straightness: quantile(trajectories.iter().map(|t| t.straightness), 0.9),
+        span: StickSpan::of(&coords, stick.half_length(), cfg.span_bin_m),
+        landing_span: StickSpan::of(&landing_coords, stick.half_length(), cfg.span_bin_m),
+        median_landing_step: median(
+            trajectories
+                .iter()
+                .filter_map(|t| t.landing_step.map(|k| k as f64)),
+        ),
+        converged_left: converged
+            .iter()
+            .filter(|t| t.solution == Solution::Left)
+            .count(),
+        converged_right: converged
+            .iter()
+            .filter(|t| t.solution == Solution::Right)
+            .count(),
+        median_position_error_cm: median(trajectories.iter().map(|t| 100.0 * t.position_error_m)),
+        median_orientation_error_deg: median(
+            trajectories
+                .iter()
+                .map(|t| t.orientation_error_rad.to_degrees()),
+        ),
+        trajectories,
+    })
+}
+
+/// A config error unless `net` is a tool ELM (6 parameters, 6 state components).
+pub(crate) fn check_tool_net(net: &DynamicElm, prefix: &str) -> Result<(), ExperimentError> {
+    if net.n_params() != 6 || net.n_state() != 6 {
+        return Err(ExperimentError::config(
+            format!("{prefix}.net"),
+            format!(
+                "needs a tool ELM with p = (s, theta) and e = (position, grasp axis), got {} \
+                 parameters and {} state components",
+                net.n_params(),
+                net.n_state()
+            ),
+        ));
+    }
+    Ok(())
+}
