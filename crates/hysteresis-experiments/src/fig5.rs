@@ -18,7 +18,7 @@
 //!
 //! The trajectories are stored for plotting ([`crate::plots_tool::fig5_svg`]) at `recorded_points`
 //! quasi-geometrically spaced steps ([`recorded_steps`]: dense early, where the motion is fast),
-//! rounded to 5 significant digits so that `results.json` stays small; every number is computed
+//! rounded to 4 decimals (0.1 mm) so that `results.json` stays small; every number is computed
 //! from the full-precision, every-step trajectory.
 
 use glam::DVec3;
@@ -183,9 +183,9 @@ impl StickSpan {
 /// One start of Fig. 5.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fig5Trajectory {
-    /// Positions (m) at [`Fig5Result::recorded_steps`] (5 significant digits).
+    /// Positions (m) at [`Fig5Result::recorded_steps`] (rounded to 0.1 mm).
     pub positions_m: Vec<[f64; 3]>,
-    /// Grasp axes at [`Fig5Result::recorded_steps`] (5 significant digits).
+    /// Grasp axes at [`Fig5Result::recorded_steps`] (rounded to 4 decimals).
     pub axes: Vec<[f64; 3]>,
     /// The end position (m) at full precision.
     pub end_position_m: [f64; 3],
@@ -260,6 +260,16 @@ pub(crate) fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
             return u;
         }
     }
+}
+
+/// `v` rounded to 4 decimals: 0.1 mm for positions (m), 1e-4 for grasp-axis components (for
+/// stored plot data only).
+pub(crate) fn round4(v: f64) -> f64 {
+    if !v.is_finite() {
+        return v;
+    }
+    let r = (v * 1e4).round() / 1e4;
+    if r == 0.0 { 0.0 } else { r }
 }
 
 /// `v` rounded to 5 significant digits (for stored plot data only).
@@ -376,8 +386,8 @@ pub(crate) fn run_from(
     let mut next = 0;
     let mut record = |k: usize, x: &[f64; 6], next: &mut usize| {
         if recorded.get(*next) == Some(&k) {
-            positions.push([round5(x[0]), round5(x[1]), round5(x[2])]);
-            axes.push([round5(x[3]), round5(x[4]), round5(x[5])]);
+            positions.push([round4(x[0]), round4(x[1]), round4(x[2])]);
+            axes.push([round4(x[3]), round4(x[4]), round4(x[5])]);
             *next += 1;
         }
     };

@@ -195,7 +195,7 @@ pub struct Fig6Panel {
     pub stick_angle_deg: f64,
     /// The flow field: (x, z, Δx, Δz) (m) per grid point, x fastest (5 significant digits).
     pub flow: Vec<[f64; 4]>,
-    /// Stored trajectories: (x, z) (m) at [`Fig6Result::recorded_steps`].
+    /// Stored trajectories: (x, z) (m) at [`Fig6Result::recorded_steps`] (rounded to 0.1 mm).
     pub trajectories: Vec<Vec<[f64; 2]>>,
     /// End points of all runs: (x, y, z) (m).
     pub end_points_m: Vec<[f64; 3]>,
@@ -225,6 +225,8 @@ pub struct Fig6Result {
     pub recorded_steps: Vec<usize>,
     /// The grid spacing (m), for the plot's arrow scale.
     pub spacing_m: f64,
+    /// The grasp axis at the grid points and starts: the stick's direction, thumb this side.
+    pub grid_solution: Solution,
     /// The plotted x range (m).
     pub x_range_m: [f64; 2],
     /// The plotted z range (m).
@@ -390,6 +392,7 @@ pub fn run(
     Ok(Fig6Result {
         recorded_steps: recorded,
         spacing_m: cfg.spacing_m,
+        grid_solution: cfg.grid_solution,
         x_range_m: cfg.x_range_m,
         z_range_m: cfg.z_range_m,
         panels,

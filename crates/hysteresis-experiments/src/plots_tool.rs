@@ -342,7 +342,13 @@ fn fig6_panel(
                 .map(|seg| PathElement::new(seg, FLOW.stroke_width(1))),
         )
         .map_err(plot_error)?
-        .label("flow at y = 0, one step (length ~ sqrt of the step)")
+        .label(format!(
+            "one-step flow at y = 0, d = {}stick axis (length ~ sqrt of the step)",
+            match result.grid_solution {
+                Solution::Left => "-",
+                Solution::Right => "+",
+            }
+        ))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], FLOW.stroke_width(1)));
     for (i, t) in panel.trajectories.iter().enumerate() {
         let s = chart

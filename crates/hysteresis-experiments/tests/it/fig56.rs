@@ -81,7 +81,7 @@ fn fig5_numbers_are_consistent_in_range_and_deterministic() {
         assert!(t.positions_m[0].iter().all(|v| v.abs() <= 1.0));
         for d in &t.axes {
             let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            assert!((n - 1.0).abs() < 1e-4, "|d| = {n}");
+            assert!((n - 1.0).abs() < 2e-4, "|d| = {n} (rounded to 4 decimals)");
         }
         // A path is never shorter than its chord.
         assert!(t.straightness.is_nan() || t.straightness >= 1.0 - 1e-12);
@@ -360,7 +360,7 @@ fn fig5_and_fig6_svgs_have_units_legends_and_data() {
         "theta_2 = 20 deg",
         "theta_2 = -25 deg",
         "placed stick",
-        "flow at y = 0",
+        "one-step flow at y = 0, d = +stick axis",
         "cm from the stick",
     ] {
         assert!(svg.contains(needle), "the Fig. 6 SVG lacks {needle}");
