@@ -11,6 +11,8 @@
 //! - [`model`]: training the tool ELM and the IK ELM by state prediction, and the map between
 //!   them (Eq. 7-8);
 //! - [`fig7`], [`table1`]: the protocols of Fig. 7 and Table 1;
+//! - [`fig8`], [`fig9_right`]: D2 by solution family and height (Fig. 8), the IK ELM swept
+//!   along the paper's path and back (Fig. 9 right); [`plots_ik`]: their SVG figures;
 //! - [`config`], [`reproduce`], [`report`]: everything `cargo xtask reproduce` runs and writes.
 //!
 //! Deliberately ignored: plotting back-ends beyond SVG, the right arm, the torso.

@@ -215,7 +215,7 @@ pub fn fig9_right_svg(
         chart
             .configure_mesh()
             .x_desc("path step (0: (-0.11, -0.2, -0.1) m, 50: (-0.225, -0.2, 0.025) m, 100: (-0.29, -0.2, 0.29) m)")
-            .y_desc("point axis z (root frame; > 0 upper, < 0 lower)")
+            .y_desc("point axis z, root frame (unit; > 0 upper, < 0 lower)")
             .x_label_formatter(&|v| format!("{v:.0}"))
             .draw()
             .map_err(plot_error)?;

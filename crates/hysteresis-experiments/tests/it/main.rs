@@ -1,5 +1,7 @@
 //! API tests of `hysteresis-experiments`: datasets, files, configs, protocols on small inputs.
 
+mod ik_figs;
+
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
