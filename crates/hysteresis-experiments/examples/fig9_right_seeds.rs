@@ -117,6 +117,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .step_by(10)
             .map(|v| format!("{:.1}", 100.0 * v))
             .collect();
+        let eb: Vec<String> = r
+            .backward
+            .position_error_m
+            .iter()
+            .step_by(10)
+            .map(|v| format!("{:.1}", 100.0 * v))
+            .collect();
+        println!("  pos err bwd (cm)    {}", eb.join(" "));
+        let fam = |f: &[Option<Family>]| -> String {
+            f.iter()
+                .map(|x| match x {
+                    Some(Family::Upper) => 'U',
+                    Some(Family::Lower) => 'L',
+                    None => '0',
+                })
+                .collect()
+        };
+        println!(
+            "  fam fwd {}\n  fam bwd {}",
+            fam(&r.family_forward),
+            fam(&r.family_backward)
+        );
         println!(
             "  z fwd (every 10th) {}\n  z bwd (100 down)    {}\n  pos err fwd (cm)    {}",
             z.join(" "),

@@ -362,8 +362,7 @@ pub fn path_support(
     let checks: Vec<Result<[SolverCheck; 2], ExperimentError>> = path
         .par_iter()
         .map(|&p| {
-            let mut out = [Family::Upper, Family::Lower].map(|_| None);
-            for (slot, family) in out.iter_mut().zip([Family::Upper, Family::Lower]) {
+            let check = |family: Family| -> Result<SolverCheck, ExperimentError> {
                 let psi = family.psi_rad().signum() * robot_data.psi_rad;
                 let rotation = icub::grasp_orientation_with_psi(d, psi)?;
                 let target = IkTarget {
@@ -375,17 +374,16 @@ pub fn path_support(
                 let pose = chain.forward(&sol.q)?;
                 let reached = sol.position_error_m <= robot_data.position_tolerance_m
                     && icub::family_of(&pose.matrix3) == Some(family);
-                *slot = Some(SolverCheck {
+                Ok(SolverCheck {
                     position_error_m: sol.position_error_m,
                     orientation_error_rad: sol.orientation_error_rad,
                     point_axis_z: (pose.matrix3 * icub::POINT_AXIS).z,
                     reached,
                     exact: reached
                         && sol.orientation_error_rad <= cfg.exact_orientation_tolerance_rad,
-                });
-            }
-            let [u, l] = out;
-            Ok([u.expect("solved"), l.expect("solved")])
+                })
+            };
+            Ok([check(Family::Upper)?, check(Family::Lower)?])
         })
         .collect();
     let mut solver_upper = Vec::with_capacity(path.len());
