@@ -13,6 +13,8 @@
 //! - [`fig7`], [`table1`]: the protocols of Fig. 7 and Table 1;
 //! - [`fig5`], [`fig6`]: the tool ELM's attractor and flow fields (Fig. 5, 6), drawn by
 //!   [`plots_tool`];
+//! - [`fig8`], [`fig9_right`]: D2 by solution family and height (Fig. 8), the IK ELM swept
+//!   along the paper's path and back (Fig. 9 right); [`plots_ik`]: their SVG figures;
 //! - [`config`], [`reproduce`], [`report`]: everything `cargo xtask reproduce` runs and writes.
 //!
 //! Deliberately ignored: plotting back-ends beyond SVG, the right arm, the torso.
@@ -46,11 +48,14 @@ mod error;
 pub mod fig5;
 pub mod fig6;
 pub mod fig7;
+pub mod fig8;
 pub mod fig9;
+pub mod fig9_right;
 pub mod figures;
 pub mod io;
 pub mod model;
 pub mod placement;
+pub mod plots_ik;
 pub mod plots_tool;
 pub mod report;
 pub mod reproduce;

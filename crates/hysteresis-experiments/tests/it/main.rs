@@ -1,6 +1,8 @@
 //! API tests of `hysteresis-experiments`: datasets, files, configs, protocols on small inputs.
 
+mod fig56;
 mod fig9_variants;
+mod ik_figs;
 
 use std::path::{Path, PathBuf};
 
@@ -13,8 +15,6 @@ use hysteresis_experiments::placement::Placement;
 use hysteresis_experiments::robot_data::{self, RobotDataConfig};
 use icub_kinematics::icub;
 use stick_tool::{Grasp, Stick, Tool};
-
-mod fig56;
 
 /// A fresh folder under the target directory for one test.
 fn scratch_dir(name: &str) -> PathBuf {
