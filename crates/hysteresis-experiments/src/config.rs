@@ -7,8 +7,12 @@ use state_prediction::{GaussianFamily, SpConfig, Variance, WideMixture};
 
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
+use crate::fig5::Fig5Config;
+use crate::fig6::Fig6Config;
 use crate::fig7::Fig7Config;
+use crate::fig8::Fig8Config;
 use crate::fig9::HysteresisConfig;
+use crate::fig9_right::Fig9RightConfig;
 use crate::io::read_text;
 use crate::placement::Placement;
 use crate::robot_data::RobotDataConfig;
@@ -39,8 +43,16 @@ pub struct ExperimentConfig {
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
     /// give the statistics across seeds.
     pub network_seeds: Vec<u64>,
+    /// The protocol of Fig. 5 (the tool ELM's attractor at p = 0).
+    pub fig5: Fig5Config,
+    /// The protocol of Fig. 6 (flow fields for two tool configurations).
+    pub fig6: Fig6Config,
     /// The protocol of Fig. 7.
     pub fig7: Fig7Config,
+    /// Fig. 8: D2 by family and height.
+    pub fig8: Fig8Config,
+    /// The protocol of Fig. 9 right (the IK ELM along the paper's path and back).
+    pub fig9_right: Fig9RightConfig,
     /// The protocol of Table 1.
     pub table1: Table1Config,
     /// Fig. 9 left: the tool-ELM training variants compared, how one is chosen, the protocol.
@@ -72,7 +84,11 @@ impl ExperimentConfig {
             ik_net,
             ik_families: Vec::new(),
             network_seeds: vec![1, 2, 3, 4, 5],
+            fig5: Fig5Config::paper(),
+            fig6: Fig6Config::paper(),
             fig7: Fig7Config::paper(),
+            fig8: Fig8Config::paper(),
+            fig9_right: Fig9RightConfig::paper(),
             table1: Table1Config::paper(),
             hysteresis: HysteresisConfig::paper(),
         }
@@ -105,7 +121,11 @@ impl ExperimentConfig {
                 "needs at least one seed",
             ));
         }
+        self.fig5.validate("fig5")?;
+        self.fig6.validate("fig6")?;
         self.fig7.validate("fig7")?;
+        self.fig8.validate("fig8")?;
+        self.fig9_right.validate("fig9_right")?;
         self.hysteresis.validate("hysteresis")?;
         self.table1.validate("table1")
     }

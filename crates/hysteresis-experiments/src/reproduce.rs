@@ -12,10 +12,14 @@ use stick_tool::Stick;
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::{self, Sidecar, ToolSample};
+use crate::fig5::{self, Fig5Result};
+use crate::fig6::{self, Fig6Result};
 use crate::fig7::{self, Fig7Result};
+use crate::fig8::{self, Fig8Result};
 use crate::fig9::{
     self, Fig9LeftResult, ToolNetVariant, VariantChoice, VariantRun, VariantSummary,
 };
+use crate::fig9_right::{self, Fig9RightResult, PathSupport};
 use crate::io::write_atomic;
 use crate::model;
 use crate::report::{self, PAPER_FIG7, PAPER_TABLE1, Row};
@@ -100,6 +104,8 @@ pub struct SeedResult {
     pub fig9_left: Fig9LeftResult,
     /// Fig. 7 of the chosen variant (its accuracy cost).
     pub fig7_hysteresis: Fig7Result,
+    /// Fig. 9 right: the IK ELM along the path and back.
+    pub fig9_right: Fig9RightResult,
 }
 
 /// The seeds of a run.
@@ -131,6 +137,16 @@ pub struct DatasetStats {
 /// `results.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Results {
+    /// Fig. 5 of the first network seed (Fig. 7 tool ELM at p = 0).
+    pub fig5: Fig5Result,
+    /// Fig. 6 of the first network seed.
+    pub fig6: Fig6Result,
+    /// Fig. 8 (D2; no network).
+    pub fig8: Fig8Result,
+    /// Fig. 9 right of the first network seed.
+    pub fig9_right: Fig9RightResult,
+    /// Where along the Fig. 9 right path each family exists in D2 and for the solver.
+    pub fig9_right_support: PathSupport,
     /// Fig. 7 of the first network seed.
     pub fig7: Fig7Result,
     /// Fig. 9 left of the first network seed, chosen variant.
@@ -498,6 +514,12 @@ pub fn run(
         datasets(&cfg, opts, &chain)
     })?;
     let start = table1::start_postures(&cfg.table1, &train);
+    let fig8 = fig8::run(&cfg.fig8, &train);
+    let support = clock.phase(
+        "Fig. 9 right: where the families exist along the path",
+        || fig9_right::path_support(&cfg.fig9_right, &cfg.robot_data, &chain, &train),
+    )?;
+    let mut tool_figures = None;
     let hyst = &cfg.hysteresis;
     let half_width = stick.morphology.indifference_half_width_m;
     let n_compare = hyst.compare_seeds.min(cfg.network_seeds.len());
@@ -519,9 +541,17 @@ pub fn run(
             },
         )?;
         let fig9_left_paper_local = clock.phase(
-            &format!("seed {seed}: Fig. 9 left, paper-local tool ELM"),
+            &format!("seed {seed}: Fig. 9 left, Fig. 7 tool ELM"),
             || Ok(fig9::run(&hyst.fig9_left, &tool_net)),
         )?;
+        if i == 0 {
+            tool_figures = Some(clock.phase(&format!("seed {seed}: Fig. 5 and 6"), || {
+                Ok((
+                    fig5::run(&cfg.fig5, &tool_net, &stick)?,
+                    fig6::run(&cfg.fig6, &tool_net, &stick)?,
+                ))
+            })?);
+        }
         let ik_net = clock.phase(&format!("seed {seed}: train IK ELM"), || {
             model::train_ik_net(&cfg.ik_net, &cfg.ik_families, &train, seed)
         })?;
@@ -533,6 +563,9 @@ pub fn run(
                 Ok(table1_result(&a, &b))
             },
         )?;
+        let fig9_right = clock.phase(&format!("seed {seed}: Fig. 9 right"), || {
+            fig9_right::run(&cfg.fig9_right, &ik_net, &chain, &train, &support)
+        })?;
         if i < n_compare {
             paper_local_runs.push(VariantRun::new(seed, fig7.clone(), &fig9_left_paper_local));
             let runs = clock.phase(
@@ -546,7 +579,7 @@ pub fn run(
                 slot.push(run);
             }
         }
-        per_seed.push((seed, fig7, table1, fig9_left_paper_local));
+        per_seed.push((seed, fig7, table1, fig9_left_paper_local, fig9_right));
     }
     let mut summaries = vec![VariantSummary::new(
         PAPER_LOCAL,
@@ -577,7 +610,9 @@ pub fn run(
         None => Vec::new(),
     };
     let mut seeds_out = Vec::new();
-    for (i, (seed, fig7, table1, fig9_left_paper_local)) in per_seed.into_iter().enumerate() {
+    for (i, (seed, fig7, table1, fig9_left_paper_local, fig9_right)) in
+        per_seed.into_iter().enumerate()
+    {
         let (fig7_hysteresis, fig9_left) = match chosen_variant {
             None => (fig7.clone(), fig9_left_paper_local.clone()),
             Some(v) if i >= chosen_runs.len() => {
@@ -598,13 +633,20 @@ pub fn run(
             fig9_left_paper_local,
             fig9_left,
             fig7_hysteresis,
+            fig9_right,
         });
     }
     let per_seed = seeds_out;
+    let (fig5, fig6) = tool_figures.expect("the first seed runs Fig. 5 and 6");
     let rows = comparison(&per_seed);
     timing.push(("total".to_owned(), total.elapsed().as_secs_f64()));
     let n_seeds = per_seed.len();
     let results = Results {
+        fig5,
+        fig6,
+        fig8,
+        fig9_right: per_seed[0].fig9_right.clone(),
+        fig9_right_support: support,
         fig7: per_seed[0].fig7.clone(),
         fig9_left: per_seed[0].fig9_left.clone(),
         fig9_chosen: summaries[chosen].name.clone(),
@@ -641,6 +683,28 @@ pub fn run(
             results.fig9_chosen, results.seeds.networks[0]
         ),
         &opts.out_dir.join("figures/fig9_left.svg"),
+    )?;
+    let seed1 = results.seeds.networks[0];
+    let fig_dir = opts.out_dir.join("figures");
+    crate::plots_tool::fig5_svg(
+        &results.fig5,
+        &format!("Fig. 5: the tool ELM at p = 0, network seed {seed1}"),
+        &fig_dir.join("fig5.svg"),
+    )?;
+    crate::plots_tool::fig6_svg(
+        &results.fig6,
+        &format!("Fig. 6: flow fields in the x-z plane, network seed {seed1}"),
+        &fig_dir.join("fig6.svg"),
+    )?;
+    crate::plots_ik::fig8_svg(
+        &results.fig8,
+        "Fig. 8: D2, hand positions by solution family",
+        &fig_dir.join("fig8.svg"),
+    )?;
+    crate::plots_ik::fig9_right_svg(
+        &results.fig9_right,
+        &format!("Fig. 9 right: the IK ELM along the path and back, network seed {seed1}"),
+        &fig_dir.join("fig9_right.svg"),
     )?;
     let report_path = opts.out_dir.join("report.md");
     write_atomic(
@@ -701,6 +765,7 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         100.0 * t.lower.train.within_1cm,
         100.0 * t.lower.test.within_1cm
     );
+    tool_figures_report(&mut md, results);
     let _ = writeln!(md, "## Fig. 9 left: the motor hysteresis of the tool ELM\n");
     let f9 = &results.config.hysteresis.fig9_left;
     let _ = writeln!(
@@ -781,6 +846,7 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
             100.0 * f7.within_1cm_1deg
         );
     }
+    ik_figures_report(&mut md, results);
     let _ = writeln!(md, "\n## Datasets\n");
     let _ = writeln!(
         md,
@@ -809,4 +875,165 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         let _ = writeln!(md, "- {phase}: {s:.2} s");
     }
     md
+}
+
+fn span_text(s: &crate::fig5::StickSpan) -> String {
+    format!(
+        "{:+.3} .. {:+.3} m, {} of {} bins of {:.0} cm",
+        s.min_m,
+        s.max_m,
+        s.bins_covered,
+        s.bins_total,
+        100.0 * s.bin_m
+    )
+}
+
+fn ranges_text(r: &[[usize; 2]]) -> String {
+    if r.is_empty() {
+        return "none".to_owned();
+    }
+    r.iter()
+        .map(|[a, b]| format!("{a}-{b}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn tool_figures_report(md: &mut String, results: &Results) {
+    use std::fmt::Write as _;
+    let f5 = &results.fig5;
+    let _ = writeln!(
+        md,
+        "## Fig. 5: the tool ELM's attractor at p = 0 (first seed)\n"
+    );
+    let _ = writeln!(
+        md,
+        "{} starts (position uniform in [-1, 1]^3, grasp axis uniform on the sphere), {} steps. \
+         Within 1 cm and 1 deg of the stick: {:.0}% ({} thumb left, {} thumb right). Median \
+         straightness (path length / start-to-end distance) {:.3}, 90th percentile {:.3}. Landing \
+         points (first step within 1 cm, median step {:.0}): {}. End points of the converged \
+         runs: {}.\n",
+        f5.trajectories.len(),
+        f5.recorded_steps.last().copied().unwrap_or(0),
+        100.0 * f5.converged_fraction,
+        f5.converged_left,
+        f5.converged_right,
+        f5.median_straightness,
+        f5.p90_straightness,
+        f5.median_landing_step,
+        span_text(&f5.landing_span),
+        span_text(&f5.span),
+    );
+    let _ = writeln!(md, "![Fig. 5](figures/fig5.svg)\n");
+    let _ = writeln!(md, "## Fig. 6: flow fields in the x-z plane (first seed)\n");
+    let _ = writeln!(
+        md,
+        "The paper's \"roll\" is read as theta_2, the rotation about the tool frame's y axis (the \
+         only angle that turns the stick within the x-z plane).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| tool configuration | stick angle (deg) | attractor stroke angle (deg) | converged points to stick, mean / median (cm) | arrows toward the stick | landing span |"
+    );
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---|");
+    for p in &results.fig6.panels {
+        let c = p.tool_config;
+        let _ = writeln!(
+            md,
+            "| s = ({:.2}, {:.2}, {:.2}) m, theta_2 = {:.0} deg | {:.1} | {:.1} | {:.2} / {:.2} | {:.0}% | {} |",
+            c.s.x,
+            c.s.y,
+            c.s.z,
+            c.theta.y.to_degrees(),
+            p.stick_angle_deg,
+            p.attractor_angle_deg,
+            p.mean_distance_cm,
+            p.median_distance_cm,
+            100.0 * p.flow_toward_stick,
+            span_text(&p.landing_span)
+        );
+    }
+    let _ = writeln!(md, "\n![Fig. 6](figures/fig6.svg)\n");
+}
+
+fn ik_figures_report(md: &mut String, results: &Results) {
+    use std::fmt::Write as _;
+    let f8 = &results.fig8;
+    let _ = writeln!(md, "## Fig. 8: the IK data set by solution family\n");
+    let z = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |v| format!("{v:+.3}"));
+    let _ = writeln!(
+        md,
+        "D2: {} samples, {} upper (mean height {} m), {} lower (mean height {} m). The paper: \
+         upper solutions mainly in the upper part of the work space, lower in the lower part.\n",
+        f8.n_samples,
+        f8.n_upper,
+        z(f8.upper_mean_z_m),
+        f8.n_lower,
+        z(f8.lower_mean_z_m)
+    );
+    let _ = writeln!(md, "| height z (m) | upper | lower | fraction upper |");
+    let _ = writeln!(md, "|---|---:|---:|---:|");
+    for b in &f8.bins {
+        let _ = writeln!(
+            md,
+            "| {:+.2} .. {:+.2} | {} | {} | {} |",
+            b.z_range_m[0],
+            b.z_range_m[1],
+            b.upper,
+            b.lower,
+            b.fraction_upper
+                .map_or_else(|| "-".to_owned(), |f| format!("{:.0}%", 100.0 * f))
+        );
+    }
+    let _ = writeln!(md, "\n![Fig. 8](figures/fig8.svg)\n");
+    let sup = &results.fig9_right_support;
+    let cfg = &results.config.fig9_right;
+    let _ = writeln!(md, "## Fig. 9 right: the IK ELM along the path and back\n");
+    let _ = writeln!(
+        md,
+        "Path e(0) = {:?}, e(50) = {:?}, e(100) = {:?} m (root frame), grasp axis {:?}, {} steps \
+         per path point from the posture reached at the previous one, {} sweeps there and back. \
+         The family is the sign of the hand's point-axis z through FK. Where the families exist \
+         along the path: in D2 (at least {} samples within {} cm and {:.0} deg) both at steps \
+         {}, only lower at {}, only upper at {}; the cartesian solver reaches both at {} (exact \
+         orientation: lower at {}, upper at {}). The paper: both families in its middle range, \
+         the switches at its edges.\n",
+        cfg.waypoints_m[0],
+        cfg.waypoints_m[1],
+        cfg.waypoints_m[2],
+        cfg.grasp_axis_root.to_array(),
+        cfg.steps_per_point,
+        cfg.repeats,
+        cfg.data_min_samples,
+        100.0 * cfg.data_radius_m,
+        cfg.data_axis_angle_rad.to_degrees(),
+        ranges_text(&sup.both_in_data),
+        ranges_text(&sup.only_lower_in_data),
+        ranges_text(&sup.only_upper_in_data),
+        ranges_text(&sup.both_by_solver),
+        ranges_text(&sup.exact_lower),
+        ranges_text(&sup.exact_upper),
+    );
+    let _ = writeln!(
+        md,
+        "| seed | switch going up (step) | switch going down (step) | hysteresis (steps) | family changes up / down | same loop every sweep | median position error (cm) |"
+    );
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---|---:|");
+    let step = |v: Option<usize>| v.map_or_else(|| "none".to_owned(), |v| v.to_string());
+    for s in &results.per_seed {
+        let r = &s.fig9_right;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} / {} | {} | {:.2} |",
+            s.seed,
+            step(r.forward_switch_step),
+            step(r.backward_switch_step),
+            r.hysteresis_steps
+                .map_or_else(|| "-".to_owned(), |h| h.to_string()),
+            r.forward.family_changes,
+            r.backward.family_changes,
+            if r.persistent { "yes" } else { "no" },
+            100.0 * r.median_position_error_m
+        );
+    }
+    let _ = writeln!(md, "\n![Fig. 9 right](figures/fig9_right.svg)\n");
 }
