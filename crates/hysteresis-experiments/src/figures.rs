@@ -1,4 +1,5 @@
-//! SVG figures of the report (plotters, SVG back-end; written atomically).
+//! SVG figures of the report (plotters, SVG back-end; written atomically): Fig. 9 left here,
+//! Fig. 5 and 6 in [`crate::plots_tool`], Fig. 8 and 9 right in [`crate::plots_ik`].
 
 use std::path::Path;
 
@@ -8,7 +9,8 @@ use crate::ExperimentError;
 use crate::fig9::Fig9LeftResult;
 use crate::io::write_atomic;
 
-fn plot_error(e: impl std::fmt::Display) -> ExperimentError {
+/// A plotting back-end error as the crate's error (shared by every figure module).
+pub(crate) fn plot_error(e: impl std::fmt::Display) -> ExperimentError {
     ExperimentError::Generation {
         what: "an SVG figure".into(),
         reason: e.to_string(),

@@ -10,14 +10,8 @@ use plotters::prelude::*;
 use crate::ExperimentError;
 use crate::fig8::Fig8Result;
 use crate::fig9_right::Fig9RightResult;
+use crate::figures::plot_error;
 use crate::io::write_atomic;
-
-fn plot_error(e: impl std::fmt::Display) -> ExperimentError {
-    ExperimentError::Generation {
-        what: "an SVG figure".into(),
-        reason: e.to_string(),
-    }
-}
 
 /// Colour of the upper family.
 const UPPER: RGBColor = RGBColor(214, 39, 40);

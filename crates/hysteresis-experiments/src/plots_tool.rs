@@ -10,16 +10,10 @@ use stick_tool::Solution;
 use crate::ExperimentError;
 use crate::fig5::{Fig5Result, Fig5Trajectory};
 use crate::fig6::{Fig6Panel, Fig6Result};
+use crate::figures::plot_error;
 use crate::io::write_atomic;
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
-
-fn plot_error(e: impl std::fmt::Display) -> ExperimentError {
-    ExperimentError::Generation {
-        what: "an SVG figure".into(),
-        reason: e.to_string(),
-    }
-}
 
 const STICK: RGBColor = RGBColor(215, 25, 28);
 const LEFT: RGBColor = RGBColor(44, 123, 182);

@@ -10,46 +10,21 @@
 use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
-use icub_kinematics::Chain;
+mod common;
 
+/// Forward kinematics on JSON lines (one array of joint angles per line).
+#[derive(clap::Parser, Debug)]
+#[command(name = "fk")]
 struct Args {
-    urdf: String,
-    base: String,
-    tip: String,
+    #[command(flatten)]
+    chain: common::ChainArgs,
+    /// Print the movable joints and their limits, then exit.
+    #[arg(long)]
     joints: bool,
 }
 
-const USAGE: &str = "usage: fk --urdf FILE --base LINK --tip LINK [--joints]";
-
-fn parse_args() -> Result<Args, String> {
-    let mut urdf = None;
-    let mut base = None;
-    let mut tip = None;
-    let mut joints = false;
-    let mut args = std::env::args().skip(1);
-    while let Some(arg) = args.next() {
-        let mut value = |name: &str| args.next().ok_or(format!("{name} needs a value"));
-        match arg.as_str() {
-            "--urdf" => urdf = Some(value("--urdf")?),
-            "--base" => base = Some(value("--base")?),
-            "--tip" => tip = Some(value("--tip")?),
-            "--joints" => joints = true,
-            "-h" | "--help" => return Err(USAGE.to_owned()),
-            other => return Err(format!("unknown argument `{other}`")),
-        }
-    }
-    Ok(Args {
-        urdf: urdf.ok_or("--urdf is required")?,
-        base: base.ok_or("--base is required")?,
-        tip: tip.ok_or("--tip is required")?,
-        joints,
-    })
-}
-
-fn run() -> Result<(), String> {
-    let args = parse_args().map_err(|e| format!("{e}\n{USAGE}"))?;
-    let chain =
-        Chain::from_urdf_file(&args.urdf, &args.base, &args.tip).map_err(|e| e.to_string())?;
+fn run(args: Args) -> Result<(), String> {
+    let chain = args.chain.load()?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let write_err = |e: std::io::Error| format!("cannot write output: {e}");
@@ -106,11 +81,5 @@ fn run() -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(message) => {
-            eprintln!("fk: {message}");
-            ExitCode::FAILURE
-        }
-    }
+    common::main_with("fk", run)
 }

@@ -15,40 +15,19 @@ use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
 use glam::{DMat3, DVec3};
-use icub_kinematics::{Chain, IkTarget, Orientation, SolverConfig, solve};
+use icub_kinematics::{IkTarget, Orientation, SolverConfig, solve};
 
-const USAGE: &str = "usage: ik --urdf FILE --base LINK --tip LINK [--config SOLVER_CONFIG.json]";
+mod common;
 
+/// Inverse kinematics on JSON lines (one target per line).
+#[derive(clap::Parser, Debug)]
+#[command(name = "ik")]
 struct Args {
-    urdf: String,
-    base: String,
-    tip: String,
+    #[command(flatten)]
+    chain: common::ChainArgs,
+    /// A `SolverConfig` as JSON (missing fields take their defaults).
+    #[arg(long, value_name = "SOLVER_CONFIG.json")]
     config: Option<String>,
-}
-
-fn parse_args() -> Result<Args, String> {
-    let mut urdf = None;
-    let mut base = None;
-    let mut tip = None;
-    let mut config = None;
-    let mut args = std::env::args().skip(1);
-    while let Some(arg) = args.next() {
-        let mut value = |name: &str| args.next().ok_or(format!("{name} needs a value"));
-        match arg.as_str() {
-            "--urdf" => urdf = Some(value("--urdf")?),
-            "--base" => base = Some(value("--base")?),
-            "--tip" => tip = Some(value("--tip")?),
-            "--config" => config = Some(value("--config")?),
-            "-h" | "--help" => return Err(USAGE.to_owned()),
-            other => return Err(format!("unknown argument `{other}`")),
-        }
-    }
-    Ok(Args {
-        urdf: urdf.ok_or("--urdf is required")?,
-        base: base.ok_or("--base is required")?,
-        tip: tip.ok_or("--tip is required")?,
-        config,
-    })
 }
 
 #[derive(serde::Deserialize)]
@@ -90,10 +69,8 @@ fn target_of(request: &Request) -> Result<IkTarget, String> {
     })
 }
 
-fn run() -> Result<(), String> {
-    let args = parse_args().map_err(|e| format!("{e}\n{USAGE}"))?;
-    let chain =
-        Chain::from_urdf_file(&args.urdf, &args.base, &args.tip).map_err(|e| e.to_string())?;
+fn run(args: Args) -> Result<(), String> {
+    let chain = args.chain.load()?;
     let config: SolverConfig = match &args.config {
         None => SolverConfig::default(),
         Some(path) => {
@@ -129,11 +106,5 @@ fn run() -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(message) => {
-            eprintln!("ik: {message}");
-            ExitCode::FAILURE
-        }
-    }
+    common::main_with("ik", run)
 }
