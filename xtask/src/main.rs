@@ -35,8 +35,8 @@ enum Command {
         /// Where the report goes.
         #[arg(long, default_value = "target/reproduce")]
         out: PathBuf,
-        /// Also copy the figures into docs/figures (the committed copies docs/REPRODUCTION.md
-        /// shows).
+        /// Also copy the figures into docs/figures and the report to docs/report.md (the
+        /// committed copies docs/REPRODUCTION.md shows).
         #[arg(long)]
         refresh_docs: bool,
     },
@@ -108,6 +108,13 @@ fn main() -> Result<()> {
                     hysteresis_experiments::io::write_atomic(&to.join(name), &bytes)?;
                     println!("refreshed {}", to.join(name).display());
                 }
+                // The report links its figures as figures/*.svg: next to docs/figures it reads
+                // the same in docs/.
+                let report = std::fs::read(&summary.report_path)
+                    .with_context(|| format!("reading {}", summary.report_path.display()))?;
+                let to = root.join("docs/report.md");
+                hysteresis_experiments::io::write_atomic(&to, &report)?;
+                println!("refreshed {}", to.display());
             }
             println!(
                 "report: {}\nresults: {}",
