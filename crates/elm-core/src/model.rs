@@ -4,7 +4,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 use rand::Rng;
 
-use crate::activation::{Arith, Kernel, dispatch, fermi_slice};
+use crate::activation::{Kernel, dispatch};
 use crate::{ElmConfig, ElmError, HiddenLayer, InputScaling, NormalEquations, RidgeAccumulator};
 
 /// A trained extreme learning machine, `y(u) = W_out f(a (W_in u') + b)` (Eq. 1).
@@ -239,8 +239,8 @@ impl Elm {
         impl Kernel for K<'_> {
             type Output = ();
             #[inline(always)]
-            fn run<A: Arith>(self) {
-                self.0.add_preactivation::<A>(0, self.1, self.2);
+            fn run(self) {
+                self.0.add_preactivation(0, self.1, self.2);
             }
         }
         dispatch(K(&self.hidden, fixed, &mut partial.preactivation));
@@ -326,7 +326,7 @@ struct Predict<'a> {
 impl Kernel for Predict<'_> {
     type Output = ();
     #[inline(always)]
-    fn run<A: Arith>(self) {
+    fn run(self) {
         let Predict {
             elm,
             first,
@@ -334,19 +334,22 @@ impl Kernel for Predict<'_> {
             out,
             h,
         } = self;
-        elm.hidden.add_preactivation::<A>(first, rest, h);
-        fermi_slice::<A>(h);
+        elm.hidden.add_and_squash(first, rest, h);
         let r = elm.n_hidden();
         let row = |o: usize| &elm.w_out_t[o * r..(o + 1) * r];
+        // Up to three outputs per pass over h (h is loaded once per pass; three rows of eight
+        // accumulators fill six AVX2 registers).
         let mut o = 0;
-        while o + 2 <= out.len() {
-            let (y0, y1) = dot2::<A>(row(o), row(o + 1), h);
-            out[o] = y0;
-            out[o + 1] = y1;
+        while o + 3 <= out.len() {
+            out[o..o + 3].copy_from_slice(&dots([row(o), row(o + 1), row(o + 2)], h));
+            o += 3;
+        }
+        if o + 2 <= out.len() {
+            out[o..o + 2].copy_from_slice(&dots([row(o), row(o + 1)], h));
             o += 2;
         }
         if o < out.len() {
-            out[o] = dot::<A>(row(o), h);
+            out[o] = dots([row(o)], h)[0];
         }
     }
 }
@@ -361,50 +364,38 @@ fn scratch_slice(scratch: &mut ElmScratch, r: usize) -> &mut [f64] {
     &mut scratch.hidden
 }
 
-/// Two dot products against the same `h` in one pass (h is loaded once), with the same
-/// accumulation order as [`dot`], so each result has the bits of `dot`.
+/// The dot products of `G` rows with the same `h` in one pass. Each uses eight accumulators
+/// (element j goes to accumulator j mod 8, so the loop vectorises along j), summed pairwise at
+/// the end, then the tail; the bits of one result do not depend on `G`.
 #[inline(always)]
-fn dot2<A: Arith>(a0: &[f64], a1: &[f64], h: &[f64]) -> (f64, f64) {
-    let mut acc0 = [0.0_f64; 8];
-    let mut acc1 = [0.0_f64; 8];
-    let c0 = a0.chunks_exact(8);
-    let c1 = a1.chunks_exact(8);
-    let ch = h.chunks_exact(8);
-    let (r0, r1, rh) = (c0.remainder(), c1.remainder(), ch.remainder());
-    for ((x0, x1), y) in c0.zip(c1).zip(ch) {
-        for k in 0..8 {
-            acc0[k] = A::mla(x0[k], y[k], acc0[k]);
-            acc1[k] = A::mla(x1[k], y[k], acc1[k]);
+fn dots<const G: usize>(rows: [&[f64]; G], h: &[f64]) -> [f64; G] {
+    const LANES: usize = 8;
+    let n = h.len();
+    let mut acc = [[0.0_f64; LANES]; G];
+    let full = n - n % LANES;
+    let mut j = 0;
+    while j < full {
+        let y = &h[j..j + LANES];
+        for g in 0..G {
+            let x = &rows[g][j..j + LANES];
+            for k in 0..LANES {
+                acc[g][k] += x[k] * y[k];
+            }
         }
+        j += LANES;
     }
-    let (mut t0, mut t1) = (0.0, 0.0);
-    for ((x0, x1), y) in r0.iter().zip(r1).zip(rh) {
-        t0 = A::mla(*x0, *y, t0);
-        t1 = A::mla(*x1, *y, t1);
-    }
-    (reduce8(&acc0) + t0, reduce8(&acc1) + t1)
-}
-
-#[inline(always)]
-fn reduce8(acc: &[f64; 8]) -> f64 {
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
-}
-
-/// Dot product with eight independent accumulators so that it vectorises.
-#[inline(always)]
-fn dot<A: Arith>(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0_f64; 8];
-    let ca = a.chunks_exact(8);
-    let cb = b.chunks_exact(8);
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] = A::mla(x[k], y[k], acc[k]);
+    // Without this barrier LLVM's SLP vectoriser builds its vectors across the G rows (seeded
+    // by the G results stored side by side) instead of along j, and the loop above runs on
+    // shuffled 128-bit halves. Through memory, the accumulators are vectorised along j.
+    let acc = std::hint::black_box(acc);
+    let mut result = [0.0; G];
+    for g in 0..G {
+        let a = &acc[g];
+        let mut tail = 0.0;
+        for (x, y) in rows[g][full..n].iter().zip(&h[full..]) {
+            tail += x * y;
         }
+        result[g] = (((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]))) + tail;
     }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail = A::mla(*x, *y, tail);
-    }
-    reduce8(&acc) + tail
+    result
 }

@@ -33,7 +33,7 @@ fn fermi_matches_libm_to_1e_15_relative() {
 
 #[test]
 fn dispatched_slices_match_libm_to_1e_15_relative() {
-    // The slice functions may run with fused multiply-adds; check that path too.
+    // The slice functions run on the widest SIMD path the CPU has; check that path too.
     let xs: Vec<f64> = (0..2_000_001)
         .map(|i| -700.0 + 1400.0 * (i as f64) / 2_000_000.0)
         .collect();
@@ -77,10 +77,43 @@ fn slice_versions_agree_with_scalar() {
     fermi_in_place(&mut a);
     let mut b = xs.clone();
     fermi_with_offset_in_place(&mut b, &offs);
-    // Fused and separate multiply-adds may differ in the last places only.
+    // No fused multiply-adds on any path: the bits are the scalar function's.
     for i in 0..xs.len() {
-        let (fa, fb) = (fermi(xs[i]), fermi(xs[i] + offs[i]));
-        assert!(rel_err(a[i], fa) <= 4.0 * f64::EPSILON, "{} vs {fa}", a[i]);
-        assert!(rel_err(b[i], fb) <= 4.0 * f64::EPSILON, "{} vs {fb}", b[i]);
+        assert_eq!(a[i].to_bits(), fermi(xs[i]).to_bits(), "x = {}", xs[i]);
+        assert_eq!(
+            b[i].to_bits(),
+            fermi(xs[i] + offs[i]).to_bits(),
+            "x = {}",
+            xs[i] + offs[i]
+        );
     }
+}
+
+#[test]
+fn fermi_is_monotone_up_to_an_ulp_and_within_0_1() {
+    // Dense grid around the interesting range, coarser out to saturation and beyond.
+    let mut xs: Vec<f64> = (0..400_001)
+        .map(|i| -40.0 + 80.0 * (i as f64) / 400_000.0)
+        .collect();
+    xs.extend((0..20_001).map(|i| -1000.0 + 2000.0 * (i as f64) / 20_000.0));
+    xs.sort_by(f64::total_cmp);
+    let mut v = xs.clone();
+    fermi_in_place(&mut v);
+    for (w, x) in v.windows(2).zip(xs.windows(2)) {
+        // Strictly monotone on the negative side; above 0 (f within 1e-14 of 1 where it
+        // happens) a step back of one ulp is allowed.
+        let slack = if x[1] <= 0.0 { 0.0 } else { f64::EPSILON };
+        assert!(
+            w[0] <= w[1] + slack,
+            "f({}) = {} > f({}) = {}",
+            x[0],
+            w[0],
+            x[1],
+            w[1]
+        );
+    }
+    assert!(v.iter().all(|f| (0.0..=1.0).contains(f)));
+    // Saturation: exactly 1 from about 37 up.
+    assert_eq!(fermi(40.0), 1.0);
+    assert_eq!(fermi(1e300), 1.0);
 }
