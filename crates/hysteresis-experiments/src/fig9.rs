@@ -254,6 +254,9 @@ pub struct HysteresisConfig {
     pub compare_seeds: usize,
     /// The protocol.
     pub fig9_left: Fig9LeftConfig,
+    /// In the run through Eq. 7-8, the arm follows the tool ELM where its hand is within this
+    /// distance of the tool ELM's grasp position (m).
+    pub coupled_follow_tolerance_m: f64,
 }
 
 fn tool_sp(scales_p: f64, scales_x: f64) -> SpConfig {
@@ -334,6 +337,7 @@ impl HysteresisConfig {
             choice: VariantChoice::Rule,
             compare_seeds: 3,
             fig9_left: Fig9LeftConfig::paper(),
+            coupled_follow_tolerance_m: 0.02,
         }
     }
 
@@ -369,6 +373,12 @@ impl HysteresisConfig {
             return Err(ExperimentError::config(
                 format!("{prefix}.compare_seeds"),
                 "must be at least 1",
+            ));
+        }
+        if !(self.coupled_follow_tolerance_m.is_finite() && self.coupled_follow_tolerance_m > 0.0) {
+            return Err(ExperimentError::config(
+                format!("{prefix}.coupled_follow_tolerance_m"),
+                "must be finite and > 0",
             ));
         }
         self.fig9_left.validate(&format!("{prefix}.fig9_left"))
@@ -709,4 +719,118 @@ pub fn select_variant(summaries: &[VariantSummary]) -> Option<usize> {
             )
         })
         .map(|(i, _)| i)
+}
+
+/// Fig. 9 left through the whole model (Eq. 7-8): the same imposed sweep of the tool ELM,
+/// with the IK ELM parametrised at every step by the tool ELM's state (mapped to the root
+/// frame by the nominal stick pose), and the arm's grasp read back through the ground-truth FK.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fig9CoupledResult {
+    /// e_1 of the ramp going right (m) (the same ramp as [`Fig9LeftResult`]).
+    pub e1_forward_m: Vec<f64>,
+    /// The tool ELM's d_1 going right: the coupling runs one way, so it equals
+    /// [`Fig9LeftResult::d1_forward`] bit for bit.
+    pub tool_d1_forward: Vec<f64>,
+    /// The arm's grasp axis through FK, in the nominal tool frame, first component, going right.
+    pub arm_d1_forward: Vec<f64>,
+    /// Distance of the arm's hand (FK) from the tool ELM's grasp position, going right (m).
+    pub arm_error_forward_m: Vec<f64>,
+    /// e_1 of the ramp going left (m).
+    pub e1_backward_m: Vec<f64>,
+    /// The tool ELM's d_1 going left.
+    pub tool_d1_backward: Vec<f64>,
+    /// The arm's d_1 going left.
+    pub arm_d1_backward: Vec<f64>,
+    /// The arm's hand error going left (m).
+    pub arm_error_backward_m: Vec<f64>,
+    /// e_1 where the arm's d_1 first turns negative going right (m); `None`: no flip.
+    pub arm_switch_forward_m: Option<f64>,
+    /// e_1 where the arm's d_1 first turns positive going left (m); `None`: no flip.
+    pub arm_switch_backward_m: Option<f64>,
+    /// The hand error counted as following the tool ELM (m).
+    pub follow_tolerance_m: f64,
+    /// Smallest and largest e_1 at which the arm follows within the tolerance on both sweeps
+    /// (m); `None` if nowhere.
+    pub follow_range_m: Option<[f64; 2]>,
+}
+
+/// Runs Fig. 9 left through Eq. 7-8: the tool ELM at p = 0 with e_1 imposed as in [`run`], the
+/// IK ELM from `start_q` following it, one sweep right and back; the arm counts as following
+/// where its hand is within `follow_tolerance_m` of the tool ELM's grasp position.
+///
+/// # Errors
+/// [`ExperimentError::Generation`] for nets of the wrong shape, a kinematics error if the
+/// posture becomes non-finite.
+pub fn run_coupled(
+    cfg: &Fig9LeftConfig,
+    tool_net: &DynamicElm,
+    ik_net: &DynamicElm,
+    start_q: &[f64; 7],
+    placement: &crate::placement::Placement,
+    chain: &icub_kinematics::Chain,
+    follow_tolerance_m: f64,
+) -> Result<Fig9CoupledResult, ExperimentError> {
+    if (
+        tool_net.n_params(),
+        tool_net.n_state(),
+        ik_net.n_params(),
+        ik_net.n_state(),
+    ) != (6, 6, 6, 7)
+    {
+        return Err(ExperimentError::Generation {
+            what: "Fig. 9 left through Eq. 7-8".into(),
+            reason: "needs a tool ELM (6 -> 6) and an IK ELM (6 -> 7)".into(),
+        });
+    }
+    let [lo, hi] = cfg.e1_range_m;
+    let map = crate::model::tool_to_root_map(*placement);
+    let mut cascade = state_prediction::Cascade::new(tool_net, ik_net, &[0.0; 6], map)?;
+    let mut e = [lo, 0.0, 0.0, 1.0, 0.0, 0.0];
+    let mut q = *start_q;
+    cascade.first_mut().impose(0, lo);
+    for _ in 0..cfg.settle_steps {
+        cascade.step(&mut e, &mut q);
+    }
+    let n = cfg.ramp_points;
+    let mut sweep = |from: f64, to: f64, e: &mut [f64; 6], q: &mut [f64; 7]| {
+        let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            let e1 = from + (to - from) * i as f64 / (n - 1) as f64;
+            cascade.first_mut().impose(0, e1);
+            for _ in 0..cfg.steps_per_point {
+                cascade.step(e, q);
+            }
+            let pose = chain.forward(q)?;
+            let arm = placement.grasp_to_tool(&stick_tool::Grasp::new(
+                pose.translation,
+                pose.matrix3 * icub_kinematics::icub::GRASP_AXIS,
+            ));
+            out.0.push(e1);
+            out.1.push(e[3]);
+            out.2.push(arm.axis.x);
+            out.3
+                .push(arm.position.distance(DVec3::new(e[0], e[1], e[2])));
+        }
+        Ok::<_, ExperimentError>(out)
+    };
+    let (e1f, tool_f, arm_f, err_f) = sweep(lo, hi, &mut e, &mut q)?;
+    let (e1b, tool_b, arm_b, err_b) = sweep(hi, lo, &mut e, &mut q)?;
+    // Ramp point i going right and point n-1-i going left are the same e_1.
+    let follow_range_m = range_of((0..n).map(|i| {
+        (err_f[i] <= follow_tolerance_m && err_b[n - 1 - i] <= follow_tolerance_m).then_some(e1f[i])
+    }));
+    Ok(Fig9CoupledResult {
+        arm_switch_forward_m: first_crossing(&e1f, &arm_f, true),
+        arm_switch_backward_m: first_crossing(&e1b, &arm_b, false),
+        e1_forward_m: e1f,
+        tool_d1_forward: tool_f,
+        arm_d1_forward: arm_f,
+        arm_error_forward_m: err_f,
+        e1_backward_m: e1b,
+        tool_d1_backward: tool_b,
+        arm_d1_backward: arm_b,
+        arm_error_backward_m: err_b,
+        follow_tolerance_m,
+        follow_range_m,
+    })
 }

@@ -7,6 +7,7 @@ use std::time::Instant;
 use icub_kinematics::icub::{self, Family};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use state_prediction::DynamicElm;
 use stick_tool::Stick;
 
 use crate::ExperimentError;
@@ -17,7 +18,8 @@ use crate::fig6::{self, Fig6Result};
 use crate::fig7::{self, Fig7Result};
 use crate::fig8::{self, Fig8Result};
 use crate::fig9::{
-    self, Fig9LeftResult, ToolNetVariant, VariantChoice, VariantRun, VariantSummary,
+    self, Fig9CoupledResult, Fig9LeftResult, ToolNetVariant, VariantChoice, VariantRun,
+    VariantSummary,
 };
 use crate::fig9_right::{self, Fig9RightResult, PathSupport};
 use crate::io::write_atomic;
@@ -104,6 +106,8 @@ pub struct SeedResult {
     pub fig9_left: Fig9LeftResult,
     /// Fig. 7 of the chosen variant (its accuracy cost).
     pub fig7_hysteresis: Fig7Result,
+    /// Fig. 9 left of the chosen variant through Eq. 7-8, the arm read back by FK.
+    pub fig9_left_coupled: Fig9CoupledResult,
     /// Fig. 9 right: the IK ELM along the path and back.
     pub fig9_right: Fig9RightResult,
 }
@@ -151,6 +155,8 @@ pub struct Results {
     pub fig7: Fig7Result,
     /// Fig. 9 left of the first network seed, chosen variant.
     pub fig9_left: Fig9LeftResult,
+    /// Fig. 9 left of the first network seed through Eq. 7-8 (the arm read back by FK).
+    pub fig9_left_coupled: Fig9CoupledResult,
     /// The tool-ELM variants compared for Fig. 9 left (the paper-local net first).
     pub fig9_variants: Vec<VariantSummary>,
     /// The name of the variant reported as Fig. 9 left.
@@ -383,6 +389,14 @@ fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
 /// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
 pub const PAPER_LOCAL: &str = "Fig. 7 preset";
 
+/// One variant on one seed: its numbers and its net (kept for the coupled run).
+#[derive(Clone)]
+struct VariantOutcome {
+    fig7: Fig7Result,
+    fig9: Fig9LeftResult,
+    net: DynamicElm,
+}
+
 /// Trains the Fig. 9 left variants `group` (which differ at most in their families' row
 /// weights) for one seed from one set of sequences, and runs Fig. 7 and Fig. 9 left on each.
 fn run_variant_group(
@@ -391,15 +405,16 @@ fn run_variant_group(
     tool: &[ToolSample],
     stick: &Stick,
     seed: u64,
-) -> Result<Vec<(Fig7Result, Fig9LeftResult)>, ExperimentError> {
+) -> Result<Vec<VariantOutcome>, ExperimentError> {
     let v = group[0];
     let weights: Vec<Vec<f64>> = group.iter().map(|v| v.weights()).collect();
     let nets = model::train_tool_net_weights(&v.tool_net, &v.dyn_families(), &weights, tool, seed)?;
     Ok(nets
-        .par_iter()
-        .map(|net| {
-            let fig7 = fig7::summarize(&fig7::run_trials(&cfg.fig7, net, stick));
-            (fig7, fig9::run(&cfg.hysteresis.fig9_left, net))
+        .into_par_iter()
+        .map(|net| VariantOutcome {
+            fig7: fig7::summarize(&fig7::run_trials(&cfg.fig7, &net, stick)),
+            fig9: fig9::run(&cfg.hysteresis.fig9_left, &net),
+            net,
         })
         .collect())
 }
@@ -411,7 +426,7 @@ fn run_variants(
     tool: &[ToolSample],
     stick: &Stick,
     seed: u64,
-) -> Result<Vec<(Fig7Result, Fig9LeftResult)>, ExperimentError> {
+) -> Result<Vec<VariantOutcome>, ExperimentError> {
     let variants = &cfg.hysteresis.variants;
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, v) in variants.iter().enumerate() {
@@ -430,7 +445,7 @@ fn run_variants(
             run_variant_group(cfg, &members, tool, stick, seed)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let mut out: Vec<Option<(Fig7Result, Fig9LeftResult)>> = vec![None; variants.len()];
+    let mut out: Vec<Option<VariantOutcome>> = vec![None; variants.len()];
     for (g, rs) in groups.iter().zip(results) {
         for (&i, r) in g.iter().zip(rs) {
             out[i] = Some(r);
@@ -526,8 +541,7 @@ pub fn run(
     let mut per_seed = Vec::new();
     let mut paper_local_runs = Vec::new();
     // variant_runs[v][i]: variant v on compared seed i, with its full Fig. 9 left traces.
-    let mut variant_runs: Vec<Vec<(Fig7Result, Fig9LeftResult)>> =
-        vec![Vec::new(); hyst.variants.len()];
+    let mut variant_runs: Vec<Vec<VariantOutcome>> = vec![Vec::new(); hyst.variants.len()];
     for (i, &seed) in cfg.network_seeds.iter().enumerate() {
         let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {
             model::train_tool_net(&cfg.tool_net, &cfg.tool_families, &tool, seed)
@@ -579,7 +593,14 @@ pub fn run(
                 slot.push(run);
             }
         }
-        per_seed.push((seed, fig7, table1, fig9_left_paper_local, fig9_right));
+        per_seed.push((
+            seed,
+            fig7,
+            table1,
+            fig9_left_paper_local,
+            fig9_right,
+            (tool_net, ik_net),
+        ));
     }
     let mut summaries = vec![VariantSummary::new(
         PAPER_LOCAL,
@@ -593,7 +614,7 @@ pub fn run(
             .network_seeds
             .iter()
             .zip(runs)
-            .map(|(&seed, (f7, f9))| VariantRun::new(seed, f7.clone(), f9))
+            .map(|(&seed, o)| VariantRun::new(seed, o.fig7.clone(), &o.fig9))
             .collect();
         summaries.push(VariantSummary::new(
             &v.name,
@@ -605,34 +626,61 @@ pub fn run(
     let (chosen, choice_reason) = choose(&hyst.choice, &summaries)?;
     // The chosen variant on every seed: reuse the compared seeds' runs, train the rest.
     let chosen_variant = (chosen > 0).then(|| &hyst.variants[chosen - 1]);
-    let mut chosen_runs: Vec<(Fig7Result, Fig9LeftResult)> = match chosen_variant {
-        Some(_) => variant_runs[chosen - 1].clone(),
+    let mut chosen_runs: Vec<VariantOutcome> = match chosen_variant {
+        Some(_) => std::mem::take(&mut variant_runs[chosen - 1]),
         None => Vec::new(),
     };
+    let start_q = table1::start_postures(
+        &table1::Table1Config {
+            start: table1::IkStart::TrainingMean,
+            ..cfg.table1.clone()
+        },
+        &train,
+    )
+    .upper;
     let mut seeds_out = Vec::new();
-    for (i, (seed, fig7, table1, fig9_left_paper_local, fig9_right)) in
+    for (i, (seed, fig7, table1, fig9_left_paper_local, fig9_right, nets)) in
         per_seed.into_iter().enumerate()
     {
-        let (fig7_hysteresis, fig9_left) = match chosen_variant {
-            None => (fig7.clone(), fig9_left_paper_local.clone()),
+        let (tool_net, ik_net) = nets;
+        let outcome = match chosen_variant {
+            None => VariantOutcome {
+                fig7: fig7.clone(),
+                fig9: fig9_left_paper_local.clone(),
+                net: tool_net,
+            },
             Some(v) if i >= chosen_runs.len() => {
                 let run = clock.phase(
                     &format!("seed {seed}: Fig. 9 left, chosen variant `{}`", v.name),
                     || run_variant_group(&cfg, &[v], &tool, &stick, seed),
                 )?;
-                let run = run.into_iter().next().expect("one variant, one result");
-                chosen_runs.push(run.clone());
-                run
+                run.into_iter().next().expect("one variant, one result")
             }
             Some(_) => chosen_runs[i].clone(),
         };
+        let fig9_left_coupled =
+            clock.phase(&format!("seed {seed}: Fig. 9 left through Eq. 7-8"), || {
+                fig9::run_coupled(
+                    &hyst.fig9_left,
+                    &outcome.net,
+                    &ik_net,
+                    &start_q,
+                    &cfg.placement,
+                    &chain,
+                    hyst.coupled_follow_tolerance_m,
+                )
+            })?;
+        if i >= chosen_runs.len() {
+            chosen_runs.push(outcome.clone());
+        }
         seeds_out.push(SeedResult {
             seed,
             fig7,
             table1,
             fig9_left_paper_local,
-            fig9_left,
-            fig7_hysteresis,
+            fig9_left: outcome.fig9,
+            fig7_hysteresis: outcome.fig7,
+            fig9_left_coupled,
             fig9_right,
         });
     }
@@ -649,6 +697,7 @@ pub fn run(
         fig9_right_support: support,
         fig7: per_seed[0].fig7.clone(),
         fig9_left: per_seed[0].fig9_left.clone(),
+        fig9_left_coupled: per_seed[0].fig9_left_coupled.clone(),
         fig9_chosen: summaries[chosen].name.clone(),
         fig9_choice_reason: choice_reason,
         fig9_variants: summaries,
@@ -846,6 +895,7 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
             100.0 * f7.within_1cm_1deg
         );
     }
+    coupled_report(&mut md, results);
     ik_figures_report(&mut md, results);
     let _ = writeln!(md, "\n## Datasets\n");
     let _ = writeln!(
@@ -1036,4 +1086,47 @@ fn ik_figures_report(md: &mut String, results: &Results) {
         );
     }
     let _ = writeln!(md, "\n![Fig. 9 right](figures/fig9_right.svg)\n");
+}
+
+fn coupled_report(md: &mut String, results: &Results) {
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        md,
+        "\n### Fig. 9 left through Eq. 7-8: the arm\n\nThe same sweep with the IK ELM running \
+         beside the tool ELM (its parameters the tool ELM's state, mapped to the root frame by \
+         the nominal stick pose; from D2's mean posture), the arm's grasp axis read back through \
+         the ground-truth FK in the tool frame. The arm follows where its hand is within {:.0} cm \
+         of the tool ELM's grasp position on both sweeps.\n",
+        100.0 * results.config.hysteresis.coupled_follow_tolerance_m
+    );
+    let _ = writeln!(
+        md,
+        "| seed | tool switch right / left (m) | arm switch right / left (m) | arm follows at e_1 (m) | median hand error (cm) |"
+    );
+    let _ = writeln!(md, "|---|---:|---:|---|---:|");
+    let opt = |v: Option<f64>| v.map_or_else(|| "none".to_owned(), |v| format!("{v:+.3}"));
+    for s in &results.per_seed {
+        let c = &s.fig9_left_coupled;
+        let mut errors: Vec<f64> = c
+            .arm_error_forward_m
+            .iter()
+            .chain(&c.arm_error_backward_m)
+            .map(|e| 100.0 * e)
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        let _ = writeln!(
+            md,
+            "| {} | {} / {} | {} / {} | {} | {:.2} |",
+            s.seed,
+            opt(s.fig9_left.switch_forward_m),
+            opt(s.fig9_left.switch_backward_m),
+            opt(c.arm_switch_forward_m),
+            opt(c.arm_switch_backward_m),
+            c.follow_range_m.map_or_else(
+                || "nowhere".to_owned(),
+                |[a, b]| format!("{a:+.3} .. {b:+.3}")
+            ),
+            crate::stats::median(&errors)
+        );
+    }
 }

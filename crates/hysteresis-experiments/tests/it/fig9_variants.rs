@@ -201,3 +201,55 @@ fn hysteresis_config_errors_name_the_field() {
     let back: ExperimentConfig = serde_json::from_str(&json).unwrap();
     assert_eq!(back, cfg);
 }
+
+#[test]
+fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk() {
+    use hysteresis_experiments::placement::Placement;
+    let data = dataset::generate_tool_dataset(&ToolDataConfig {
+        n_samples: 60,
+        ..ToolDataConfig::paper()
+    });
+    let mut sp = ExperimentConfig::paper().tool_net;
+    sp.elm = sp.elm.with_n_hidden(60);
+    let tool = model::train_tool_net(&sp, &[], &data, 3).unwrap();
+    let chain = icub_kinematics::icub::left_arm_v2().unwrap();
+    let robot_cfg = hysteresis_experiments::robot_data::RobotDataConfig::paper();
+    let (train, _) =
+        hysteresis_experiments::robot_data::generate_robot_dataset(&robot_cfg, &chain, 40, 5)
+            .unwrap();
+    let mut ik_sp = ExperimentConfig::paper().ik_net;
+    ik_sp.elm = ik_sp.elm.with_n_hidden(60);
+    let ik = model::train_ik_net(&ik_sp, &[], &train, 3).unwrap();
+    let cfg = Fig9LeftConfig {
+        settle_steps: 5,
+        ramp_points: 12,
+        steps_per_point: 3,
+        repeats: 1,
+        ..Fig9LeftConfig::paper()
+    };
+    let q0 = train[0].q;
+    let c = fig9::run_coupled(&cfg, &tool, &ik, &q0, &Placement::paper(), &chain, 0.02).unwrap();
+    // The coupling runs one way: the tool ELM's sweep is the uncoupled one, bit for bit.
+    let alone = fig9::run(&cfg, &tool);
+    assert_eq!(c.tool_d1_forward, alone.d1_forward);
+    assert_eq!(c.tool_d1_backward, alone.d1_backward);
+    assert_eq!(c.e1_forward_m, alone.e1_forward_m);
+    for (d, err) in c.arm_d1_forward.iter().zip(&c.arm_error_forward_m) {
+        assert!(d.abs() <= 1.0 + 1e-12 && err.is_finite() && *err >= 0.0);
+    }
+    // The follow range is where both sweeps are within the tolerance (recomputed here).
+    let n = c.e1_forward_m.len();
+    let following: Vec<f64> = (0..n)
+        .filter(|&i| c.arm_error_forward_m[i] <= 0.02 && c.arm_error_backward_m[n - 1 - i] <= 0.02)
+        .map(|i| c.e1_forward_m[i])
+        .collect();
+    assert_eq!(
+        c.follow_range_m,
+        following
+            .first()
+            .zip(following.last())
+            .map(|(a, b)| [*a, *b])
+    );
+    // Nets of the wrong shape are an error, not a panic.
+    assert!(fig9::run_coupled(&cfg, &ik, &tool, &q0, &Placement::paper(), &chain, 0.02).is_err());
+}
