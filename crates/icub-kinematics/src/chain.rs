@@ -7,6 +7,9 @@ use glam::{DAffine3, DMat3, DQuat, DVec3};
 
 use crate::KinematicsError;
 
+mod frame;
+use frame::Frame;
+
 /// Lower and upper bound of one movable joint, in rad (revolute, continuous) or m (prismatic).
 /// A continuous joint has `-inf..inf`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -61,13 +64,31 @@ pub struct Chain {
     links: Vec<LinkFrame>,
     /// The same transforms factored for the fast path: `head` = joint 0's `pre` without its
     /// trailing z rotation, `steps[i]` (i >= 1) = `pre[i]`, `tip_step` = `tip_offset`.
-    head: DAffine3,
+    head: Frame,
     head_gamma: f64,
     steps: Vec<Step>,
     tip_step: Step,
     /// `None` when the tip step's trailing z rotation is exactly zero.
     tip_gamma_sin_cos: Option<(f64, f64)>,
+    /// The same steps laid out for the fast path; `None` for more than `trig::BATCH` joints.
+    batched: Option<Batched>,
 }
+
+/// The steps of a chain with 1 to `trig::BATCH` movable joints, laid out for one batched
+/// `sin_cos` and a loop without bounds checks. The angle of the step after joint j is
+/// `(gamma_before[j] + q_j) + theta_after[j]` (without `q_j` for a prismatic joint): the same
+/// sums in the same order as the general path, so both give the same bits. Unused lanes are 0.
+#[derive(Debug, Clone)]
+struct Batched {
+    gamma_before: [f64; BATCH],
+    theta_after: [f64; BATCH],
+    revolute: [bool; BATCH],
+    any_prismatic: bool,
+    /// `steps[j]`: the step after joint j (the tip step last).
+    steps: Vec<Step>,
+}
+
+use crate::trig::BATCH;
 
 /// A rigid transform factored as `Rz(theta) Tr(translation) Rx(alpha) Rz(gamma)` (ZXZ Euler
 /// angles, the translation expressed after the first z rotation). Between two joints whose axes
@@ -147,50 +168,49 @@ impl Step {
 
     /// `frame * Rz(angle) Tr(translation) Rx(alpha)`, where `angle` includes `theta`.
     #[inline(always)]
-    fn apply(&self, frame: &mut DAffine3, angle: f64) {
+    fn apply(&self, frame: &mut Frame, angle: f64) {
         let (s, c) = crate::trig::sin_cos(angle);
         self.apply_sin_cos(frame, s, c);
     }
 
     /// [`Step::apply`] with the sine and cosine of the angle given.
     #[inline(always)]
-    fn apply_sin_cos(&self, frame: &mut DAffine3, s: f64, c: f64) {
-        let x = frame.matrix3.x_axis;
-        let y = frame.matrix3.y_axis;
-        let z = frame.matrix3.z_axis;
-        let x1 = x * c + y * s;
-        let y1 = y * c - x * s;
+    fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
+        frame.rotate_z(s, c);
+        let (x1, y1, z) = (frame.x, frame.y, frame.z);
         // Terms that are exactly zero (common: DH-like joints have no y offset and a twist of
         // 0 or +-90 deg) are skipped; the branches are the same at every call.
         let t = self.translation;
-        let mut offset = x1 * t.x + z * t.z;
+        let mut offset = frame::add(frame::scale(x1, t.x), frame::scale(z, t.z));
         if t.y != 0.0 {
-            offset += y1 * t.y;
+            offset = frame::add(offset, frame::scale(y1, t.y));
         }
-        frame.translation += offset;
-        frame.matrix3.x_axis = x1;
+        frame.translation = frame::add(frame.translation, offset);
         if self.cos_alpha == 0.0 {
             // alpha = +-90 deg: sin alpha = +-1.
-            frame.matrix3.y_axis = z * self.sin_alpha;
-            frame.matrix3.z_axis = -y1 * self.sin_alpha;
+            frame.y = frame::scale(z, self.sin_alpha);
+            frame.z = frame::scale(y1, -self.sin_alpha);
         } else if self.sin_alpha == 0.0 {
-            frame.matrix3.y_axis = y1 * self.cos_alpha;
-            frame.matrix3.z_axis = z * self.cos_alpha;
+            frame.y = frame::scale(y1, self.cos_alpha);
+            frame.z = frame::scale(z, self.cos_alpha);
         } else {
-            frame.matrix3.y_axis = y1 * self.cos_alpha + z * self.sin_alpha;
-            frame.matrix3.z_axis = z * self.cos_alpha - y1 * self.sin_alpha;
+            frame.y = frame::add(
+                frame::scale(y1, self.cos_alpha),
+                frame::scale(z, self.sin_alpha),
+            );
+            frame.z = frame::sub(
+                frame::scale(z, self.cos_alpha),
+                frame::scale(y1, self.sin_alpha),
+            );
         }
     }
 }
 
 /// `frame * Rz(angle)` for a precomputed `(sin, cos)`; nothing for `None` (angle 0).
 #[inline(always)]
-fn rotate_z_sin_cos(frame: &mut DAffine3, sin_cos: Option<(f64, f64)>) {
+fn rotate_z_sin_cos(frame: &mut Frame, sin_cos: Option<(f64, f64)>) {
     if let Some((s, c)) = sin_cos {
-        let x = frame.matrix3.x_axis;
-        let y = frame.matrix3.y_axis;
-        frame.matrix3.x_axis = x * c + y * s;
-        frame.matrix3.y_axis = y * c - x * s;
+        frame.rotate_z(s, c);
     }
 }
 
@@ -408,15 +428,37 @@ impl Chain {
             });
         }
         let (head, head_gamma, steps) = match pre.first() {
-            None => (DAffine3::IDENTITY, 0.0, Vec::new()),
+            None => (Frame::from_affine(&DAffine3::IDENTITY), 0.0, Vec::new()),
             Some(first) => {
                 let s0 = Step::of(first);
-                let mut head = DAffine3::from_rotation_z(s0.theta);
+                let mut head = Frame::from_affine(&DAffine3::from_rotation_z(s0.theta));
                 s0.apply(&mut head, 0.0);
                 let steps = pre.iter().map(Step::of).collect();
                 (head, s0.gamma, steps)
             }
         };
+        let tip_step = Step::of(&acc);
+        let batched = (1..=BATCH).contains(&steps.len()).then(|| {
+            let n = steps.len();
+            let after: Vec<Step> = steps[1..].iter().copied().chain([tip_step]).collect();
+            let mut b = Batched {
+                gamma_before: [0.0; BATCH],
+                theta_after: [0.0; BATCH],
+                revolute: [false; BATCH],
+                any_prismatic: kinds.contains(&JointKind::Prismatic),
+                steps: after,
+            };
+            for joint_idx in 0..n {
+                b.gamma_before[joint_idx] = if joint_idx == 0 {
+                    head_gamma
+                } else {
+                    steps[joint_idx].gamma
+                };
+                b.theta_after[joint_idx] = b.steps[joint_idx].theta;
+                b.revolute[joint_idx] = kinds[joint_idx] == JointKind::Revolute;
+            }
+            b
+        });
         Ok(Self {
             base: base.to_owned(),
             tip: tip.to_owned(),
@@ -429,7 +471,8 @@ impl Chain {
             head,
             head_gamma,
             steps,
-            tip_step: Step::of(&acc),
+            tip_step,
+            batched,
             tip_gamma_sin_cos: {
                 let gamma = Step::of(&acc).gamma;
                 (gamma != 0.0).then(|| gamma.sin_cos())
@@ -485,34 +528,6 @@ impl Chain {
         self.links.len()
     }
 
-    /// For chains of at most `trig::BATCH` joints: the sines and cosines of every step angle
-    /// (angle i belongs to step i + 1, the last one to the tip), computed in one batch.
-    #[inline(always)]
-    fn batch_sin_cos(
-        &self,
-        q: &[f64],
-    ) -> Option<([f64; crate::trig::BATCH], [f64; crate::trig::BATCH])> {
-        let n = self.steps.len();
-        if n > crate::trig::BATCH {
-            return None;
-        }
-        let mut angles = [0.0; crate::trig::BATCH];
-        let mut pending = self.head_gamma;
-        for joint_idx in 0..n {
-            if self.kinds[joint_idx] == JointKind::Revolute {
-                pending += q[joint_idx];
-            }
-            let next = if joint_idx + 1 < n {
-                &self.steps[joint_idx + 1]
-            } else {
-                &self.tip_step
-            };
-            angles[joint_idx] = pending + next.theta;
-            pending = next.gamma;
-        }
-        Some(crate::trig::sin_cos_batch(&angles))
-    }
-
     fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.names.len() {
             return Err(KinematicsError::WrongJointCount {
@@ -520,6 +535,12 @@ impl Chain {
                 expected: self.names.len(),
                 got: q.len(),
             });
+        }
+        // One branch-free pass for the common case; the loop below only names the culprit.
+        if q.iter()
+            .fold(true, |finite, value| finite & value.is_finite())
+        {
+            return Ok(());
         }
         for (joint_idx, value) in q.iter().enumerate() {
             if !value.is_finite() {
@@ -540,48 +561,12 @@ impl Chain {
     /// [`KinematicsError::WrongJointCount`] or [`KinematicsError::NonFinite`] for a bad `q`.
     pub fn forward(&self, q: &[f64]) -> Result<DAffine3, KinematicsError> {
         self.check_q(q)?;
-        if self.steps.is_empty() {
-            return Ok(self.tip_offset);
-        }
-        if let Some((sin, cos)) = self.batch_sin_cos(q) {
-            let n = self.steps.len();
-            let mut frame = self.head;
-            for (joint_idx, (kind, value)) in self.kinds.iter().zip(q).enumerate() {
-                if joint_idx > 0 {
-                    self.steps[joint_idx].apply_sin_cos(
-                        &mut frame,
-                        sin[joint_idx - 1],
-                        cos[joint_idx - 1],
-                    );
-                }
-                if *kind == JointKind::Prismatic {
-                    frame.translation += frame.matrix3.z_axis * *value;
-                }
-            }
-            self.tip_step
-                .apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
-            rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
-            return Ok(frame);
-        }
-        // The running frame carries a pending rotation about its z axis (`pending`), applied
-        // together with the next step's leading rotation.
-        let mut frame = self.head;
-        let mut pending = self.head_gamma;
-        for (joint_idx, (kind, value)) in self.kinds.iter().zip(q).enumerate() {
-            if joint_idx > 0 {
-                let step = &self.steps[joint_idx];
-                step.apply(&mut frame, pending + step.theta);
-                pending = step.gamma;
-            }
-            match kind {
-                JointKind::Revolute => pending += value,
-                JointKind::Prismatic => frame.translation += frame.matrix3.z_axis * *value,
-            }
-        }
-        let tip = &self.tip_step;
-        tip.apply(&mut frame, pending + tip.theta);
-        rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
-        Ok(frame)
+        Ok(crate::simd::dispatch(Sweep {
+            chain: self,
+            q,
+            jacobian: None,
+        })
+        .to_affine())
     }
 
     /// Every link frame on the path into `frames` (in [`Chain::link_names`] order, tip last),
@@ -645,54 +630,117 @@ impl Chain {
                 got: jacobian.len(),
             });
         }
-        if self.steps.is_empty() {
-            return Ok(self.tip_offset);
+        Ok(crate::simd::dispatch(Sweep {
+            chain: self,
+            q,
+            jacobian: Some(jacobian),
+        })
+        .to_affine())
+    }
+
+    /// The tip frame at `q`, and with `jacobian` the Jacobian columns: one sweep from the base
+    /// to the tip through the z-aligned joint frames. Every function it calls is
+    /// `#[inline(always)]`, so that [`crate::simd::dispatch`] compiles all of it for the CPU's
+    /// best instruction set.
+    #[inline(always)]
+    fn sweep(&self, q: &[f64], jacobian: Option<&mut [[f64; 6]]>) -> Frame {
+        match &self.batched {
+            Some(batched) => self.sweep_batched(batched, q, jacobian),
+            None => self.sweep_general(q, jacobian),
         }
-        let batch = self.batch_sin_cos(q);
+    }
+
+    /// [`Chain::sweep`] for chains without a [`Batched`] layout (no movable joint, or more than
+    /// `trig::BATCH`): one `sin_cos` per step. Not inlined: it is not the common case.
+    #[inline(never)]
+    fn sweep_general(&self, q: &[f64], mut jacobian: Option<&mut [[f64; 6]]>) -> Frame {
+        let n = self.steps.len();
+        if n == 0 {
+            return Frame::from_affine(&self.tip_offset);
+        }
         let mut frame = self.head;
+        // The running frame carries a pending rotation about its z axis, applied together with
+        // the next step's leading rotation.
         let mut pending = self.head_gamma;
-        for (joint_idx, ((kind, value), column)) in self
-            .kinds
-            .iter()
-            .zip(q)
-            .zip(jacobian.iter_mut())
-            .enumerate()
-        {
+        for joint_idx in 0..n {
+            let value = q[joint_idx];
             if joint_idx > 0 {
                 let step = &self.steps[joint_idx];
-                match &batch {
-                    Some((sin, cos)) => {
-                        step.apply_sin_cos(&mut frame, sin[joint_idx - 1], cos[joint_idx - 1]);
-                    }
-                    None => step.apply(&mut frame, pending + step.theta),
-                }
+                step.apply(&mut frame, pending + step.theta);
                 pending = step.gamma;
             }
-            // The joint axis and origin do not depend on the pending z rotation.
-            let p = frame.translation;
-            let z = frame.matrix3.z_axis;
-            *column = [p.x, p.y, p.z, z.x, z.y, z.z];
-            match kind {
+            if let Some(jacobian) = jacobian.as_deref_mut() {
+                // The joint axis and origin do not depend on the pending z rotation.
+                let (p, z) = (frame.translation, frame.z);
+                jacobian[joint_idx] = [p[0], p[1], p[2], z[0], z[1], z[2]];
+            }
+            match self.kinds[joint_idx] {
                 JointKind::Revolute => pending += value,
-                JointKind::Prismatic => frame.translation += z * *value,
+                JointKind::Prismatic => {
+                    frame.translation = frame::add(frame.translation, frame::scale(frame.z, value));
+                }
             }
         }
         let tip_step = &self.tip_step;
-        match &batch {
-            Some((sin, cos)) => {
-                let n = self.steps.len();
-                tip_step.apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
+        tip_step.apply(&mut frame, pending + tip_step.theta);
+        rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
+        if let Some(jacobian) = jacobian {
+            self.finish_jacobian(jacobian, &frame);
+        }
+        frame
+    }
+
+    /// [`Chain::sweep`] for a chain with a [`Batched`] layout.
+    #[inline(always)]
+    fn sweep_batched(
+        &self,
+        b: &Batched,
+        q: &[f64],
+        mut jacobian: Option<&mut [[f64; 6]]>,
+    ) -> Frame {
+        // A scalar loop: written as a conditional update of `angles`, LLVM emits AVX masked
+        // loads and stores, which are slow on AMD Zen (tens of cycles). `-0.0` is the exact
+        // identity of addition (`x + -0.0 == x` bit for bit, also for `x = +-0.0`).
+        let mut angles = [0.0; BATCH];
+        for joint_idx in 0..q.len().min(BATCH) {
+            let motion = if b.revolute[joint_idx] {
+                q[joint_idx]
+            } else {
+                -0.0
+            };
+            angles[joint_idx] = (b.gamma_before[joint_idx] + motion) + b.theta_after[joint_idx];
+        }
+        let (sin, cos) = crate::trig::sin_cos_batch(&angles);
+        let mut frame = self.head;
+        for (joint_idx, (step, (s, c))) in b.steps.iter().zip(sin.iter().zip(&cos)).enumerate() {
+            if let Some(jacobian) = jacobian.as_deref_mut() {
+                let (p, z) = (frame.translation, frame.z);
+                jacobian[joint_idx] = [p[0], p[1], p[2], z[0], z[1], z[2]];
             }
-            None => tip_step.apply(&mut frame, pending + tip_step.theta),
+            if b.any_prismatic && !b.revolute[joint_idx] {
+                frame.translation =
+                    frame::add(frame.translation, frame::scale(frame.z, q[joint_idx]));
+            }
+            step.apply_sin_cos(&mut frame, *s, *c);
         }
         rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
-        let tip = frame;
+        if let Some(jacobian) = jacobian {
+            self.finish_jacobian(jacobian, &frame);
+        }
+        frame
+    }
+
+    /// Turns the Jacobian columns `[p_j, z_j]` (joint origin and axis) into velocities, given
+    /// the tip frame.
+    #[inline(always)]
+    fn finish_jacobian(&self, jacobian: &mut [[f64; 6]], tip: &Frame) {
+        let tip = DVec3::new(tip.translation[0], tip.translation[1], tip.translation[2]);
         for (column, kind) in jacobian.iter_mut().zip(&self.kinds) {
             let z = DVec3::new(column[3], column[4], column[5]);
             match kind {
                 JointKind::Revolute => {
                     let p = DVec3::new(column[0], column[1], column[2]);
-                    let v = z.cross(tip.translation - p);
+                    let v = z.cross(tip - p);
                     column[0] = v.x;
                     column[1] = v.y;
                     column[2] = v.z;
@@ -702,7 +750,21 @@ impl Chain {
                 }
             }
         }
-        Ok(tip)
+    }
+}
+
+/// [`Chain::sweep`] as a [`crate::simd::dispatch`] kernel.
+struct Sweep<'a> {
+    chain: &'a Chain,
+    q: &'a [f64],
+    jacobian: Option<&'a mut [[f64; 6]]>,
+}
+
+impl crate::simd::Kernel for Sweep<'_> {
+    type Output = Frame;
+    #[inline(always)]
+    fn run(self) -> Frame {
+        self.chain.sweep(self.q, self.jacobian)
     }
 }
 

@@ -47,6 +47,7 @@ mod chain;
 mod constraints;
 mod error;
 pub mod icub;
+mod simd;
 mod solver;
 mod trig;
 mod urdf_text;

@@ -73,7 +73,7 @@ pub(crate) const BATCH: usize = 8;
 /// `sin_cos` of `BATCH` angles at once. Branch-free over the batch, so the compiler vectorises
 /// it and the polynomial latencies of the angles overlap (a joint chain needs all its angles,
 /// which do not depend on each other).
-#[inline]
+#[inline(always)]
 pub(crate) fn sin_cos_batch(x: &[f64; BATCH]) -> ([f64; BATCH], [f64; BATCH]) {
     const SHIFT: f64 = 6_755_399_441_055_744.0;
     let mut sin = [0.0; BATCH];
@@ -93,9 +93,13 @@ pub(crate) fn sin_cos_batch(x: &[f64; BATCH]) -> ([f64; BATCH], [f64; BATCH]) {
         sin[i] = f64::from_bits(sin_bits ^ ((bits & 2) << 62));
         cos[i] = f64::from_bits(cos_bits ^ ((bits.wrapping_add(1) & 2) << 62));
     }
-    for i in 0..BATCH {
-        if x[i].is_nan() || x[i].abs() >= 1e5 {
-            (sin[i], cos[i]) = x[i].sin_cos();
+    // One branch-free test of the whole batch (`!(|x| < 1e5)` is also true for NaN), then the
+    // rare libm fallback.
+    if !x.iter().fold(true, |small, x| small & (x.abs() < 1e5)) {
+        for i in 0..BATCH {
+            if x[i].is_nan() || x[i].abs() >= 1e5 {
+                (sin[i], cos[i]) = x[i].sin_cos();
+            }
         }
     }
     (sin, cos)

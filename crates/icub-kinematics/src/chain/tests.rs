@@ -3,10 +3,10 @@
 use super::*;
 
 fn recompose(step: &Step) -> DAffine3 {
-    let mut frame = DAffine3::from_rotation_z(0.0);
+    let mut frame = Frame::from_affine(&DAffine3::IDENTITY);
     step.apply(&mut frame, step.theta);
     rotate_z_sin_cos(&mut frame, Some(step.gamma.sin_cos()));
-    frame
+    frame.to_affine()
 }
 
 #[test]
@@ -55,5 +55,44 @@ fn steps_reproduce_any_rigid_transform() {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(diff < 1e-14, "{transform:?}: {diff:e}");
+    }
+}
+
+/// The fast path (batched `sin_cos`, compiled for the CPU's best instruction set), the SSE2
+/// baseline and the general per-step path give the same bits for FK and the Jacobian.
+#[test]
+fn every_code_path_gives_the_same_bits() {
+    use rand::{RngExt, SeedableRng};
+    let chain = crate::icub::left_arm_v2().unwrap();
+    let batched = chain.batched.as_ref().expect("7 joints use the batched layout");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let bits = |frame: Frame| frame.to_affine().to_cols_array().map(f64::to_bits);
+    for case in 0..2000 {
+        // Mostly within a few turns; some beyond the trig fast range (libm fallback).
+        let span = if case % 10 == 0 { 2e5 } else { 15.0 };
+        let q: Vec<f64> = (0..chain.dof())
+            .map(|_| rng.random_range(-span..span))
+            .collect();
+        let mut jacobians = [[[0.0; 6]; 7]; 4];
+        let [j_fast, j_base, j_batched, j_general] = &mut jacobians;
+        let fast = crate::simd::dispatch(Sweep {
+            chain: &chain,
+            q: &q,
+            jacobian: Some(j_fast),
+        });
+        let base = crate::simd::baseline(Sweep {
+            chain: &chain,
+            q: &q,
+            jacobian: Some(j_base),
+        });
+        let batched = chain.sweep_batched(batched, &q, Some(j_batched));
+        let general = chain.sweep_general(&q, Some(j_general));
+        for frame in [base, batched, general] {
+            assert_eq!(bits(fast), bits(frame), "q = {q:?}");
+        }
+        for jacobian in &jacobians[1..] {
+            assert_eq!(&jacobians[0], jacobian, "q = {q:?}");
+        }
+        assert_eq!(chain.forward(&q).unwrap(), fast.to_affine());
     }
 }
