@@ -1,7 +1,34 @@
-//! A fast `sin_cos` for joint angles: Cody-Waite reduction by pi/2, then fdlibm's minimax
-//! polynomials on [-pi/4, pi/4]. About a fifth of the cost of libm's `sin` plus
-//! `cos`, which dominate forward kinematics otherwise. Agreement with `f64::sin_cos` is tested
-//! to 2 ulp of 1.
+//! A fast, deterministic `sin_cos` for joint angles, scalar and eight at a time.
+//!
+//! # The algorithm
+//!
+//! 1. Range reduction (Cody-Waite): `x = k pi/2 + r` with `k = round(x 2/pi)` and `|r| <= pi/4`
+//!    (slightly more when `x 2/pi` rounds across a half). `k` is rounded by adding and
+//!    subtracting 1.5 * 2^52, and `k pi/2` is subtracted in three parts `P1 + P2 + P3`: `k * P1`
+//!    is exact (`P1` has 32 significant bits, |k| < 2^20), so `r` carries only the rounding of
+//!    the two small terms, below 1e-21 absolute for |x| < 1e5.
+//! 2. fdlibm's minimax polynomials on [-pi/4, pi/4] (`__kernel_sin`, `__kernel_cos`, truncation
+//!    error below 2^-58): `sin r = r + r^3 S(r^2)`, `cos r = 1 - r^2/2 + r^4 C(r^2)`, with
+//!    fdlibm's compensated `1 - r^2/2`. `S` and `C` (degree 5 in `r^2`) are evaluated in
+//!    Estrin's scheme, `(a0 + z a1) + z^2 (a2 + z a3) + z^4 (a4 + z a5)`: three dependent
+//!    multiply-add levels instead of Horner's five, which matters because forward kinematics
+//!    waits for these values (it is latency-bound, not throughput-bound).
+//! 3. The quadrant `k mod 4` swaps and negates the pair with bit operations (no branches).
+//!
+//! # Error bound
+//!
+//! Against the platform's libm (which is correctly rounded or nearly so), measured in the unit
+//! tests: at most 0.5 ulp of 1 (1.1e-16 absolute) and 1 ulp of the result over a dense grid on
+//! [-4 pi, 4 pi] and next to every multiple of pi/4; at most 0.5 ulp of 1 for random |x| < 1e5.
+//! `sin(-x) = -sin(x)` and `cos(-x) = cos(x)` hold exactly, `sin^2 + cos^2` is within 4 ulp of
+//! 1. For |x| >= 1e5 and for non-finite x, both functions return libm's `f64::sin_cos`.
+//!
+//! # Determinism
+//!
+//! Only IEEE additions, multiplications and bit operations, each in a fixed order, and no fused
+//! multiply-adds (Rust never contracts `a * b + c` on its own). [`sin_cos_batch`] is compiled for
+//! AVX2 or SSE2 depending on the caller (see `crate::simd`), and its lanes compute exactly what
+//! the scalar [`sin_cos`] computes, so every path gives the same bits (tested).
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -13,9 +40,10 @@ const P2: f64 = FRAC_PI_2 - P1;
 const P3: f64 = 6.123_233_995_736_766e-17;
 
 /// Minimax polynomial coefficients on [-pi/4, pi/4] from fdlibm's `__kernel_sin` and
-/// `__kernel_cos` (Sun Microsystems, freely redistributable): sin r = r + r^3 (S1 + r^2 (S2 ..)),
-/// cos r = 1 - r^2 / 2 + r^4 (C1 + r^2 (C2 ..)). Their error is below 1 ulp; the agreement with
-/// libm is tested. (Written as the shortest decimals that round to the same f64 values.)
+/// `__kernel_cos` (Sun Microsystems, freely redistributable): sin r = r + r^3 (S0 + r^2 S1 + ..),
+/// cos r = 1 - r^2 / 2 + r^4 (C0 + r^2 C1 + ..). Their truncation error is below 2^-58; the
+/// agreement with libm is tested. (Written as the shortest decimals that round to the same f64
+/// values.)
 const S: [f64; 6] = [
     -1.666_666_666_666_663_2e-1,
     8.333_333_333_322_49e-3,
@@ -33,16 +61,19 @@ const C: [f64; 6] = [
     -1.135_964_755_778_819_5e-11,
 ];
 
-/// sin r and cos r for |r| <= pi/4 (about), with fdlibm's compensated `1 - r^2 / 2`.
+/// sin r and cos r for |r| <= pi/4 (about): the polynomials in Estrin's scheme, with fdlibm's
+/// compensated `1 - r^2 / 2`.
 #[inline(always)]
 fn kernel(r: f64) -> (f64, f64) {
     let z = r * r;
-    let ps = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
-    let s = r + r * z * (S[0] + z * ps);
-    let pc = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let ps = (S[0] + z * S[1]) + z2 * (S[2] + z * S[3]) + z4 * (S[4] + z * S[5]);
+    let s = r + (r * z) * ps;
+    let pc = (C[0] + z * C[1]) + z2 * (C[2] + z * C[3]) + z4 * (C[4] + z * C[5]);
     let hz = 0.5 * z;
     let w = 1.0 - hz;
-    let c = w + (((1.0 - w) - hz) + z * pc);
+    let c = w + (((1.0 - w) - hz) + z2 * pc);
     (s, c)
 }
 
