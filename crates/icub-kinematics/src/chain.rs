@@ -8,7 +8,7 @@ use glam::{DAffine3, DMat3, DQuat, DVec3};
 use crate::KinematicsError;
 
 mod frame;
-use frame::Frame;
+use frame::{Frame, Lanes};
 
 /// Lower and upper bound of one movable joint, in rad (revolute, continuous) or m (prismatic).
 /// A continuous joint has `-inf..inf`.
@@ -85,7 +85,60 @@ struct Batched {
     revolute: [bool; BATCH],
     any_prismatic: bool,
     /// `steps[j]`: the step after joint j (the tip step last).
-    steps: Vec<Step>,
+    steps: Vec<SplatStep>,
+}
+
+/// A [`Step`] for the batched loop: every constant repeated over the four lanes, so that the
+/// products read it straight from memory (no broadcast instruction), and the zero tests done
+/// once. It computes exactly what [`Step::apply_sin_cos`] computes.
+#[derive(Debug, Clone, Copy)]
+struct SplatStep {
+    translation: [Lanes; 3],
+    cos_alpha: Lanes,
+    sin_alpha: Lanes,
+    neg_sin_alpha: Lanes,
+    has_y_offset: bool,
+    quarter_turn: bool,
+    no_twist: bool,
+}
+
+impl SplatStep {
+    fn of(step: &Step) -> Self {
+        let t = step.translation;
+        Self {
+            translation: [[t.x; 4], [t.y; 4], [t.z; 4]],
+            cos_alpha: [step.cos_alpha; 4],
+            sin_alpha: [step.sin_alpha; 4],
+            neg_sin_alpha: [-step.sin_alpha; 4],
+            has_y_offset: t.y != 0.0,
+            quarter_turn: step.cos_alpha == 0.0,
+            no_twist: step.sin_alpha == 0.0,
+        }
+    }
+
+    /// [`Step::apply_sin_cos`], the same operations in the same order.
+    #[inline(always)]
+    fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
+        use frame::{add, mul, sub};
+        frame.rotate_z(s, c);
+        let (x1, y1, z) = (frame.x, frame.y, frame.z);
+        let [tx, ty, tz] = &self.translation;
+        let mut offset = add(mul(x1, tx), mul(z, tz));
+        if self.has_y_offset {
+            offset = add(offset, mul(y1, ty));
+        }
+        frame.translation = add(frame.translation, offset);
+        if self.quarter_turn {
+            frame.y = mul(z, &self.sin_alpha);
+            frame.z = mul(y1, &self.neg_sin_alpha);
+        } else if self.no_twist {
+            frame.y = mul(y1, &self.cos_alpha);
+            frame.z = mul(z, &self.cos_alpha);
+        } else {
+            frame.y = add(mul(y1, &self.cos_alpha), mul(z, &self.sin_alpha));
+            frame.z = sub(mul(z, &self.cos_alpha), mul(y1, &self.sin_alpha));
+        }
+    }
 }
 
 use crate::trig::BATCH;
@@ -446,7 +499,7 @@ impl Chain {
                 theta_after: [0.0; BATCH],
                 revolute: [false; BATCH],
                 any_prismatic: kinds.contains(&JointKind::Prismatic),
-                steps: after,
+                steps: after.iter().map(SplatStep::of).collect(),
             };
             for joint_idx in 0..n {
                 b.gamma_before[joint_idx] = if joint_idx == 0 {
@@ -454,7 +507,7 @@ impl Chain {
                 } else {
                     steps[joint_idx].gamma
                 };
-                b.theta_after[joint_idx] = b.steps[joint_idx].theta;
+                b.theta_after[joint_idx] = after[joint_idx].theta;
                 b.revolute[joint_idx] = kinds[joint_idx] == JointKind::Revolute;
             }
             b
@@ -528,7 +581,7 @@ impl Chain {
         self.links.len()
     }
 
-    fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {
+    fn check_q_len(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.names.len() {
             return Err(KinematicsError::WrongJointCount {
                 what: "q",
@@ -536,12 +589,11 @@ impl Chain {
                 got: q.len(),
             });
         }
-        // One branch-free pass for the common case; the loop below only names the culprit.
-        if q.iter()
-            .fold(true, |finite, value| finite & value.is_finite())
-        {
-            return Ok(());
-        }
+        Ok(())
+    }
+
+    fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        self.check_q_len(q)?;
         for (joint_idx, value) in q.iter().enumerate() {
             if !value.is_finite() {
                 return Err(KinematicsError::NonFinite {
@@ -560,13 +612,14 @@ impl Chain {
     /// # Errors
     /// [`KinematicsError::WrongJointCount`] or [`KinematicsError::NonFinite`] for a bad `q`.
     pub fn forward(&self, q: &[f64]) -> Result<DAffine3, KinematicsError> {
-        self.check_q(q)?;
-        Ok(crate::simd::dispatch(Sweep {
-            chain: self,
-            q,
-            jacobian: None,
-        })
-        .to_affine())
+        self.check_q_len(q)?;
+        let (frame, finite) = crate::simd::dispatch(Forward { chain: self, q });
+        // The sweep tests finiteness on the way (branch-free); only if it could not tell is `q`
+        // checked element by element (which also names a culprit).
+        if !finite {
+            self.check_q(q)?;
+        }
+        Ok(frame.to_affine())
     }
 
     /// Every link frame on the path into `frames` (in [`Chain::link_names`] order, tip last),
@@ -616,13 +669,14 @@ impl Chain {
     ///
     /// # Errors
     /// [`KinematicsError::WrongJointCount`] for a bad `q` or a buffer whose length is not
-    /// [`Chain::dof`]; [`KinematicsError::NonFinite`] for a non-finite `q`.
+    /// [`Chain::dof`]; [`KinematicsError::NonFinite`] for a non-finite `q` (then the buffer's
+    /// contents are unspecified).
     pub fn jacobian(
         &self,
         q: &[f64],
         jacobian: &mut [[f64; 6]],
     ) -> Result<DAffine3, KinematicsError> {
-        self.check_q(q)?;
+        self.check_q_len(q)?;
         if jacobian.len() != self.names.len() {
             return Err(KinematicsError::WrongJointCount {
                 what: "jacobian buffer",
@@ -630,23 +684,27 @@ impl Chain {
                 got: jacobian.len(),
             });
         }
-        Ok(crate::simd::dispatch(Sweep {
+        let (frame, finite) = crate::simd::dispatch(Sweep {
             chain: self,
             q,
             jacobian: Some(jacobian),
-        })
-        .to_affine())
+        });
+        if !finite {
+            self.check_q(q)?;
+        }
+        Ok(frame.to_affine())
     }
 
     /// The tip frame at `q`, and with `jacobian` the Jacobian columns: one sweep from the base
     /// to the tip through the z-aligned joint frames. Every function it calls is
     /// `#[inline(always)]`, so that [`crate::simd::dispatch`] compiles all of it for the CPU's
-    /// best instruction set.
+    /// best instruction set. The flag is true when every `q` is known to be finite; when it is
+    /// false the caller checks `q` (the results are then meaningful only for a finite `q`).
     #[inline(always)]
-    fn sweep(&self, q: &[f64], jacobian: Option<&mut [[f64; 6]]>) -> Frame {
+    fn sweep(&self, q: &[f64], jacobian: Option<&mut [[f64; 6]]>) -> (Frame, bool) {
         match &self.batched {
             Some(batched) => self.sweep_batched(batched, q, jacobian),
-            None => self.sweep_general(q, jacobian),
+            None => (self.sweep_general(q, jacobian), false),
         }
     }
 
@@ -697,10 +755,11 @@ impl Chain {
         b: &Batched,
         q: &[f64],
         mut jacobian: Option<&mut [[f64; 6]]>,
-    ) -> Frame {
-        // A scalar loop: written as a conditional update of `angles`, LLVM emits AVX masked
-        // loads and stores, which are slow on AMD Zen (tens of cycles). `-0.0` is the exact
-        // identity of addition (`x + -0.0 == x` bit for bit, also for `x = +-0.0`).
+    ) -> (Frame, bool) {
+        // A scalar loop on purpose: LLVM vectorises simpler forms of it (a conditional update,
+        // or this one without the `revolute` select) with AVX masked loads and stores, which
+        // are slow on AMD Zen and block store forwarding (measured: +20 ns per FK). `-0.0` is
+        // the exact identity of addition (`x + -0.0 == x` bit for bit, also for `x = +-0.0`).
         let mut angles = [0.0; BATCH];
         for joint_idx in 0..q.len().min(BATCH) {
             let motion = if b.revolute[joint_idx] {
@@ -709,6 +768,13 @@ impl Chain {
                 -0.0
             };
             angles[joint_idx] = (b.gamma_before[joint_idx] + motion) + b.theta_after[joint_idx];
+        }
+        // A non-finite revolute q makes its angle non-finite (unused lanes are 0).
+        let mut finite = angles
+            .iter()
+            .fold(true, |finite, angle| finite & angle.is_finite());
+        if b.any_prismatic {
+            finite &= q.iter().all(|value| value.is_finite());
         }
         let (sin, cos) = crate::trig::sin_cos_batch(&angles);
         let mut frame = self.head;
@@ -727,7 +793,7 @@ impl Chain {
         if let Some(jacobian) = jacobian {
             self.finish_jacobian(jacobian, &frame);
         }
-        frame
+        (frame, finite)
     }
 
     /// Turns the Jacobian columns `[p_j, z_j]` (joint origin and axis) into velocities, given
@@ -753,17 +819,32 @@ impl Chain {
     }
 }
 
-/// [`Chain::sweep`] as a [`crate::simd::dispatch`] kernel.
+/// [`Chain::sweep`] with a Jacobian as a [`crate::simd::dispatch`] kernel.
 struct Sweep<'a> {
     chain: &'a Chain,
     q: &'a [f64],
     jacobian: Option<&'a mut [[f64; 6]]>,
 }
 
-impl crate::simd::Kernel for Sweep<'_> {
-    type Output = Frame;
+/// [`Chain::sweep`] without a Jacobian as a [`crate::simd::dispatch`] kernel (a type of its own,
+/// so that the Jacobian's branches compile away).
+struct Forward<'a> {
+    chain: &'a Chain,
+    q: &'a [f64],
+}
+
+impl crate::simd::Kernel for Forward<'_> {
+    type Output = (Frame, bool);
     #[inline(always)]
-    fn run(self) -> Frame {
+    fn run(self) -> (Frame, bool) {
+        self.chain.sweep(self.q, None)
+    }
+}
+
+impl crate::simd::Kernel for Sweep<'_> {
+    type Output = (Frame, bool);
+    #[inline(always)]
+    fn run(self) -> (Frame, bool) {
         self.chain.sweep(self.q, self.jacobian)
     }
 }

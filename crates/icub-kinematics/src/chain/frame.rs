@@ -17,6 +17,12 @@ pub(super) fn scale(a: Lanes, s: f64) -> Lanes {
     [a[0] * s, a[1] * s, a[2] * s, a[3] * s]
 }
 
+/// `a * b`, lane by lane (`b` by reference: a memory operand of the product).
+#[inline(always)]
+pub(super) fn mul(a: Lanes, b: &Lanes) -> Lanes {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[3] * b[3]]
+}
+
 /// `a + b`, lane by lane.
 #[inline(always)]
 pub(super) fn add(a: Lanes, b: Lanes) -> Lanes {

@@ -64,7 +64,10 @@ fn steps_reproduce_any_rigid_transform() {
 fn every_code_path_gives_the_same_bits() {
     use rand::{RngExt, SeedableRng};
     let chain = crate::icub::left_arm_v2().unwrap();
-    let batched = chain.batched.as_ref().expect("7 joints use the batched layout");
+    let batched = chain
+        .batched
+        .as_ref()
+        .expect("7 joints use the batched layout");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let bits = |frame: Frame| frame.to_affine().to_cols_array().map(f64::to_bits);
     for case in 0..2000 {
@@ -75,17 +78,18 @@ fn every_code_path_gives_the_same_bits() {
             .collect();
         let mut jacobians = [[[0.0; 6]; 7]; 4];
         let [j_fast, j_base, j_batched, j_general] = &mut jacobians;
-        let fast = crate::simd::dispatch(Sweep {
+        let (fast, finite) = crate::simd::dispatch(Sweep {
             chain: &chain,
             q: &q,
             jacobian: Some(j_fast),
         });
-        let base = crate::simd::baseline(Sweep {
+        assert!(finite);
+        let (base, _) = crate::simd::baseline(Sweep {
             chain: &chain,
             q: &q,
             jacobian: Some(j_base),
         });
-        let batched = chain.sweep_batched(batched, &q, Some(j_batched));
+        let (batched, _) = chain.sweep_batched(batched, &q, Some(j_batched));
         let general = chain.sweep_general(&q, Some(j_general));
         for frame in [base, batched, general] {
             assert_eq!(bits(fast), bits(frame), "q = {q:?}");

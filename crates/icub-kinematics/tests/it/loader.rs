@@ -509,3 +509,27 @@ fn a_full_body_vendor_style_urdf_loads_any_sub_chain() {
     assert_eq!(chain.joint_names()[0], "torso_joint");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A non-finite `q` (revolute or prismatic, any position) is an error naming it, from `forward`
+/// and from `jacobian` (whose fast path tests finiteness on the way, not up front).
+#[test]
+fn non_finite_q_is_reported_with_its_index() {
+    let chain = Chain::from_urdf_str(&toy(GOOD_A, ""), "base", "tip").unwrap();
+    let mut jac = [[0.0; 6]; 3];
+    for joint_idx in 0..3 {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut q = [0.1, 0.05, -0.3];
+            q[joint_idx] = bad;
+            let field = format!("q[{joint_idx}]");
+            for result in [chain.forward(&q), chain.jacobian(&q, &mut jac)] {
+                match result {
+                    Err(KinematicsError::NonFinite { field: f, .. }) => assert_eq!(f, field),
+                    other => panic!("{q:?}: {other:?}"),
+                }
+            }
+        }
+    }
+    // Finite but beyond the fast sin/cos range: a valid pose.
+    let far = chain.forward(&[1e6, 0.0, -1e7]).unwrap();
+    assert!(far.translation.is_finite());
+}
