@@ -7,6 +7,9 @@ use glam::{DAffine3, DMat3, DQuat, DVec3};
 
 use crate::KinematicsError;
 
+mod frame;
+use frame::{Frame, Lanes};
+
 /// Lower and upper bound of one movable joint, in rad (revolute, continuous) or m (prismatic).
 /// A continuous joint has `-inf..inf`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -61,13 +64,84 @@ pub struct Chain {
     links: Vec<LinkFrame>,
     /// The same transforms factored for the fast path: `head` = joint 0's `pre` without its
     /// trailing z rotation, `steps[i]` (i >= 1) = `pre[i]`, `tip_step` = `tip_offset`.
-    head: DAffine3,
+    head: Frame,
     head_gamma: f64,
     steps: Vec<Step>,
     tip_step: Step,
     /// `None` when the tip step's trailing z rotation is exactly zero.
     tip_gamma_sin_cos: Option<(f64, f64)>,
+    /// The same steps laid out for the fast path; `None` for more than `trig::BATCH` joints.
+    batched: Option<Batched>,
 }
+
+/// The steps of a chain with 1 to `trig::BATCH` movable joints, laid out for one batched
+/// `sin_cos` and a loop without bounds checks. The angle of the step after joint j is
+/// `(gamma_before[j] + q_j) + theta_after[j]` (without `q_j` for a prismatic joint): the same
+/// sums in the same order as the general path, so both give the same bits. Unused lanes are 0.
+#[derive(Debug, Clone)]
+struct Batched {
+    gamma_before: [f64; BATCH],
+    theta_after: [f64; BATCH],
+    revolute: [bool; BATCH],
+    any_prismatic: bool,
+    /// `steps[j]`: the step after joint j (the tip step last).
+    steps: Vec<SplatStep>,
+}
+
+/// A [`Step`] for the batched loop: every constant repeated over the four lanes, so that the
+/// products read it straight from memory (no broadcast instruction), and the zero tests done
+/// once. It computes exactly what [`Step::apply_sin_cos`] computes.
+#[derive(Debug, Clone, Copy)]
+struct SplatStep {
+    translation: [Lanes; 3],
+    cos_alpha: Lanes,
+    sin_alpha: Lanes,
+    neg_sin_alpha: Lanes,
+    has_y_offset: bool,
+    quarter_turn: bool,
+    no_twist: bool,
+}
+
+impl SplatStep {
+    fn of(step: &Step) -> Self {
+        let t = step.translation;
+        Self {
+            translation: [[t.x; 4], [t.y; 4], [t.z; 4]],
+            cos_alpha: [step.cos_alpha; 4],
+            sin_alpha: [step.sin_alpha; 4],
+            neg_sin_alpha: [-step.sin_alpha; 4],
+            has_y_offset: t.y != 0.0,
+            quarter_turn: step.cos_alpha == 0.0,
+            no_twist: step.sin_alpha == 0.0,
+        }
+    }
+
+    /// [`Step::apply_sin_cos`], the same operations in the same order.
+    #[inline(always)]
+    fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
+        use frame::{add, mul, sub};
+        frame.rotate_z(s, c);
+        let (x1, y1, z) = (frame.x, frame.y, frame.z);
+        let [tx, ty, tz] = &self.translation;
+        let mut offset = add(mul(x1, tx), mul(z, tz));
+        if self.has_y_offset {
+            offset = add(offset, mul(y1, ty));
+        }
+        frame.translation = add(frame.translation, offset);
+        if self.quarter_turn {
+            frame.y = mul(z, &self.sin_alpha);
+            frame.z = mul(y1, &self.neg_sin_alpha);
+        } else if self.no_twist {
+            frame.y = mul(y1, &self.cos_alpha);
+            frame.z = mul(z, &self.cos_alpha);
+        } else {
+            frame.y = add(mul(y1, &self.cos_alpha), mul(z, &self.sin_alpha));
+            frame.z = sub(mul(z, &self.cos_alpha), mul(y1, &self.sin_alpha));
+        }
+    }
+}
+
+use crate::trig::BATCH;
 
 /// A rigid transform factored as `Rz(theta) Tr(translation) Rx(alpha) Rz(gamma)` (ZXZ Euler
 /// angles, the translation expressed after the first z rotation). Between two joints whose axes
@@ -147,50 +221,49 @@ impl Step {
 
     /// `frame * Rz(angle) Tr(translation) Rx(alpha)`, where `angle` includes `theta`.
     #[inline(always)]
-    fn apply(&self, frame: &mut DAffine3, angle: f64) {
+    fn apply(&self, frame: &mut Frame, angle: f64) {
         let (s, c) = crate::trig::sin_cos(angle);
         self.apply_sin_cos(frame, s, c);
     }
 
     /// [`Step::apply`] with the sine and cosine of the angle given.
     #[inline(always)]
-    fn apply_sin_cos(&self, frame: &mut DAffine3, s: f64, c: f64) {
-        let x = frame.matrix3.x_axis;
-        let y = frame.matrix3.y_axis;
-        let z = frame.matrix3.z_axis;
-        let x1 = x * c + y * s;
-        let y1 = y * c - x * s;
+    fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
+        frame.rotate_z(s, c);
+        let (x1, y1, z) = (frame.x, frame.y, frame.z);
         // Terms that are exactly zero (common: DH-like joints have no y offset and a twist of
         // 0 or +-90 deg) are skipped; the branches are the same at every call.
         let t = self.translation;
-        let mut offset = x1 * t.x + z * t.z;
+        let mut offset = frame::add(frame::scale(x1, t.x), frame::scale(z, t.z));
         if t.y != 0.0 {
-            offset += y1 * t.y;
+            offset = frame::add(offset, frame::scale(y1, t.y));
         }
-        frame.translation += offset;
-        frame.matrix3.x_axis = x1;
+        frame.translation = frame::add(frame.translation, offset);
         if self.cos_alpha == 0.0 {
             // alpha = +-90 deg: sin alpha = +-1.
-            frame.matrix3.y_axis = z * self.sin_alpha;
-            frame.matrix3.z_axis = -y1 * self.sin_alpha;
+            frame.y = frame::scale(z, self.sin_alpha);
+            frame.z = frame::scale(y1, -self.sin_alpha);
         } else if self.sin_alpha == 0.0 {
-            frame.matrix3.y_axis = y1 * self.cos_alpha;
-            frame.matrix3.z_axis = z * self.cos_alpha;
+            frame.y = frame::scale(y1, self.cos_alpha);
+            frame.z = frame::scale(z, self.cos_alpha);
         } else {
-            frame.matrix3.y_axis = y1 * self.cos_alpha + z * self.sin_alpha;
-            frame.matrix3.z_axis = z * self.cos_alpha - y1 * self.sin_alpha;
+            frame.y = frame::add(
+                frame::scale(y1, self.cos_alpha),
+                frame::scale(z, self.sin_alpha),
+            );
+            frame.z = frame::sub(
+                frame::scale(z, self.cos_alpha),
+                frame::scale(y1, self.sin_alpha),
+            );
         }
     }
 }
 
 /// `frame * Rz(angle)` for a precomputed `(sin, cos)`; nothing for `None` (angle 0).
 #[inline(always)]
-fn rotate_z_sin_cos(frame: &mut DAffine3, sin_cos: Option<(f64, f64)>) {
+fn rotate_z_sin_cos(frame: &mut Frame, sin_cos: Option<(f64, f64)>) {
     if let Some((s, c)) = sin_cos {
-        let x = frame.matrix3.x_axis;
-        let y = frame.matrix3.y_axis;
-        frame.matrix3.x_axis = x * c + y * s;
-        frame.matrix3.y_axis = y * c - x * s;
+        frame.rotate_z(s, c);
     }
 }
 
@@ -408,15 +481,37 @@ impl Chain {
             });
         }
         let (head, head_gamma, steps) = match pre.first() {
-            None => (DAffine3::IDENTITY, 0.0, Vec::new()),
+            None => (Frame::from_affine(&DAffine3::IDENTITY), 0.0, Vec::new()),
             Some(first) => {
                 let s0 = Step::of(first);
-                let mut head = DAffine3::from_rotation_z(s0.theta);
+                let mut head = Frame::from_affine(&DAffine3::from_rotation_z(s0.theta));
                 s0.apply(&mut head, 0.0);
                 let steps = pre.iter().map(Step::of).collect();
                 (head, s0.gamma, steps)
             }
         };
+        let tip_step = Step::of(&acc);
+        let batched = (1..=BATCH).contains(&steps.len()).then(|| {
+            let n = steps.len();
+            let after: Vec<Step> = steps[1..].iter().copied().chain([tip_step]).collect();
+            let mut b = Batched {
+                gamma_before: [0.0; BATCH],
+                theta_after: [0.0; BATCH],
+                revolute: [false; BATCH],
+                any_prismatic: kinds.contains(&JointKind::Prismatic),
+                steps: after.iter().map(SplatStep::of).collect(),
+            };
+            for joint_idx in 0..n {
+                b.gamma_before[joint_idx] = if joint_idx == 0 {
+                    head_gamma
+                } else {
+                    steps[joint_idx].gamma
+                };
+                b.theta_after[joint_idx] = after[joint_idx].theta;
+                b.revolute[joint_idx] = kinds[joint_idx] == JointKind::Revolute;
+            }
+            b
+        });
         Ok(Self {
             base: base.to_owned(),
             tip: tip.to_owned(),
@@ -429,7 +524,8 @@ impl Chain {
             head,
             head_gamma,
             steps,
-            tip_step: Step::of(&acc),
+            tip_step,
+            batched,
             tip_gamma_sin_cos: {
                 let gamma = Step::of(&acc).gamma;
                 (gamma != 0.0).then(|| gamma.sin_cos())
@@ -485,35 +581,7 @@ impl Chain {
         self.links.len()
     }
 
-    /// For chains of at most `trig::BATCH` joints: the sines and cosines of every step angle
-    /// (angle i belongs to step i + 1, the last one to the tip), computed in one batch.
-    #[inline(always)]
-    fn batch_sin_cos(
-        &self,
-        q: &[f64],
-    ) -> Option<([f64; crate::trig::BATCH], [f64; crate::trig::BATCH])> {
-        let n = self.steps.len();
-        if n > crate::trig::BATCH {
-            return None;
-        }
-        let mut angles = [0.0; crate::trig::BATCH];
-        let mut pending = self.head_gamma;
-        for joint_idx in 0..n {
-            if self.kinds[joint_idx] == JointKind::Revolute {
-                pending += q[joint_idx];
-            }
-            let next = if joint_idx + 1 < n {
-                &self.steps[joint_idx + 1]
-            } else {
-                &self.tip_step
-            };
-            angles[joint_idx] = pending + next.theta;
-            pending = next.gamma;
-        }
-        Some(crate::trig::sin_cos_batch(&angles))
-    }
-
-    fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {
+    fn check_q_len(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.names.len() {
             return Err(KinematicsError::WrongJointCount {
                 what: "q",
@@ -521,6 +589,11 @@ impl Chain {
                 got: q.len(),
             });
         }
+        Ok(())
+    }
+
+    fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        self.check_q_len(q)?;
         for (joint_idx, value) in q.iter().enumerate() {
             if !value.is_finite() {
                 return Err(KinematicsError::NonFinite {
@@ -539,49 +612,14 @@ impl Chain {
     /// # Errors
     /// [`KinematicsError::WrongJointCount`] or [`KinematicsError::NonFinite`] for a bad `q`.
     pub fn forward(&self, q: &[f64]) -> Result<DAffine3, KinematicsError> {
-        self.check_q(q)?;
-        if self.steps.is_empty() {
-            return Ok(self.tip_offset);
+        self.check_q_len(q)?;
+        let (frame, finite) = crate::simd::dispatch(Forward { chain: self, q });
+        // The sweep tests finiteness on the way (branch-free); only if it could not tell is `q`
+        // checked element by element (which also names a culprit).
+        if !finite {
+            self.check_q(q)?;
         }
-        if let Some((sin, cos)) = self.batch_sin_cos(q) {
-            let n = self.steps.len();
-            let mut frame = self.head;
-            for (joint_idx, (kind, value)) in self.kinds.iter().zip(q).enumerate() {
-                if joint_idx > 0 {
-                    self.steps[joint_idx].apply_sin_cos(
-                        &mut frame,
-                        sin[joint_idx - 1],
-                        cos[joint_idx - 1],
-                    );
-                }
-                if *kind == JointKind::Prismatic {
-                    frame.translation += frame.matrix3.z_axis * *value;
-                }
-            }
-            self.tip_step
-                .apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
-            rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
-            return Ok(frame);
-        }
-        // The running frame carries a pending rotation about its z axis (`pending`), applied
-        // together with the next step's leading rotation.
-        let mut frame = self.head;
-        let mut pending = self.head_gamma;
-        for (joint_idx, (kind, value)) in self.kinds.iter().zip(q).enumerate() {
-            if joint_idx > 0 {
-                let step = &self.steps[joint_idx];
-                step.apply(&mut frame, pending + step.theta);
-                pending = step.gamma;
-            }
-            match kind {
-                JointKind::Revolute => pending += value,
-                JointKind::Prismatic => frame.translation += frame.matrix3.z_axis * *value,
-            }
-        }
-        let tip = &self.tip_step;
-        tip.apply(&mut frame, pending + tip.theta);
-        rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
-        Ok(frame)
+        Ok(frame.to_affine())
     }
 
     /// Every link frame on the path into `frames` (in [`Chain::link_names`] order, tip last),
@@ -631,13 +669,14 @@ impl Chain {
     ///
     /// # Errors
     /// [`KinematicsError::WrongJointCount`] for a bad `q` or a buffer whose length is not
-    /// [`Chain::dof`]; [`KinematicsError::NonFinite`] for a non-finite `q`.
+    /// [`Chain::dof`]; [`KinematicsError::NonFinite`] for a non-finite `q` (then the buffer's
+    /// contents are unspecified).
     pub fn jacobian(
         &self,
         q: &[f64],
         jacobian: &mut [[f64; 6]],
     ) -> Result<DAffine3, KinematicsError> {
-        self.check_q(q)?;
+        self.check_q_len(q)?;
         if jacobian.len() != self.names.len() {
             return Err(KinematicsError::WrongJointCount {
                 what: "jacobian buffer",
@@ -645,54 +684,129 @@ impl Chain {
                 got: jacobian.len(),
             });
         }
-        if self.steps.is_empty() {
-            return Ok(self.tip_offset);
+        let (frame, finite) = crate::simd::dispatch(Sweep {
+            chain: self,
+            q,
+            jacobian: Some(jacobian),
+        });
+        if !finite {
+            self.check_q(q)?;
         }
-        let batch = self.batch_sin_cos(q);
+        Ok(frame.to_affine())
+    }
+
+    /// The tip frame at `q`, and with `jacobian` the Jacobian columns: one sweep from the base
+    /// to the tip through the z-aligned joint frames. Every function it calls is
+    /// `#[inline(always)]`, so that [`crate::simd::dispatch`] compiles all of it for the CPU's
+    /// best instruction set. The flag is true when every `q` is known to be finite; when it is
+    /// false the caller checks `q` (the results are then meaningful only for a finite `q`).
+    #[inline(always)]
+    fn sweep(&self, q: &[f64], jacobian: Option<&mut [[f64; 6]]>) -> (Frame, bool) {
+        match &self.batched {
+            Some(batched) => self.sweep_batched(batched, q, jacobian),
+            None => (self.sweep_general(q, jacobian), false),
+        }
+    }
+
+    /// [`Chain::sweep`] for chains without a [`Batched`] layout (no movable joint, or more than
+    /// `trig::BATCH`): one `sin_cos` per step. Not inlined: it is not the common case.
+    #[inline(never)]
+    fn sweep_general(&self, q: &[f64], mut jacobian: Option<&mut [[f64; 6]]>) -> Frame {
+        let n = self.steps.len();
+        if n == 0 {
+            return Frame::from_affine(&self.tip_offset);
+        }
         let mut frame = self.head;
+        // The running frame carries a pending rotation about its z axis, applied together with
+        // the next step's leading rotation.
         let mut pending = self.head_gamma;
-        for (joint_idx, ((kind, value), column)) in self
-            .kinds
-            .iter()
-            .zip(q)
-            .zip(jacobian.iter_mut())
-            .enumerate()
-        {
+        for joint_idx in 0..n {
+            let value = q[joint_idx];
             if joint_idx > 0 {
                 let step = &self.steps[joint_idx];
-                match &batch {
-                    Some((sin, cos)) => {
-                        step.apply_sin_cos(&mut frame, sin[joint_idx - 1], cos[joint_idx - 1]);
-                    }
-                    None => step.apply(&mut frame, pending + step.theta),
-                }
+                step.apply(&mut frame, pending + step.theta);
                 pending = step.gamma;
             }
-            // The joint axis and origin do not depend on the pending z rotation.
-            let p = frame.translation;
-            let z = frame.matrix3.z_axis;
-            *column = [p.x, p.y, p.z, z.x, z.y, z.z];
-            match kind {
+            if let Some(jacobian) = jacobian.as_deref_mut() {
+                // The joint axis and origin do not depend on the pending z rotation.
+                let (p, z) = (frame.translation, frame.z);
+                jacobian[joint_idx] = [p[0], p[1], p[2], z[0], z[1], z[2]];
+            }
+            match self.kinds[joint_idx] {
                 JointKind::Revolute => pending += value,
-                JointKind::Prismatic => frame.translation += z * *value,
+                JointKind::Prismatic => {
+                    frame.translation = frame::add(frame.translation, frame::scale(frame.z, value));
+                }
             }
         }
         let tip_step = &self.tip_step;
-        match &batch {
-            Some((sin, cos)) => {
-                let n = self.steps.len();
-                tip_step.apply_sin_cos(&mut frame, sin[n - 1], cos[n - 1]);
+        tip_step.apply(&mut frame, pending + tip_step.theta);
+        rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
+        if let Some(jacobian) = jacobian {
+            self.finish_jacobian(jacobian, &frame);
+        }
+        frame
+    }
+
+    /// [`Chain::sweep`] for a chain with a [`Batched`] layout.
+    #[inline(always)]
+    fn sweep_batched(
+        &self,
+        b: &Batched,
+        q: &[f64],
+        mut jacobian: Option<&mut [[f64; 6]]>,
+    ) -> (Frame, bool) {
+        // A scalar loop on purpose: LLVM vectorises simpler forms of it (a conditional update,
+        // or this one without the `revolute` select) with AVX masked loads and stores, which
+        // are slow on AMD Zen and block store forwarding (measured: +20 ns per FK). `-0.0` is
+        // the exact identity of addition (`x + -0.0 == x` bit for bit, also for `x = +-0.0`).
+        let mut angles = [0.0; BATCH];
+        for joint_idx in 0..q.len().min(BATCH) {
+            let motion = if b.revolute[joint_idx] {
+                q[joint_idx]
+            } else {
+                -0.0
+            };
+            angles[joint_idx] = (b.gamma_before[joint_idx] + motion) + b.theta_after[joint_idx];
+        }
+        // A non-finite revolute q makes its angle non-finite (unused lanes are 0).
+        let mut finite = angles
+            .iter()
+            .fold(true, |finite, angle| finite & angle.is_finite());
+        if b.any_prismatic {
+            finite &= q.iter().all(|value| value.is_finite());
+        }
+        let (sin, cos) = crate::trig::sin_cos_batch(&angles);
+        let mut frame = self.head;
+        for (joint_idx, (step, (s, c))) in b.steps.iter().zip(sin.iter().zip(&cos)).enumerate() {
+            if let Some(jacobian) = jacobian.as_deref_mut() {
+                let (p, z) = (frame.translation, frame.z);
+                jacobian[joint_idx] = [p[0], p[1], p[2], z[0], z[1], z[2]];
             }
-            None => tip_step.apply(&mut frame, pending + tip_step.theta),
+            if b.any_prismatic && !b.revolute[joint_idx] {
+                frame.translation =
+                    frame::add(frame.translation, frame::scale(frame.z, q[joint_idx]));
+            }
+            step.apply_sin_cos(&mut frame, *s, *c);
         }
         rotate_z_sin_cos(&mut frame, self.tip_gamma_sin_cos);
-        let tip = frame;
+        if let Some(jacobian) = jacobian {
+            self.finish_jacobian(jacobian, &frame);
+        }
+        (frame, finite)
+    }
+
+    /// Turns the Jacobian columns `[p_j, z_j]` (joint origin and axis) into velocities, given
+    /// the tip frame.
+    #[inline(always)]
+    fn finish_jacobian(&self, jacobian: &mut [[f64; 6]], tip: &Frame) {
+        let tip = DVec3::new(tip.translation[0], tip.translation[1], tip.translation[2]);
         for (column, kind) in jacobian.iter_mut().zip(&self.kinds) {
             let z = DVec3::new(column[3], column[4], column[5]);
             match kind {
                 JointKind::Revolute => {
                     let p = DVec3::new(column[0], column[1], column[2]);
-                    let v = z.cross(tip.translation - p);
+                    let v = z.cross(tip - p);
                     column[0] = v.x;
                     column[1] = v.y;
                     column[2] = v.z;
@@ -702,7 +816,36 @@ impl Chain {
                 }
             }
         }
-        Ok(tip)
+    }
+}
+
+/// [`Chain::sweep`] with a Jacobian as a [`crate::simd::dispatch`] kernel.
+struct Sweep<'a> {
+    chain: &'a Chain,
+    q: &'a [f64],
+    jacobian: Option<&'a mut [[f64; 6]]>,
+}
+
+/// [`Chain::sweep`] without a Jacobian as a [`crate::simd::dispatch`] kernel (a type of its own,
+/// so that the Jacobian's branches compile away).
+struct Forward<'a> {
+    chain: &'a Chain,
+    q: &'a [f64],
+}
+
+impl crate::simd::Kernel for Forward<'_> {
+    type Output = (Frame, bool);
+    #[inline(always)]
+    fn run(self) -> (Frame, bool) {
+        self.chain.sweep(self.q, None)
+    }
+}
+
+impl crate::simd::Kernel for Sweep<'_> {
+    type Output = (Frame, bool);
+    #[inline(always)]
+    fn run(self) -> (Frame, bool) {
+        self.chain.sweep(self.q, self.jacobian)
     }
 }
 
