@@ -113,6 +113,10 @@ impl Fig5Config {
                 return err(field, "must be finite and > 0");
             }
         }
+        // StickSpan allocates one flag per bin: keep the count sane.
+        if self.span_bin_m < 1e-4 {
+            return err("span_bin_m", "must be at least 1e-4 m (0.1 mm)");
+        }
         if !(2..=10_000).contains(&self.recorded_points) {
             return err("recorded_points", "must lie in 2..=10000");
         }

@@ -180,6 +180,10 @@ impl Fig6Config {
                 return err(field, "must be finite and > 0");
             }
         }
+        // StickSpan allocates one flag per bin: keep the count sane.
+        if self.span_bin_m < 1e-4 {
+            return err("span_bin_m", "must be at least 1e-4 m (0.1 mm)");
+        }
         Ok(())
     }
 }

@@ -15,7 +15,7 @@ use crate::robot_data::RobotSample;
 
 /// The height bins of Fig. 8.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default = "Fig8Config::paper", deny_unknown_fields)]
 pub struct Fig8Config {
     /// Lower edge of the first bin, root-frame z (m).
     pub z_min_m: f64,

@@ -94,7 +94,10 @@ impl SequenceFamily for GraspAxisFamily {
                 reason: format!("must be finite and >= 0, got {}", self.position_variance),
             });
         }
-        Ok(())
+        self.stick.validate().map_err(|e| SpError::InvalidConfig {
+            field: "stick",
+            reason: e.to_string(),
+        })
     }
 
     /// Draws: the start direction (3 normals, normalised), then the position perturbation
@@ -231,12 +234,16 @@ impl ToolNetVariant {
     }
 }
 
+/// The name under which the Fig. 7 tool ELM enters the Fig. 9 left comparison; no variant may
+/// use it.
+pub const RESERVED_VARIANT_NAME: &str = "Fig. 7 preset";
+
 /// How `reproduce` picks the variant it reports as Fig. 9 left.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum VariantChoice {
-    /// By the rule of [`select_variant`]: among the variants whose loop is open on every
-    /// compared seed, the one with the lowest Fig. 7 error.
+    /// By the rule of [`select_variant`]: among the variants whose loop is open and persistent
+    /// on every compared seed, the one with the most Fig. 7 trials within 1 cm and 1 deg.
     Rule,
     /// The variant of this name, whatever the rule says.
     Named(String),
@@ -348,6 +355,12 @@ impl HysteresisConfig {
     pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
         for (i, v) in self.variants.iter().enumerate() {
             v.validate(&format!("{prefix}.variants[{i}]"))?;
+            if v.name == RESERVED_VARIANT_NAME {
+                return Err(ExperimentError::config(
+                    format!("{prefix}.variants[{i}].name"),
+                    format!("`{RESERVED_VARIANT_NAME}` names the Fig. 7 net in the comparison"),
+                ));
+            }
             if self.variants[..i].iter().any(|w| w.name == v.name) {
                 return Err(ExperimentError::config(
                     format!("{prefix}.variants[{i}].name"),
@@ -387,7 +400,7 @@ impl HysteresisConfig {
 
 /// The protocol of Fig. 9 left.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default = "Fig9LeftConfig::paper", deny_unknown_fields)]
 pub struct Fig9LeftConfig {
     /// Steps at the start end before the ramp, from a grasp with the allowed direction.
     pub settle_steps: usize,
@@ -528,8 +541,20 @@ fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
     })
 }
 
-/// The largest change of a switch from the first sweep's, `None` if the flips differ.
-fn drift(repeats: &[Switches]) -> Option<f64> {
+/// The largest change of a switch from the first sweep's to any later one's (m), `None` if a
+/// later sweep gains or loses a flip; `Some(0.0)` for no sweeps or one.
+///
+/// ```
+/// use hysteresis_experiments::fig9::{Switches, max_drift};
+/// let s = |f, b| Switches { forward_m: f, backward_m: b };
+/// let d = max_drift(&[s(Some(0.4), Some(-0.4)), s(Some(0.41), Some(-0.38))]).unwrap();
+/// assert!((d - 0.02).abs() < 1e-12);
+/// assert_eq!(max_drift(&[s(Some(0.4), None), s(Some(0.4), Some(-0.4))]), None);
+/// ```
+pub fn max_drift(repeats: &[Switches]) -> Option<f64> {
+    if repeats.is_empty() {
+        return Some(0.0);
+    }
     let first = repeats.first()?;
     let change = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) => Some((a - b).abs()),
@@ -545,7 +570,18 @@ fn drift(repeats: &[Switches]) -> Option<f64> {
 
 /// Runs Fig. 9 left on a tool ELM at p = 0: settle at the left end with d = +x, then
 /// `repeats` sweeps right and back, each from the state the previous one left.
-pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Fig9LeftResult {
+///
+/// # Errors
+/// [`ExperimentError::Config`] for an invalid `cfg`, [`ExperimentError::Generation`] for a
+/// net that is not a tool ELM (6 parameters, 6 states).
+pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Result<Fig9LeftResult, ExperimentError> {
+    cfg.validate("fig9_left")?;
+    if (net.n_params(), net.n_state()) != (6, 6) {
+        return Err(ExperimentError::Generation {
+            what: "Fig. 9 left".into(),
+            reason: "needs a tool ELM (6 parameters, 6 states)".into(),
+        });
+    }
     let [lo, hi] = cfg.e1_range_m;
     let mut trial = net.trial(&[0.0; 6]);
     let mut x = [lo, 0.0, 0.0, 1.0, 0.0, 0.0];
@@ -582,8 +618,8 @@ pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Fig9LeftResult {
     let (e1_forward_m, d1_forward, e1_backward_m, d1_backward) =
         traces.expect("at least one sweep runs");
     let first = repeats[0];
-    let max_drift_m = drift(&repeats);
-    Fig9LeftResult {
+    let max_drift_m = max_drift(&repeats);
+    Ok(Fig9LeftResult {
         e1_forward_m,
         d1_forward,
         e1_backward_m,
@@ -594,7 +630,7 @@ pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Fig9LeftResult {
         persistent: max_drift_m.is_some_and(|d| d <= cfg.persistence_tolerance_m),
         max_drift_m,
         repeats,
-    }
+    })
 }
 
 /// One variant's numbers on one network seed.
@@ -658,7 +694,7 @@ fn range_of(values: impl Iterator<Item = Option<f64>>) -> Option<[f64; 2]> {
 }
 
 /// The mean over all trials of both solutions.
-fn pooled(f: &Fig7Result, pick: impl Fn(&crate::fig7::SolutionStats) -> f64) -> f64 {
+pub(crate) fn pooled(f: &Fig7Result, pick: impl Fn(&crate::fig7::SolutionStats) -> f64) -> f64 {
     let n = (f.left.trials + f.right.trials) as f64;
     let part = |s: &crate::fig7::SolutionStats| {
         if s.trials == 0 {
@@ -770,6 +806,13 @@ pub fn run_coupled(
     chain: &icub_kinematics::Chain,
     follow_tolerance_m: f64,
 ) -> Result<Fig9CoupledResult, ExperimentError> {
+    cfg.validate("fig9_left")?;
+    if !(follow_tolerance_m.is_finite() && follow_tolerance_m > 0.0) {
+        return Err(ExperimentError::config(
+            "hysteresis.coupled_follow_tolerance_m",
+            "must be finite and > 0",
+        ));
+    }
     if (
         tool_net.n_params(),
         tool_net.n_state(),

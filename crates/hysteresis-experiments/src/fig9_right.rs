@@ -49,7 +49,7 @@ pub enum PathStart {
 
 /// The protocol of Fig. 9 right.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default = "Fig9RightConfig::paper", deny_unknown_fields)]
 pub struct Fig9RightConfig {
     /// The hand positions at path steps 0, `n_path_steps / 2` and `n_path_steps`
     /// (root frame) (m); the paper's are [`PAPER_WAYPOINTS_M`].
@@ -196,7 +196,14 @@ impl Fig9RightConfig {
 }
 
 /// The start posture of a protocol for a training set (rad).
-pub fn start_posture(cfg: &Fig9RightConfig, train: &[RobotSample]) -> [f64; 7] {
+///
+/// # Errors
+/// [`ExperimentError::Config`] (`fig9_right.start`) if the training set holds no sample to
+/// average (no sample at all, or none of the chosen family).
+pub fn start_posture(
+    cfg: &Fig9RightConfig,
+    train: &[RobotSample],
+) -> Result<[f64; 7], ExperimentError> {
     let mean = |keep: &dyn Fn(&RobotSample) -> bool| {
         let mut q = [0.0; 7];
         let mut n = 0usize;
@@ -206,10 +213,16 @@ pub fn start_posture(cfg: &Fig9RightConfig, train: &[RobotSample]) -> [f64; 7] {
             }
             n += 1;
         }
-        q.map(|v| v / n.max(1) as f64)
+        if n == 0 {
+            return Err(ExperimentError::config(
+                "fig9_right.start",
+                "the training set holds no sample to average for the start posture",
+            ));
+        }
+        Ok(q.map(|v| v / n as f64))
     };
     match &cfg.start {
-        PathStart::Posture(q) => *q,
+        PathStart::Posture(q) => Ok(*q),
         PathStart::TrainingMean => mean(&|_| true),
         PathStart::FamilyMean(f) => mean(&|s| s.family == *f),
     }
@@ -527,7 +540,7 @@ pub fn run(
             ),
         });
     }
-    let start_posture_rad = start_posture(cfg, train);
+    let start_posture_rad = start_posture(cfg, train)?;
     let mut q = start_posture_rad;
     let mut trial = net.trial(&cfg.params(0));
     for _ in 0..cfg.settle_steps {
@@ -550,10 +563,8 @@ pub fn run(
             backward_changes: b.family_changes,
         })
         .collect();
-    let persistent = repeats.iter().all(|r| {
-        r.forward_switch_step == repeats[0].forward_switch_step
-            && r.backward_switch_step == repeats[0].backward_switch_step
-    });
+    // The same loop: the same switch steps and the same number of family changes each way.
+    let persistent = repeats.iter().all(|r| *r == repeats[0]);
     let (first_f, first_b) = &sweeps[0];
     let mut drift = 0.0f64;
     for (f, b) in &sweeps[1..] {

@@ -387,7 +387,7 @@ fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
 }
 
 /// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
-pub const PAPER_LOCAL: &str = "Fig. 7 preset";
+pub const PAPER_LOCAL: &str = fig9::RESERVED_VARIANT_NAME;
 
 /// One variant on one seed: its numbers and its net (kept for the coupled run).
 #[derive(Clone)]
@@ -409,14 +409,15 @@ fn run_variant_group(
     let v = group[0];
     let weights: Vec<Vec<f64>> = group.iter().map(|v| v.weights()).collect();
     let nets = model::train_tool_net_weights(&v.tool_net, &v.dyn_families(), &weights, tool, seed)?;
-    Ok(nets
-        .into_par_iter()
-        .map(|net| VariantOutcome {
-            fig7: fig7::summarize(&fig7::run_trials(&cfg.fig7, &net, stick)),
-            fig9: fig9::run(&cfg.hysteresis.fig9_left, &net),
-            net,
+    nets.into_par_iter()
+        .map(|net| {
+            Ok(VariantOutcome {
+                fig7: fig7::summarize(&fig7::run_trials(&cfg.fig7, &net, stick)),
+                fig9: fig9::run(&cfg.hysteresis.fig9_left, &net)?,
+                net,
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// Runs every variant for one seed, those that differ only in row weights trained together;
@@ -556,7 +557,7 @@ pub fn run(
         )?;
         let fig9_left_paper_local = clock.phase(
             &format!("seed {seed}: Fig. 9 left, Fig. 7 tool ELM"),
-            || Ok(fig9::run(&hyst.fig9_left, &tool_net)),
+            || fig9::run(&hyst.fig9_left, &tool_net),
         )?;
         if i == 0 {
             tool_figures = Some(clock.phase(&format!("seed {seed}: Fig. 5 and 6"), || {
@@ -890,8 +891,8 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
             opt(f9.loop_width_m),
             f9.max_drift_m
                 .map_or_else(|| "flips change".to_owned(), |d| format!("{d:.3}")),
-            0.5 * (f7.left.position_cm.mean + f7.right.position_cm.mean),
-            0.5 * (f7.left.orientation_deg.mean + f7.right.orientation_deg.mean),
+            fig9::pooled(f7, |s| s.position_cm.mean),
+            fig9::pooled(f7, |s| s.orientation_deg.mean),
             100.0 * f7.within_1cm_1deg
         );
     }
@@ -957,11 +958,11 @@ fn tool_figures_report(md: &mut String, results: &Results) {
     );
     let _ = writeln!(
         md,
-        "{} starts (position uniform in [-1, 1]^3, grasp axis uniform on the sphere), {} steps. \
-         Within 1 cm and 1 deg of the stick: {:.0}% ({} thumb left, {} thumb right). Median \
-         straightness (path length / start-to-end distance) {:.3}, 90th percentile {:.3}. Landing \
-         points (first step within 1 cm, median step {:.0}): {}. End points of the converged \
-         runs: {}.\n",
+        "{} starts (position uniform in [-{b}, {b}]^3 m, grasp axis uniform on the sphere), {} steps. \
+         Within {w:.0} cm and {r:.0} deg of the stick: {:.0}% ({} thumb left, {} thumb right). \
+         Median straightness (path length / start-to-end distance) {:.3}, 90th percentile {:.3}. \
+         Landing points (first step within {w:.0} cm, median step {:.0}): {}. End points of the \
+         converged runs: {}.\n",
         f5.trajectories.len(),
         f5.recorded_steps.last().copied().unwrap_or(0),
         100.0 * f5.converged_fraction,
@@ -972,6 +973,9 @@ fn tool_figures_report(md: &mut String, results: &Results) {
         f5.median_landing_step,
         span_text(&f5.landing_span),
         span_text(&f5.span),
+        b = results.config.fig5.start_box_m,
+        w = 100.0 * results.config.fig5.within_m,
+        r = results.config.fig5.within_rad.to_degrees(),
     );
     let _ = writeln!(md, "![Fig. 5](figures/fig5.svg)\n");
     let _ = writeln!(md, "## Fig. 6: flow fields in the x-z plane (first seed)\n");
@@ -982,7 +986,7 @@ fn tool_figures_report(md: &mut String, results: &Results) {
     );
     let _ = writeln!(
         md,
-        "| tool configuration | stick angle (deg) | attractor stroke angle (deg) | converged points to stick, mean / median (cm) | arrows toward the stick | landing span |"
+        "| tool configuration | stick angle (deg) | attractor stroke angle (deg) | end points (all runs) to stick, mean / median (cm) | arrows toward the stick | landing span |"
     );
     let _ = writeln!(md, "|---|---:|---:|---:|---:|---|");
     for p in &results.fig6.panels {

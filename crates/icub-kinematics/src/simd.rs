@@ -6,7 +6,7 @@
 //! non-destructive operands, instead of two SSE2 instructions plus register copies. Only the
 //! vector width changes: the same IEEE multiplications and additions run in the same order, and
 //! Rust never fuses `a * b + c` into an FMA, so every path gives the same bits (tested against
-//! the scalar reference in `tests/it/fk.rs`).
+//! the per-step reference path in `src/chain/tests.rs`, `every_code_path_gives_the_same_bits`).
 
 use pulp::{Arch, Simd, WithSimd};
 

@@ -17,9 +17,11 @@
 //!
 //! # Error bound
 //!
-//! Against the platform's libm (which is correctly rounded or nearly so), measured in the unit
-//! tests: at most 0.5 ulp of 1 (1.1e-16 absolute) and 1 ulp of the result over a dense grid on
-//! [-4 pi, 4 pi] and next to every multiple of pi/4; at most 0.5 ulp of 1 for random |x| < 1e5.
+//! Against the platform's libm (which is correctly rounded or nearly so), measured on the unit
+//! tests' grids (the tests assert twice these bounds, so that another platform's libm does not
+//! fail them): at most 0.5 ulp of 1 (1.1e-16 absolute) and 1 ulp of the result over a dense grid
+//! on [-4 pi, 4 pi] and next to every multiple of pi/4; at most 0.5 ulp of 1 for random
+//! |x| < 1e5.
 //! `sin(-x) = -sin(x)` and `cos(-x) = cos(x)` hold exactly, `sin^2 + cos^2` is within 4 ulp of
 //! 1. For |x| >= 1e5 and for non-finite x, both functions return libm's `f64::sin_cos`.
 //!

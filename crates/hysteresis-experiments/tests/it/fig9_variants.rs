@@ -136,38 +136,17 @@ fn repeated_sweeps_report_every_switch_and_the_drift_between_them() {
         repeats: 3,
         ..Fig9LeftConfig::paper()
     };
-    let r = fig9::run(&cfg, &net);
+    let r = fig9::run(&cfg, &net).unwrap();
     assert_eq!(r.repeats.len(), 3);
     assert_eq!(r.repeats[0], r.switches());
-    // The drift is measured from the repeats: recompute it here.
-    let same_flips = r.repeats.iter().all(|s| {
-        s.forward_m.is_some() == r.switch_forward_m.is_some()
-            && s.backward_m.is_some() == r.switch_backward_m.is_some()
-    });
-    assert_eq!(r.max_drift_m.is_some(), same_flips);
-    if let Some(d) = r.max_drift_m {
-        let biggest = r
-            .repeats
-            .iter()
-            .flat_map(|s| {
-                [
-                    s.forward_m
-                        .zip(r.switch_forward_m)
-                        .map(|(a, b)| (a - b).abs()),
-                    s.backward_m
-                        .zip(r.switch_backward_m)
-                        .map(|(a, b)| (a - b).abs()),
-                ]
-            })
-            .flatten()
-            .fold(0.0_f64, f64::max);
-        assert_eq!(d, biggest);
-        assert_eq!(r.persistent, d <= cfg.persistence_tolerance_m);
-    } else {
-        assert!(!r.persistent);
-    }
+    assert_eq!(r.max_drift_m, fig9::max_drift(&r.repeats));
+    assert_eq!(
+        r.persistent,
+        r.max_drift_m
+            .is_some_and(|d| d <= cfg.persistence_tolerance_m)
+    );
     // Deterministic: the same net gives the same sweeps.
-    assert_eq!(fig9::run(&cfg, &net), r);
+    assert_eq!(fig9::run(&cfg, &net).unwrap(), r);
 }
 
 #[test]
@@ -230,7 +209,7 @@ fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk(
     let q0 = train[0].q;
     let c = fig9::run_coupled(&cfg, &tool, &ik, &q0, &Placement::paper(), &chain, 0.02).unwrap();
     // The coupling runs one way: the tool ELM's sweep is the uncoupled one, bit for bit.
-    let alone = fig9::run(&cfg, &tool);
+    let alone = fig9::run(&cfg, &tool).unwrap();
     assert_eq!(c.tool_d1_forward, alone.d1_forward);
     assert_eq!(c.tool_d1_backward, alone.d1_backward);
     assert_eq!(c.e1_forward_m, alone.e1_forward_m);
@@ -252,4 +231,33 @@ fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk(
     );
     // Nets of the wrong shape are an error, not a panic.
     assert!(fig9::run_coupled(&cfg, &ik, &tool, &q0, &Placement::paper(), &chain, 0.02).is_err());
+}
+
+#[test]
+fn drift_is_the_largest_switch_change_and_a_gained_or_lost_flip_breaks_the_loop() {
+    let s = |f, b| Switches {
+        forward_m: f,
+        backward_m: b,
+    };
+    let same = [s(Some(0.40), Some(-0.41)); 3];
+    assert_eq!(fig9::max_drift(&same), Some(0.0));
+    let drifting = [
+        s(Some(0.40), Some(-0.41)),
+        s(Some(0.42), Some(-0.41)),
+        s(Some(0.39), Some(-0.36)),
+    ];
+    let d = fig9::max_drift(&drifting).unwrap();
+    assert!((d - 0.05).abs() < 1e-12, "{d}");
+    // No flips at all, every time, is the same (absent) loop.
+    assert_eq!(fig9::max_drift(&[s(None, None), s(None, None)]), Some(0.0));
+    // A later sweep that loses or gains a flip is not the same loop.
+    assert_eq!(
+        fig9::max_drift(&[s(Some(0.4), Some(-0.4)), s(Some(0.4), None)]),
+        None
+    );
+    assert_eq!(
+        fig9::max_drift(&[s(None, Some(-0.4)), s(Some(0.45), Some(-0.4))]),
+        None
+    );
+    assert_eq!(fig9::max_drift(&[]), Some(0.0));
 }

@@ -312,7 +312,7 @@ fn fig9_right_runs_deterministically_and_its_families_are_the_fk_point_axis() {
 
     // The protocol by hand: the lower family's mean posture, settle, then the forward sweep
     // with the posture carried over; every recorded number is FK of that posture.
-    let mut q = fig9_right::start_posture(&cfg, &train);
+    let mut q = fig9_right::start_posture(&cfg, &train).unwrap();
     assert_eq!(q, r.start_posture_rad);
     let mut trial = net.trial(&cfg.params(0));
     for _ in 0..cfg.settle_steps {

@@ -294,7 +294,7 @@ fn fig9_left_switches_are_read_from_the_traces_and_the_figure_is_written() {
         ..Fig9LeftConfig::paper()
     };
     cfg.validate("fig9_left").unwrap();
-    let r = fig9::run(&cfg, &net);
+    let r = fig9::run(&cfg, &net).unwrap();
     assert_eq!(r.e1_forward_m.len(), 20);
     assert_eq!(r.d1_backward.len(), 20);
     assert_eq!(r.e1_forward_m[0], -0.5);
