@@ -221,6 +221,10 @@ pub struct Fig5Trajectory {
 pub struct Fig5Result {
     /// The tool configuration.
     pub tool_config: ToolConfig,
+    /// The position tolerance of "converged" and of a landing (m) (the config's).
+    pub within_m: f64,
+    /// The orientation tolerance of "converged" (rad) (the config's).
+    pub within_rad: f64,
     /// The placed stick's left and right end (m), for plotting.
     pub stick_ends_m: [[f64; 3]; 2],
     /// The steps at which trajectories were stored (0 is the start, the last is `steps`).
@@ -493,6 +497,8 @@ pub fn run(
     let (left, right) = stick.ends(&config);
     Ok(Fig5Result {
         tool_config: config,
+        within_m: cfg.within_m,
+        within_rad: cfg.within_rad,
         stick_ends_m: [left.to_array(), right.to_array()],
         recorded_steps: recorded,
         converged_fraction: converged.len() as f64 / trajectories.len() as f64,

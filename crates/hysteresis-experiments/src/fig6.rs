@@ -227,6 +227,8 @@ pub struct Fig6Panel {
 pub struct Fig6Result {
     /// The steps at which trajectories were stored.
     pub recorded_steps: Vec<usize>,
+    /// The distance from the stick that counts as a landing (m) (the config's).
+    pub landing_within_m: f64,
     /// The grid spacing (m), for the plot's arrow scale.
     pub spacing_m: f64,
     /// The grasp axis at the grid points and starts: the stick's direction, thumb this side.
@@ -395,6 +397,7 @@ pub fn run(
         .collect();
     Ok(Fig6Result {
         recorded_steps: recorded,
+        landing_within_m: cfg.landing_within_m,
         spacing_m: cfg.spacing_m,
         grid_solution: cfg.grid_solution,
         x_range_m: cfg.x_range_m,

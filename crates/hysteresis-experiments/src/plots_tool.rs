@@ -249,16 +249,25 @@ pub fn fig5_svg(result: &Fig5Result, title: &str, path: &Path) -> Result<(), Exp
         for (area, (axes, caption)) in panels[2..].iter().zip(views) {
             fig5_axis_panel(area, result, axes, caption)?;
         }
+        let stray = format!(
+            "not within {:.1} cm and {:.1} deg",
+            100.0 * result.within_m,
+            result.within_rad.to_degrees()
+        );
+        let landing = format!(
+            "first within {:.1} cm of the stick",
+            100.0 * result.within_m
+        );
         legend_strip(
             &strip,
             &[
                 ("converged, thumb to the left end", Mark::Line(LEFT, 2)),
                 ("converged, thumb to the right end", Mark::Line(RIGHT, 2)),
-                ("not within 1 cm and 1 deg", Mark::Line(STRAY, 2)),
+                (&stray, Mark::Line(STRAY, 2)),
                 ("stick", Mark::Line(STICK, 4)),
                 ("stick directions (valid grasp axes)", Mark::Cross),
                 ("start", Mark::Hollow),
-                ("first within 1 cm of the stick", Mark::Landing),
+                (&landing, Mark::Landing),
                 ("end (after the last step)", Mark::Filled),
             ],
             3,
@@ -386,7 +395,10 @@ fn fig6_panel(
                 .map(|p| TriangleMarker::new((p[0], p[2]), 4, LANDING.stroke_width(2))),
         )
         .map_err(plot_error)?
-        .label("first within 1 cm of the stick")
+        .label(format!(
+            "first within {:.1} cm of the stick",
+            100.0 * result.landing_within_m
+        ))
         .legend(|(x, y)| TriangleMarker::new((x + 8, y), 4, LANDING.stroke_width(2)));
     draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)
 }

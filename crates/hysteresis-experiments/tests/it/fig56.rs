@@ -336,6 +336,9 @@ fn fig5_and_fig6_svgs_have_units_legends_and_data() {
     plots_tool::fig5_svg(&r5, "Fig. 5 test", &path5).unwrap();
     let svg = std::fs::read_to_string(&path5).unwrap();
     assert!(svg.starts_with("<svg"));
+    // The legend states the configured tolerance, not a fixed one.
+    let landing = format!("first within {:.1} cm", 100.0 * small_fig5().within_m);
+    assert!(svg.contains(&landing), "the Fig. 5 SVG lacks {landing}");
     for needle in [
         "Fig. 5 test",
         "x, tool frame (m)",
@@ -344,7 +347,6 @@ fn fig5_and_fig6_svgs_have_units_legends_and_data() {
         "d_1, grasp axis component",
         "thumb to the left end",
         "thumb to the right end",
-        "first within 1 cm",
         "<polyline",
     ] {
         assert!(svg.contains(needle), "the Fig. 5 SVG lacks {needle}");
@@ -353,6 +355,11 @@ fn fig5_and_fig6_svgs_have_units_legends_and_data() {
     let path6 = dir.join("figures/fig6.svg");
     plots_tool::fig6_svg(&r6, "Fig. 6 test", &path6).unwrap();
     let svg = std::fs::read_to_string(&path6).unwrap();
+    let landing = format!(
+        "first within {:.1} cm",
+        100.0 * small_fig6().landing_within_m
+    );
+    assert!(svg.contains(&landing), "the Fig. 6 SVG lacks {landing}");
     for needle in [
         "Fig. 6 test",
         "x, tool frame (m)",
