@@ -22,14 +22,14 @@
 //! from the full-precision, every-step trajectory.
 
 use glam::DVec3;
-use rand::{Rng, RngExt};
-use rand_distr::{Distribution, StandardNormal};
+use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use state_prediction::DynamicElm;
 use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
 
 use crate::ExperimentError;
+use crate::fig7::uniform_on_sphere;
 use crate::model::rng_for;
 
 /// ChaCha8 stream base of Fig. 5: start `i` draws from stream `FIG5_STREAM + i` of `seed`.
@@ -254,20 +254,6 @@ pub struct Fig5Result {
     pub median_position_error_cm: f64,
     /// Median angle of the end grasp axes to the stick axis (deg), over all starts.
     pub median_orientation_error_deg: f64,
-}
-
-/// A direction uniform on the unit sphere (normalised standard normals).
-pub(crate) fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
-    loop {
-        let v = DVec3::new(
-            StandardNormal.sample(rng),
-            StandardNormal.sample(rng),
-            StandardNormal.sample(rng),
-        );
-        if let Some(u) = v.try_normalize() {
-            return u;
-        }
-    }
 }
 
 /// `v` rounded to 4 decimals: 0.1 mm for positions (m), 1e-4 for grasp-axis components (for

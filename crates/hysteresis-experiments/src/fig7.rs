@@ -113,7 +113,8 @@ pub struct Fig7Result {
     pub morphology_violations: f64,
 }
 
-fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
+/// A direction uniform on the unit sphere (normalised standard normals; shared with Fig. 5).
+pub(crate) fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
     loop {
         let v = DVec3::new(
             StandardNormal.sample(rng),

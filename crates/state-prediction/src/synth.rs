@@ -488,12 +488,7 @@ pub fn train_families<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<DynamicElm, SpError> {
     check_all(cfg, params, states, families)?;
-    let scaling = fit_scaling(params, states)?;
-    let sampler = GaussianPerturbation::from_config(
-        &cfg.perturbation,
-        cfg.n_sequences,
-        &scaling.scale()[params.ncols()..],
-    )?;
+    let (scaling, sampler) = default_sampler(cfg, params, states)?;
     train_families_with_sampler(cfg, params, states, scaling, &sampler, families, rng)
 }
 
@@ -563,17 +558,8 @@ pub fn train_family_weights<R: Rng + ?Sized>(
             });
         }
     }
-    let scaling = fit_scaling(params, states)?;
-    let sampler = GaussianPerturbation::from_config(
-        &cfg.perturbation,
-        cfg.n_sequences,
-        &scaling.scale()[params.ncols()..],
-    )?;
-    let mut hidden = HiddenLayer::random(&cfg.elm, scaling, rng)?;
-    let data = synthesize_families(cfg, params, states, &sampler, families, rng)?;
-    if let Some(bip) = &cfg.elm.bip {
-        hidden.apply_bip(bip, data.inputs.as_ref(), rng)?;
-    }
+    let (scaling, sampler) = default_sampler(cfg, params, states)?;
+    let (hidden, data) = hidden_and_rows(cfg, params, states, scaling, &sampler, families, rng)?;
     // Row ranges: the standard rows, then each family's (see `SpDataset`).
     let n = states.nrows();
     let mut lengths = vec![n * cfg.rows_per_sample()];
@@ -608,11 +594,7 @@ pub fn train_family_weights<R: Rng + ?Sized>(
                 .collect();
             let normal = elm_core::NormalEquations::weighted_sum(&terms)?;
             let elm = Elm::from_normal_equations(hidden.clone(), &normal, cfg.elm.ridge_alpha)?;
-            let mut net = DynamicElm::new(elm, params.ncols(), cfg.dt)?;
-            for b in &cfg.unit_blocks {
-                net = net.with_unit_block(b.clone())?;
-            }
-            Ok(net)
+            dynamic_net(cfg, elm, params.ncols())
         })
         .collect()
 }
@@ -648,17 +630,52 @@ pub fn train_families_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
             found: scaling.n_inputs(),
         });
     }
-    let mut hidden = HiddenLayer::random(&cfg.elm, scaling, rng)?;
-    let data = synthesize_families(cfg, params, states, sampler, families, rng)?;
-    if let Some(bip) = &cfg.elm.bip {
-        hidden.apply_bip(bip, data.inputs.as_ref(), rng)?;
-    }
+    let (hidden, data) = hidden_and_rows(cfg, params, states, scaling, sampler, families, rng)?;
     let mut acc = RidgeAccumulator::new(&hidden, states.ncols());
     // Standard rows have weight 1: blocks of only such rows keep the unweighted bits.
     acc.push_weighted(data.inputs.as_ref(), data.targets.as_ref(), &data.weights)?;
     let normal = acc.finish()?;
     let elm = Elm::from_normal_equations(hidden, &normal, cfg.elm.ridge_alpha)?;
-    let mut net = DynamicElm::new(elm, params.ncols(), cfg.dt)?;
+    dynamic_net(cfg, elm, params.ncols())
+}
+
+/// The input scaling fitted to the unperturbed samples and the Gaussian sampler of `cfg`.
+fn default_sampler(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+) -> Result<(InputScaling, GaussianPerturbation), SpError> {
+    let scaling = fit_scaling(params, states)?;
+    let sampler = GaussianPerturbation::from_config(
+        &cfg.perturbation,
+        cfg.n_sequences,
+        &scaling.scale()[params.ncols()..],
+    )?;
+    Ok((scaling, sampler))
+}
+
+/// The draws every trainer shares, in their documented order: the hidden layer, the
+/// sequences (standard, then each family), then the BIP targets if `cfg.elm.bip` is set.
+fn hidden_and_rows<S: PerturbationSampler, R: Rng + ?Sized>(
+    cfg: &SpConfig,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    scaling: InputScaling,
+    sampler: &S,
+    families: &[&dyn SequenceFamily],
+    rng: &mut R,
+) -> Result<(HiddenLayer, SpDataset), SpError> {
+    let mut hidden = HiddenLayer::random(&cfg.elm, scaling, rng)?;
+    let data = synthesize_families(cfg, params, states, sampler, families, rng)?;
+    if let Some(bip) = &cfg.elm.bip {
+        hidden.apply_bip(bip, data.inputs.as_ref(), rng)?;
+    }
+    Ok((hidden, data))
+}
+
+/// The dynamic ELM of a fitted ELM, with the unit blocks of `cfg`.
+fn dynamic_net(cfg: &SpConfig, elm: Elm, n_params: usize) -> Result<DynamicElm, SpError> {
+    let mut net = DynamicElm::new(elm, n_params, cfg.dt)?;
     for b in &cfg.unit_blocks {
         net = net.with_unit_block(b.clone())?;
     }
