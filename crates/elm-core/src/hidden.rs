@@ -6,7 +6,8 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
-use crate::activation::{Kernel, LANES, dispatch, fermi_lanes, fermi_slice};
+use crate::activation::{Kernel, dispatch, fermi_slice};
+use crate::simd4::{Ops4, OpsKernel, dispatch_ops};
 use crate::{BipConfig, ElmConfig, ElmError, InputScaling};
 
 /// The fixed random part of an ELM: input weights, slopes, biases and the input scaling.
@@ -228,10 +229,10 @@ impl HiddenLayer {
             let (u0, u1, u2, u3) = (u[i], u[i + 1], u[i + 2], u[i + 3]);
             for ((((a, w0), w1), w2), w3) in acc.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
                 let mut v = *a;
-                v += *w0 * u0;
-                v += *w1 * u1;
-                v += *w2 * u2;
-                v += *w3 * u3;
+                v = w0.mul_add(u0, v);
+                v = w1.mul_add(u1, v);
+                v = w2.mul_add(u2, v);
+                v = w3.mul_add(u3, v);
                 *a = v;
             }
             i += 4;
@@ -241,8 +242,8 @@ impl HiddenLayer {
             let (u0, u1) = (u[i], u[i + 1]);
             for ((a, w0), w1) in acc.iter_mut().zip(c0).zip(c1) {
                 let mut v = *a;
-                v += *w0 * u0;
-                v += *w1 * u1;
+                v = w0.mul_add(u0, v);
+                v = w1.mul_add(u1, v);
                 *a = v;
             }
             i += 2;
@@ -250,51 +251,8 @@ impl HiddenLayer {
         if i < u.len() {
             let (c0, u0) = (col(i), u[i]);
             for (a, w0) in acc.iter_mut().zip(c0) {
-                *a += *w0 * u0;
+                *a = w0.mul_add(u0, *a);
             }
-        }
-    }
-
-    /// Adds the contribution of inputs `first..first + u.len()` to the pre-activations `h` and
-    /// squashes them: `h_j = f(h_j + sum_i w_eff[j, first + i] u_i)`.
-    ///
-    /// Works on [`LANES`] neurons at a time, so that their pre-activations stay in registers
-    /// (or at least in L1) between the sum and the Fermi function. Each element receives its terms in input order,
-    /// so the bits equal those of [`HiddenLayer::add_preactivation`] followed by
-    /// [`fermi_slice`].
-    #[inline(always)]
-    pub(crate) fn add_and_squash(&self, first: usize, u: &[f64], h: &mut [f64]) {
-        let r = self.n_hidden();
-        let cols = &self.w_eff[first * r..(first + u.len()) * r];
-        let mut chunks = h.chunks_exact_mut(LANES);
-        let mut j = 0;
-        for chunk in &mut chunks {
-            let mut v = [0.0; LANES];
-            v.copy_from_slice(chunk);
-            for (col, ui) in cols.chunks_exact(r).zip(u) {
-                let w = &col[j..j + LANES];
-                for k in 0..LANES {
-                    v[k] += w[k] * ui;
-                }
-            }
-            fermi_lanes(&mut v);
-            chunk.copy_from_slice(&v);
-            j += LANES;
-        }
-        // The last partial group goes through the same lane code, padded with zeros (a value's
-        // bits do not depend on its lane), rather than value by value.
-        let rest = chunks.into_remainder();
-        if !rest.is_empty() {
-            let mut v = [0.0; LANES];
-            for (k, (vk, start)) in v.iter_mut().zip(rest.iter()).enumerate() {
-                let mut acc = *start;
-                for (col, ui) in cols.chunks_exact(r).zip(u) {
-                    acc += col[j + k] * ui;
-                }
-                *vk = acc;
-            }
-            fermi_lanes(&mut v);
-            rest.copy_from_slice(&v[..rest.len()]);
         }
     }
 
@@ -345,23 +303,23 @@ impl HiddenLayer {
     #[inline]
     fn neuron_column(&self, j: usize, cols: &[&[f64]], out: &mut [f64]) {
         struct K<'a>(&'a HiddenLayer, usize, &'a [&'a [f64]], &'a mut [f64]);
-        impl Kernel for K<'_> {
+        impl OpsKernel for K<'_> {
             type Output = ();
             #[inline(always)]
-            fn run(self) {
+            fn run<O: Ops4>(self, o: O) {
                 let K(layer, j, cols, out) = self;
                 let r = layer.n_hidden();
                 out.fill(layer.b_eff[j]);
                 for (i, x) in cols.iter().enumerate() {
                     let w = layer.w_eff[i * r + j];
-                    for (o, xv) in out.iter_mut().zip(x.iter()) {
-                        *o += w * *xv;
+                    for (a, xv) in out.iter_mut().zip(x.iter()) {
+                        *a = w.mul_add(*xv, *a);
                     }
                 }
-                fermi_slice(out);
+                fermi_slice(o, out);
             }
         }
-        dispatch(K(self, j, cols, out));
+        dispatch_ops(K(self, j, cols, out));
     }
 
     /// The hidden activations of a batch of raw inputs (rows x R).

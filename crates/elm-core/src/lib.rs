@@ -44,23 +44,28 @@
 //! Every random draw comes from the `rng` argument (use `rand_chacha::ChaCha8Rng`). All faer
 //! calls use `Par::Seq` inside a block; parallelism is over blocks with a fixed reduction tree,
 //! so a fit gives the same bits on any number of rayon threads. The element-wise kernels
-//! (pre-activations, Fermi function, readout dot products) use fused multiply-adds when the
-//! CPU has AVX2 + FMA (detected at run time, no `target-cpu` flag needed), so bits can differ
-//! between a CPU with FMA and one without; on one machine they are reproducible.
+//! (pre-activations, Fermi function, single-sample readout) compute every value by one fixed
+//! sequence of IEEE operations, fused multiply-adds included, whichever instruction set runs
+//! them (AVX2 + FMA registers, chosen at run time; arrays elsewhere; a CPU without FMA
+//! computes `f64::mul_add` in software): the same bits on every machine.
 //!
 //! # Performance
 //! Single-sample prediction ([`Elm::predict_into`], [`Elm::predict_with_partial_into`]) does
-//! not allocate. Training costs one lower-triangular product `[H Y]^T [H Y]` per block of
-//! rows (H^T H and H^T Y in one call), a vectorised hidden layer, and an R x R Cholesky.
+//! not allocate and runs in one software-pipelined sweep over the neurons (about 1.9 us for
+//! R = 500, 6 state inputs, 6 outputs on a 3 GHz AMD Zen 1 core; `docs/PERFORMANCE.md`).
+//! Training costs one lower-triangular product `[H Y]^T [H Y]` per block of rows (H^T H and
+//! H^T Y in one call), a vectorised hidden layer, and an R x R Cholesky.
 
 mod activation;
 mod config;
 mod error;
+mod forward;
 mod hidden;
 pub mod io;
 mod model;
 mod ridge;
 mod scaling;
+mod simd4;
 
 pub use activation::{exp_fast, fermi, fermi_in_place, fermi_with_offset_in_place};
 pub use config::{BipConfig, ElmConfig};

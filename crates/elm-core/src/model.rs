@@ -5,6 +5,7 @@ use faer::{Accum, Mat, MatRef, Par};
 use rand::Rng;
 
 use crate::activation::{Kernel, dispatch};
+use crate::forward::Forward;
 use crate::{ElmConfig, ElmError, HiddenLayer, InputScaling, NormalEquations, RidgeAccumulator};
 
 /// A trained extreme learning machine, `y(u) = W_out f(a (W_in u') + b)` (Eq. 1).
@@ -192,15 +193,16 @@ impl Elm {
     pub fn predict_into(&self, u: &[f64], out: &mut [f64], scratch: &mut ElmScratch) {
         assert_eq!(u.len(), self.n_inputs(), "predict_into: input length");
         let h = scratch_slice(scratch, self.n_hidden());
-        h.copy_from_slice(&self.hidden.b_eff);
         assert_eq!(out.len(), self.n_outputs, "predict_into: output length");
-        dispatch(Predict {
+        Forward {
             elm: self,
+            start: &self.hidden.b_eff,
             first: 0,
             rest: u,
             out,
             h,
-        });
+        }
+        .run();
     }
 
     /// The pre-activation part of the first `fixed.len()` inputs (and the bias), to be reused
@@ -265,19 +267,25 @@ impl Elm {
             "predict_with_partial_into: input length"
         );
         let h = scratch_slice(scratch, self.n_hidden());
-        h.copy_from_slice(&partial.preactivation);
         assert_eq!(
             out.len(),
             self.n_outputs,
             "predict_with_partial_into: output length"
         );
-        dispatch(Predict {
+        assert_eq!(
+            partial.preactivation.len(),
+            self.n_hidden(),
+            "predict_with_partial_into: partial input of another model"
+        );
+        Forward {
             elm: self,
+            start: &partial.preactivation,
             first: partial.n_fixed,
             rest,
             out,
             h,
-        });
+        }
+        .run();
     }
 
     /// `y(u)` for a batch of raw inputs (rows are samples); returns rows x O. The hidden
@@ -313,47 +321,6 @@ impl Elm {
     }
 }
 
-/// The single-sample forward pass: adds inputs `first..` to the pre-activations `h`,
-/// squashes them and applies the readout.
-struct Predict<'a> {
-    elm: &'a Elm,
-    first: usize,
-    rest: &'a [f64],
-    out: &'a mut [f64],
-    h: &'a mut [f64],
-}
-
-impl Kernel for Predict<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn run(self) {
-        let Predict {
-            elm,
-            first,
-            rest,
-            out,
-            h,
-        } = self;
-        elm.hidden.add_and_squash(first, rest, h);
-        let r = elm.n_hidden();
-        let row = |o: usize| &elm.w_out_t[o * r..(o + 1) * r];
-        // Up to three outputs per pass over h (h is loaded once per pass; three rows of eight
-        // accumulators fill six AVX2 registers).
-        let mut o = 0;
-        while o + 3 <= out.len() {
-            out[o..o + 3].copy_from_slice(&dots([row(o), row(o + 1), row(o + 2)], h));
-            o += 3;
-        }
-        if o + 2 <= out.len() {
-            out[o..o + 2].copy_from_slice(&dots([row(o), row(o + 1)], h));
-            o += 2;
-        }
-        if o < out.len() {
-            out[o] = dots([row(o)], h)[0];
-        }
-    }
-}
-
 #[track_caller]
 fn scratch_slice(scratch: &mut ElmScratch, r: usize) -> &mut [f64] {
     assert_eq!(
@@ -362,40 +329,4 @@ fn scratch_slice(scratch: &mut ElmScratch, r: usize) -> &mut [f64] {
         "ElmScratch belongs to a model of another size"
     );
     &mut scratch.hidden
-}
-
-/// The dot products of `G` rows with the same `h` in one pass. Each uses eight accumulators
-/// (element j goes to accumulator j mod 8, so the loop vectorises along j), summed pairwise at
-/// the end, then the tail; the bits of one result do not depend on `G`.
-#[inline(always)]
-fn dots<const G: usize>(rows: [&[f64]; G], h: &[f64]) -> [f64; G] {
-    const LANES: usize = 8;
-    let n = h.len();
-    let mut acc = [[0.0_f64; LANES]; G];
-    let full = n - n % LANES;
-    let mut j = 0;
-    while j < full {
-        let y = &h[j..j + LANES];
-        for g in 0..G {
-            let x = &rows[g][j..j + LANES];
-            for k in 0..LANES {
-                acc[g][k] += x[k] * y[k];
-            }
-        }
-        j += LANES;
-    }
-    // Without this barrier LLVM's SLP vectoriser builds its vectors across the G rows (seeded
-    // by the G results stored side by side) instead of along j, and the loop above runs on
-    // shuffled 128-bit halves. Through memory, the accumulators are vectorised along j.
-    let acc = std::hint::black_box(acc);
-    let mut result = [0.0; G];
-    for g in 0..G {
-        let a = &acc[g];
-        let mut tail = 0.0;
-        for (x, y) in rows[g][full..n].iter().zip(&h[full..]) {
-            tail += x * y;
-        }
-        result[g] = (((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]))) + tail;
-    }
-    result
 }

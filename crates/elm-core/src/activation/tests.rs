@@ -77,8 +77,12 @@ fn slice_versions_agree_with_scalar() {
     fermi_in_place(&mut a);
     let mut b = xs.clone();
     fermi_with_offset_in_place(&mut b, &offs);
-    // No fused multiply-adds on any path: the bits are the scalar function's.
+    // The array path too (whatever instruction set this test is compiled for).
+    let mut c = xs.clone();
+    fermi_slice(crate::simd4::Portable, &mut c);
+    // The same operations on every path: the bits are the scalar function's.
     for i in 0..xs.len() {
+        assert_eq!(c[i].to_bits(), fermi(xs[i]).to_bits(), "x = {}", xs[i]);
         assert_eq!(a[i].to_bits(), fermi(xs[i]).to_bits(), "x = {}", xs[i]);
         assert_eq!(
             b[i].to_bits(),
