@@ -14,7 +14,9 @@
 //!    reproduced by `crates/elm-core/tools/fermi_minimax.py`). Its truncation error is
 //!    1.7e-18 relative with the coefficients rounded to `f64` (the Padé coefficients give
 //!    8.6e-16 at the same cost), far below the rounding of the arithmetic.
-//! 3. `2^k` is assembled from its exponent bits (k + 1023 shifted into place).
+//! 3. `2^k P(r)` is formed by adding `k` to the exponent bits of `P(r)` (an integer addition
+//!    of `k << 52`): exact, since `P(r)` lies in [0.8, 1.2] and the clamp keeps `k >= -1021`,
+//!    so the product is a normal number.
 //!
 //! The Fermi function folds the division of the Padé form into its own: with `2^k p / q =
 //! e^(-|x|)`, `f(x) = q / (q + 2^k p)` for `x >= 0` and `2^k p / (q + 2^k p)` for `x < 0`.
@@ -66,19 +68,18 @@ fn neg_abs(x: f64) -> f64 {
     f64::from_bits(x.to_bits() | (1 << 63))
 }
 
-/// Range reduction `y = k ln 2 + r`, `|r| <= ln(2) / 2`, for `y <= 0`; returns `(r, 2^k)`.
+/// Range reduction `y = k ln 2 + r`, `|r| <= ln(2) / 2`, for `y <= 0`; returns `r` and
+/// `k << 52` (the step of the exponent bits).
 #[inline(always)]
-fn reduce(y: f64) -> (f64, f64) {
+fn reduce(y: f64) -> (f64, u64) {
     // `f64::max` would swallow NaN; this comparison lets it through (and compiles to `maxpd`).
     let y = if -CLAMP > y { -CLAMP } else { y };
     let shifted = y.mul_add(LOG2_E, SHIFT);
     let k = shifted - SHIFT;
     let r = k.mul_add(-LN2_HI, y);
     let r = k.mul_add(-LN2_LO, r);
-    // k is in [-1022, 0]: the biased exponent k + 1023 is a normal number's. The low 12 bits
-    // of SHIFT are zero, so `bits(shifted) << 52` is `k << 52`.
-    let two_k = f64::from_bits((shifted.to_bits() << 52).wrapping_add(1.0_f64.to_bits()));
-    (r, two_k)
+    // The low 12 bits of SHIFT are zero, so `bits(shifted) << 52` is `k << 52`.
+    (r, shifted.to_bits() << 52)
 }
 
 /// `(P(r), P(-r))` with `e^r ~ P(r) / P(-r)` (the fitted [5/5] form of the module docs).
@@ -90,27 +91,31 @@ fn pade(r: f64) -> (f64, f64) {
     (r.mul_add(d, e), (-r).mul_add(d, e))
 }
 
+/// `p 2^k` given `k52 = k << 52`, by adding k to the exponent bits of `p`: exact, as `p` lies
+/// in [0.8, 1.2] and `k >= -1021` (the clamp), so the result stays a normal number.
+#[inline(always)]
+fn scale_pow2(p: f64, k52: u64) -> f64 {
+    f64::from_bits(p.to_bits().wrapping_add(k52))
+}
+
 /// `e^x` to within about 1e-15 relative for |x| <= 708; inputs below -708 are clamped, and
 /// above 708 it overflows to infinity.
 #[inline(always)]
 pub fn exp_fast(x: f64) -> f64 {
-    let (r, two_k) = reduce(neg_abs(x));
+    let (r, k52) = reduce(neg_abs(x));
     let (p, q) = pade(r);
     // e^(-|x|) = 2^k p / q.
-    if x >= 0.0 {
-        q / (two_k * p)
-    } else {
-        two_k * p / q
-    }
+    let small = scale_pow2(p, k52);
+    if x >= 0.0 { q / small } else { small / q }
 }
 
 /// The Fermi (logistic) function `1 / (1 + e^(-x))` of Eq. 1 (one division per value; see the
 /// module docs for the algorithm and its error bound).
 #[inline(always)]
 pub fn fermi(x: f64) -> f64 {
-    let (r, two_k) = reduce(neg_abs(x));
+    let (r, k52) = reduce(neg_abs(x));
     let (p, q) = pade(r);
-    let small = two_k * p;
+    let small = scale_pow2(p, k52);
     // Select on the sign bit (what `blendvpd` reads): -0.0 takes `small`, which equals `q`
     // there.
     let num = if (x.to_bits() as i64) < 0 { small } else { q };
@@ -190,9 +195,9 @@ pub(crate) fn fermi_slice<O: Ops4>(o: O, values: &mut [f64]) {
 /// The three stages on four vectors.
 #[inline(always)]
 fn fermi4<O: Ops4>(o: O, c: &FermiConsts, x: [O::V; 4]) -> [O::V; 4] {
-    let (r, two_k) = fermi_reduce(o, c, x);
+    let (r, k52) = fermi_reduce(o, c, x);
     let (p, q) = fermi_pade(o, c, r);
-    fermi_finish(o, x, two_k, p, q)
+    fermi_finish(o, x, k52, p, q)
 }
 
 /// A computation to be compiled for the best SIMD instruction set available at run time.

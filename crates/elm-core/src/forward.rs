@@ -282,9 +282,9 @@ fn add_products<O: Ops4>(o: O, a: &mut O::V, w: [O::V; NV], h: &[O::V; NV]) {
 /// The Fermi function of one group.
 #[inline(always)]
 fn sigmoid<O: Ops4>(o: O, c: &FermiConsts, x: [O::V; NV]) -> [O::V; NV] {
-    let (red, two_k) = fermi_reduce(o, c, x);
+    let (red, k52) = fermi_reduce(o, c, x);
     let (p, q) = fermi_pade(o, c, red);
-    fermi_finish(o, x, two_k, p, q)
+    fermi_finish(o, x, k52, p, q)
 }
 
 /// The software-pipelined sweep for `G <= MAX_FUSED` outputs (see the module docs).
@@ -303,11 +303,11 @@ fn pipelined<O: Ops4, const G: usize>(o: O, net: &Net<'_>, w_out: &[f64], out: &
             x = net.preact(o, 1);
             // The loop body is one block without branches: the ends are peeled.
             for k in 1..groups - 1 {
-                let (red, two_k) = fermi_reduce(o, c, x);
+                let (red, k52) = fermi_reduce(o, c, x);
                 let x_next = net.preact(o, k + 1);
                 rows.add_group(o, &mut acc, k - 1, &h_prev);
                 let (p, q) = fermi_pade(o, c, red);
-                h_prev = fermi_finish(o, x, two_k, p, q);
+                h_prev = fermi_finish(o, x, k52, p, q);
                 x = x_next;
             }
             rows.add_group(o, &mut acc, groups - 2, &h_prev);
@@ -337,9 +337,9 @@ fn sigmoid_pair<O: Ops4>(
     let mut x = [o.splat(0.0); 2 * NV];
     x[..NV].copy_from_slice(&a);
     x[NV..].copy_from_slice(&b);
-    let (red, two_k) = fermi_reduce(o, c, x);
+    let (red, k52) = fermi_reduce(o, c, x);
     let (p, q) = fermi_pade(o, c, red);
-    let f = fermi_finish(o, x, two_k, p, q);
+    let f = fermi_finish(o, x, k52, p, q);
     let mut fa = a;
     let mut fb = b;
     fa.copy_from_slice(&f[..NV]);

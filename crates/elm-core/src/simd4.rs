@@ -76,11 +76,12 @@ pub(crate) trait Ops4: Copy {
     fn neg_abs(self, x: Self::V, sign: Self::V) -> Self::V;
     /// Lanes whose `sign_of` has the sign bit set take `neg`, the others `pos`.
     fn select_sign(self, sign_of: Self::V, neg: Self::V, pos: Self::V) -> Self::V;
-    /// `2^k` from `shifted = SHIFT + k` (k in [-1022, 0]), given `bias` = four times the
-    /// value whose bits are `1023 << 52` (that is, 1.0): the bits `(bits(shifted) << 52) +
-    /// (1023 << 52)`, which equal `(k + 1023) << 52` because the low 12 bits of `SHIFT` are
-    /// zero.
-    fn two_pow(self, shifted: Self::V, bias: Self::V) -> Self::V;
+    /// `k << 52` (as bits) from `shifted = SHIFT + k`: the low 12 bits of `SHIFT` are zero,
+    /// so `bits(shifted) << 52` is `k << 52` modulo 2^64.
+    fn exponent_step(self, shifted: Self::V) -> Self::V;
+    /// `p 2^k` given `k52 = k << 52` (as bits), by an integer addition to the exponent bits:
+    /// exact while the result is a normal number.
+    fn scale_pow2(self, p: Self::V, k52: Self::V) -> Self::V;
 }
 
 /// `[f(0), f(1), f(2), f(3)]`, inlined.
@@ -154,8 +155,12 @@ impl Ops4 for Portable {
         })
     }
     #[inline(always)]
-    fn two_pow(self, shifted: [f64; 4], bias: [f64; 4]) -> [f64; 4] {
-        lanes(|k| f64::from_bits((shifted[k].to_bits() << 52).wrapping_add(bias[k].to_bits())))
+    fn exponent_step(self, shifted: [f64; 4]) -> [f64; 4] {
+        lanes(|k| f64::from_bits(shifted[k].to_bits() << 52))
+    }
+    #[inline(always)]
+    fn scale_pow2(self, p: [f64; 4], k52: [f64; 4]) -> [f64; 4] {
+        lanes(|k| f64::from_bits(p[k].to_bits().wrapping_add(k52[k].to_bits())))
     }
 }
 
@@ -221,9 +226,12 @@ impl Ops4 for V3 {
         self.avx._mm256_blendv_pd(pos, neg, sign_of)
     }
     #[inline(always)]
-    fn two_pow(self, shifted: __m256d, bias: __m256d) -> __m256d {
-        let bits = self.avx2._mm256_slli_epi64::<52>(cast(shifted));
-        cast(self.avx2._mm256_add_epi64(bits, cast(bias)))
+    fn exponent_step(self, shifted: __m256d) -> __m256d {
+        cast(self.avx2._mm256_slli_epi64::<52>(cast(shifted)))
+    }
+    #[inline(always)]
+    fn scale_pow2(self, p: __m256d, k52: __m256d) -> __m256d {
+        cast(self.avx2._mm256_add_epi64(cast(p), cast(k52)))
     }
 }
 
@@ -271,9 +279,9 @@ impl FermiConsts {
 // The stages below use index loops, not `array::map` or `array::from_fn`: those are not
 // inlined into the AVX2 context, and the intrinsics inside their closures become calls.
 
-/// The first stage of the Fermi function on four vectors: `(r, 2^k)` with
+/// The first stage of the Fermi function on `N` vectors: `(r, k << 52)` with
 /// `-|x| = k ln 2 + r` (see [`crate::activation`] for the algorithm). Operation by operation
-/// over the four vectors, so that independent operations follow each other (a CPU whose
+/// over the vectors, so that independent operations follow each other (a CPU whose
 /// floating-point scheduler holds few operations, as AMD Zen 1's, looks only a short way
 /// ahead).
 #[inline(always)]
@@ -301,11 +309,11 @@ pub(crate) fn fermi_reduce<O: Ops4, const N: usize>(
     for i in 0..N {
         r[i] = o.fma(k[i], o.load(&c.neg_ln2_lo), r[i]);
     }
-    let mut two_k = shifted;
-    for v in &mut two_k {
-        *v = o.two_pow(*v, o.load(&c.one));
+    let mut k52 = shifted;
+    for v in &mut k52 {
+        *v = o.exponent_step(*v);
     }
-    (r, two_k)
+    (r, k52)
 }
 
 /// The second stage: `(P(r), P(-r))` of the fitted [5/5] form, operation by operation over
@@ -344,13 +352,13 @@ pub(crate) fn fermi_pade<O: Ops4, const N: usize>(
 pub(crate) fn fermi_finish<O: Ops4, const N: usize>(
     o: O,
     x: [O::V; N],
-    two_k: [O::V; N],
+    k52: [O::V; N],
     p: [O::V; N],
     q: [O::V; N],
 ) -> [O::V; N] {
     let mut small = p;
     for i in 0..N {
-        small[i] = o.mul(two_k[i], p[i]);
+        small[i] = o.scale_pow2(p[i], k52[i]);
     }
     let mut f = x;
     for i in 0..N {
