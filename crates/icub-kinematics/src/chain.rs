@@ -119,13 +119,13 @@ impl SplatStep {
     /// [`Step::apply_sin_cos`], the same operations in the same order.
     #[inline(always)]
     fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
-        use frame::{add, mul, sub};
+        use frame::{add, mul, mul_add, neg};
         frame.rotate_z(s, c);
         let (x1, y1, z) = (frame.x, frame.y, frame.z);
         let [tx, ty, tz] = &self.translation;
-        let mut offset = add(mul(x1, tx), mul(z, tz));
+        let mut offset = mul_add(x1, tx, mul(z, tz));
         if self.has_y_offset {
-            offset = add(offset, mul(y1, ty));
+            offset = mul_add(y1, ty, offset);
         }
         frame.translation = add(frame.translation, offset);
         if self.quarter_turn {
@@ -135,8 +135,8 @@ impl SplatStep {
             frame.y = mul(y1, &self.cos_alpha);
             frame.z = mul(z, &self.cos_alpha);
         } else {
-            frame.y = add(mul(y1, &self.cos_alpha), mul(z, &self.sin_alpha));
-            frame.z = sub(mul(z, &self.cos_alpha), mul(y1, &self.sin_alpha));
+            frame.y = mul_add(y1, &self.cos_alpha, mul(z, &self.sin_alpha));
+            frame.z = mul_add(z, &self.cos_alpha, neg(mul(y1, &self.sin_alpha)));
         }
     }
 }
@@ -234,9 +234,9 @@ impl Step {
         // Terms that are exactly zero (common: DH-like joints have no y offset and a twist of
         // 0 or +-90 deg) are skipped; the branches are the same at every call.
         let t = self.translation;
-        let mut offset = frame::add(frame::scale(x1, t.x), frame::scale(z, t.z));
+        let mut offset = frame::scale_add(x1, t.x, frame::scale(z, t.z));
         if t.y != 0.0 {
-            offset = frame::add(offset, frame::scale(y1, t.y));
+            offset = frame::scale_add(y1, t.y, offset);
         }
         frame.translation = frame::add(frame.translation, offset);
         if self.cos_alpha == 0.0 {
@@ -247,13 +247,11 @@ impl Step {
             frame.y = frame::scale(y1, self.cos_alpha);
             frame.z = frame::scale(z, self.cos_alpha);
         } else {
-            frame.y = frame::add(
-                frame::scale(y1, self.cos_alpha),
-                frame::scale(z, self.sin_alpha),
-            );
-            frame.z = frame::sub(
-                frame::scale(z, self.cos_alpha),
-                frame::scale(y1, self.sin_alpha),
+            frame.y = frame::scale_add(y1, self.cos_alpha, frame::scale(z, self.sin_alpha));
+            frame.z = frame::scale_add(
+                z,
+                self.cos_alpha,
+                frame::neg(frame::scale(y1, self.sin_alpha)),
             );
         }
     }

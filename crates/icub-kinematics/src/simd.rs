@@ -1,12 +1,15 @@
 //! Run-time choice of the instruction set for the FK and Jacobian sweep (the pattern of
 //! `elm-core`'s activation module).
 //!
-//! The sweep is plain Rust on `[f64; 4]` columns; compiled for AVX2 (pulp's `V3`, chosen at run
-//! time when the CPU has it) each column operation is one 256-bit instruction with
+//! The sweep is plain Rust on `[f64; 4]` columns; compiled for AVX2 + FMA (pulp's `V3`, chosen at
+//! run time when the CPU has it) each column operation is one 256-bit instruction with
 //! non-destructive operands, instead of two SSE2 instructions plus register copies. Only the
-//! vector width changes: the same IEEE multiplications and additions run in the same order, and
-//! Rust never fuses `a * b + c` into an FMA, so every path gives the same bits (tested against
-//! the per-step reference path in `src/chain/tests.rs`, `every_code_path_gives_the_same_bits`).
+//! vector width changes: the same IEEE operations run in the same order. Products and sums are
+//! fused only where the code says so (`f64::mul_add`: one instruction with FMA hardware, a
+//! correctly rounded software routine without it; Rust never fuses `a * b + c` on its own), so
+//! every path gives the same bits (tested against the SSE2 baseline and the per-step reference
+//! path in `src/chain/tests.rs`, `every_code_path_gives_the_same_bits`). On an x86-64 CPU
+//! without FMA (before 2013) the software routine makes FK several times slower.
 
 use pulp::{Arch, Simd, WithSimd};
 

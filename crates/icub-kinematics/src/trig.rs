@@ -10,8 +10,8 @@
 //! 2. fdlibm's minimax polynomials on [-pi/4, pi/4] (`__kernel_sin`, `__kernel_cos`, truncation
 //!    error below 2^-58): `sin r = r + r^3 S(r^2)`, `cos r = 1 - r^2/2 + r^4 C(r^2)`, with
 //!    fdlibm's compensated `1 - r^2/2`. `S` and `C` (degree 5 in `r^2`) are evaluated in
-//!    Estrin's scheme, `(a0 + z a1) + z^2 (a2 + z a3) + z^4 (a4 + z a5)`: three dependent
-//!    multiply-add levels instead of Horner's five, which matters because forward kinematics
+//!    Estrin's scheme, `(a0 + z a1) + z^2 (a2 + z a3) + z^4 (a4 + z a5)`, each `a + z b` one
+//!    fused multiply-add: three dependent levels instead of Horner's five, which matters because forward kinematics
 //!    waits for these values (it is latency-bound, not throughput-bound).
 //! 3. The quadrant `k mod 4` swaps and negates the pair with bit operations (no branches).
 //!
@@ -27,10 +27,12 @@
 //!
 //! # Determinism
 //!
-//! Only IEEE additions, multiplications and bit operations, each in a fixed order, and no fused
-//! multiply-adds (Rust never contracts `a * b + c` on its own). [`sin_cos_batch`] is compiled for
-//! AVX2 or SSE2 depending on the caller (see `crate::simd`), and its lanes compute exactly what
-//! the scalar [`sin_cos`] computes, so every path gives the same bits (tested).
+//! Only IEEE additions, multiplications, fused multiply-adds where the code writes
+//! `f64::mul_add` (the polynomials; hardware FMA or a correctly rounded software routine, the
+//! same bits) and bit operations, each in a fixed order (Rust never contracts `a * b + c` on its
+//! own). [`sin_cos_batch`] is compiled for AVX2 + FMA or SSE2 depending on the caller (see
+//! `crate::simd`), and its lanes compute exactly what the scalar [`sin_cos`] computes, so every
+//! path gives the same bits (tested).
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -63,19 +65,26 @@ const C: [f64; 6] = [
     -1.135_964_755_778_819_5e-11,
 ];
 
-/// sin r and cos r for |r| <= pi/4 (about): the polynomials in Estrin's scheme, with fdlibm's
+/// sin r and cos r for |r| <= pi/4 (about): the polynomials in Estrin's scheme with fused
+/// multiply-adds (`f64::mul_add`, the same bits with or without FMA hardware), with fdlibm's
 /// compensated `1 - r^2 / 2`.
 #[inline(always)]
 fn kernel(r: f64) -> (f64, f64) {
     let z = r * r;
     let z2 = z * z;
     let z4 = z2 * z2;
-    let ps = (S[0] + z * S[1]) + z2 * (S[2] + z * S[3]) + z4 * (S[4] + z * S[5]);
-    let s = r + (r * z) * ps;
-    let pc = (C[0] + z * C[1]) + z2 * (C[2] + z * C[3]) + z4 * (C[4] + z * C[5]);
+    let ps = z4.mul_add(
+        z.mul_add(S[5], S[4]),
+        z2.mul_add(z.mul_add(S[3], S[2]), z.mul_add(S[1], S[0])),
+    );
+    let s = (r * z).mul_add(ps, r);
+    let pc = z4.mul_add(
+        z.mul_add(C[5], C[4]),
+        z2.mul_add(z.mul_add(C[3], C[2]), z.mul_add(C[1], C[0])),
+    );
     let hz = 0.5 * z;
     let w = 1.0 - hz;
-    let c = w + (((1.0 - w) - hz) + z2 * pc);
+    let c = w + z2.mul_add(pc, (1.0 - w) - hz);
     (s, c)
 }
 

@@ -2,9 +2,10 @@
 //!
 //! glam's `DVec3` is three scalars, so its products compile to scalar instructions. Here each
 //! column (x, y, z axes and translation) is `[x, y, z, 0]`: an element-wise operation on a column
-//! becomes two SSE2 instructions on any x86-64 (LLVM's SLP vectoriser does this from the plain
-//! loops below). The lanes are computed with the same operations in the same order as the scalar
-//! form, so the results are bit-identical to `DVec3` arithmetic; the fourth lane stays 0.
+//! becomes one AVX2 instruction (two SSE2 ones; LLVM's SLP vectoriser does this from the plain
+//! loops below); the fourth lane stays 0. Sums of products use fused multiply-adds
+//! (`f64::mul_add`, one rounding) in a fixed order, the same on every instruction set, so every
+//! path gives the same bits.
 
 use glam::{DAffine3, DVec3};
 
@@ -29,10 +30,32 @@ pub(super) fn add(a: Lanes, b: Lanes) -> Lanes {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
 }
 
-/// `a - b`, lane by lane.
+/// `a * s + b`, lane by lane, each with one rounding (`f64::mul_add`).
 #[inline(always)]
-pub(super) fn sub(a: Lanes, b: Lanes) -> Lanes {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+pub(super) fn scale_add(a: Lanes, s: f64, b: Lanes) -> Lanes {
+    [
+        a[0].mul_add(s, b[0]),
+        a[1].mul_add(s, b[1]),
+        a[2].mul_add(s, b[2]),
+        a[3].mul_add(s, b[3]),
+    ]
+}
+
+/// `a * b + c`, lane by lane, each with one rounding (`f64::mul_add`).
+#[inline(always)]
+pub(super) fn mul_add(a: Lanes, b: &Lanes, c: Lanes) -> Lanes {
+    [
+        a[0].mul_add(b[0], c[0]),
+        a[1].mul_add(b[1], c[1]),
+        a[2].mul_add(b[2], c[2]),
+        a[3].mul_add(b[3], c[3]),
+    ]
+}
+
+/// `-a`, lane by lane (exact).
+#[inline(always)]
+pub(super) fn neg(a: Lanes) -> Lanes {
+    [-a[0], -a[1], -a[2], -a[3]]
 }
 
 /// A rigid transform: rotation columns `x`, `y`, `z` and `translation`, each `[x, y, z, 0]`.
@@ -75,7 +98,7 @@ impl Frame {
     #[inline(always)]
     pub(super) fn rotate_z(&mut self, s: f64, c: f64) {
         let (x, y) = (self.x, self.y);
-        self.x = add(scale(x, c), scale(y, s));
-        self.y = sub(scale(y, c), scale(x, s));
+        self.x = scale_add(x, c, scale(y, s));
+        self.y = scale_add(y, c, neg(scale(x, s)));
     }
 }
