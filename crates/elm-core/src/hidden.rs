@@ -190,7 +190,8 @@ impl HiddenLayer {
     }
 
     /// The pre-activations `a_j (W_in u')_j + b_j` of one raw input, accumulated in input
-    /// order into `out` (length R). Allocation-free.
+    /// order into `out` (length R): from `b_eff_j`, one fused multiply-add
+    /// `w_eff[j, i] u_i + .` per input. Allocation-free.
     ///
     /// # Panics
     /// If `u.len() != I` or `out.len() != R`.
