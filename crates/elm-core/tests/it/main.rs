@@ -463,6 +463,32 @@ fn single_partial_and_batch_predictions_agree_bitwise() {
 }
 
 #[test]
+fn batch_activations_equal_the_single_sample_preactivations_squashed_bitwise() {
+    // The training path (batch activations, column by column) and the closed-loop path
+    // (pre-activations of one sample, then the Fermi function) must give the same bits, or the
+    // net would not be evaluated as it was trained.
+    for (n_hidden, rows) in [(7, 33), (64, 200), (501, 17)] {
+        let (x, _) = data(rows, 4, 1, 40 + n_hidden as u64);
+        let cfg = ElmConfig::paper().with_n_hidden(n_hidden);
+        let scaling = InputScaling::fit(x.as_ref()).unwrap();
+        let hidden = HiddenLayer::random(&cfg, scaling, &mut rng(3)).unwrap();
+        let h = hidden.activations(x.as_ref());
+        let mut pre = vec![0.0; n_hidden];
+        for row in 0..rows {
+            let u: Vec<f64> = (0..4).map(|i| x[(row, i)]).collect();
+            hidden.preactivation_into(&u, &mut pre);
+            for (j, a) in pre.iter().enumerate() {
+                assert_eq!(
+                    h[(row, j)].to_bits(),
+                    elm_core::fermi(*a).to_bits(),
+                    "R {n_hidden}, row {row}, neuron {j}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn fits_a_smooth_function() {
     let x = Mat::from_fn(1000, 2, |i, c| {
         let t = i as f64 / 999.0;
