@@ -85,14 +85,15 @@ struct Batched {
     revolute: [bool; BATCH],
     any_prismatic: bool,
     /// `steps[j]`: the step after joint j (the tip step last).
-    steps: Vec<SplatStep>,
+    steps: Vec<StepLanes>,
 }
 
-/// A [`Step`] for the batched loop: every constant repeated over the four lanes, so that the
-/// products read it straight from memory (no broadcast instruction), and the zero tests done
-/// once. It computes exactly what [`Step::apply_sin_cos`] computes.
+/// The constant part of a [`Step`], `Tr(translation) Rx(alpha)` after the z rotation: every
+/// constant repeated over the four lanes, so that the products read it straight from memory
+/// (no broadcast instruction), and the zero tests done once. Both sweeps (batched and general)
+/// apply steps through [`StepLanes::apply_sin_cos`], so they give the same bits.
 #[derive(Debug, Clone, Copy)]
-struct SplatStep {
+struct StepLanes {
     translation: [Lanes; 3],
     cos_alpha: Lanes,
     sin_alpha: Lanes,
@@ -102,21 +103,22 @@ struct SplatStep {
     no_twist: bool,
 }
 
-impl SplatStep {
-    fn of(step: &Step) -> Self {
-        let t = step.translation;
+impl StepLanes {
+    fn new(t: DVec3, cos_alpha: f64, sin_alpha: f64) -> Self {
         Self {
             translation: [[t.x; 4], [t.y; 4], [t.z; 4]],
-            cos_alpha: [step.cos_alpha; 4],
-            sin_alpha: [step.sin_alpha; 4],
-            neg_sin_alpha: [-step.sin_alpha; 4],
+            cos_alpha: [cos_alpha; 4],
+            sin_alpha: [sin_alpha; 4],
+            neg_sin_alpha: [-sin_alpha; 4],
             has_y_offset: t.y != 0.0,
-            quarter_turn: step.cos_alpha == 0.0,
-            no_twist: step.sin_alpha == 0.0,
+            quarter_turn: cos_alpha == 0.0,
+            no_twist: sin_alpha == 0.0,
         }
     }
 
-    /// [`Step::apply_sin_cos`], the same operations in the same order.
+    /// `frame * Rz(angle) Tr(translation) Rx(alpha)` for `s = sin(angle)`, `c = cos(angle)`.
+    /// Terms that are exactly zero (common: DH-like joints have no y offset and a twist of 0
+    /// or +-90 deg) are skipped; the branches are the same at every call.
     #[inline(always)]
     fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
         use frame::{add, mul, mul_add, neg};
@@ -129,6 +131,7 @@ impl SplatStep {
         }
         frame.translation = add(frame.translation, offset);
         if self.quarter_turn {
+            // alpha = +-90 deg: sin alpha = +-1.
             frame.y = mul(z, &self.sin_alpha);
             frame.z = mul(y1, &self.neg_sin_alpha);
         } else if self.no_twist {
@@ -151,9 +154,8 @@ use crate::trig::BATCH;
 #[derive(Debug, Clone, Copy)]
 struct Step {
     theta: f64,
-    translation: DVec3,
-    cos_alpha: f64,
-    sin_alpha: f64,
+    /// `Tr(translation) Rx(alpha)`.
+    lanes: StepLanes,
     gamma: f64,
 }
 
@@ -212,9 +214,7 @@ impl Step {
         );
         Self {
             theta,
-            translation,
-            cos_alpha,
-            sin_alpha,
+            lanes: StepLanes::new(translation, cos_alpha, sin_alpha),
             gamma,
         }
     }
@@ -229,31 +229,7 @@ impl Step {
     /// [`Step::apply`] with the sine and cosine of the angle given.
     #[inline(always)]
     fn apply_sin_cos(&self, frame: &mut Frame, s: f64, c: f64) {
-        frame.rotate_z(s, c);
-        let (x1, y1, z) = (frame.x, frame.y, frame.z);
-        // Terms that are exactly zero (common: DH-like joints have no y offset and a twist of
-        // 0 or +-90 deg) are skipped; the branches are the same at every call.
-        let t = self.translation;
-        let mut offset = frame::scale_add(x1, t.x, frame::scale(z, t.z));
-        if t.y != 0.0 {
-            offset = frame::scale_add(y1, t.y, offset);
-        }
-        frame.translation = frame::add(frame.translation, offset);
-        if self.cos_alpha == 0.0 {
-            // alpha = +-90 deg: sin alpha = +-1.
-            frame.y = frame::scale(z, self.sin_alpha);
-            frame.z = frame::scale(y1, -self.sin_alpha);
-        } else if self.sin_alpha == 0.0 {
-            frame.y = frame::scale(y1, self.cos_alpha);
-            frame.z = frame::scale(z, self.cos_alpha);
-        } else {
-            frame.y = frame::scale_add(y1, self.cos_alpha, frame::scale(z, self.sin_alpha));
-            frame.z = frame::scale_add(
-                z,
-                self.cos_alpha,
-                frame::neg(frame::scale(y1, self.sin_alpha)),
-            );
-        }
+        self.lanes.apply_sin_cos(frame, s, c);
     }
 }
 
@@ -497,7 +473,7 @@ impl Chain {
                 theta_after: [0.0; BATCH],
                 revolute: [false; BATCH],
                 any_prismatic: kinds.contains(&JointKind::Prismatic),
-                steps: after.iter().map(SplatStep::of).collect(),
+                steps: after.iter().map(|step| step.lanes).collect(),
             };
             for joint_idx in 0..n {
                 b.gamma_before[joint_idx] = if joint_idx == 0 {
