@@ -1,9 +1,9 @@
 //! Repository checks: the crate boundaries of `docs/ARCHITECTURE.md` hold in `cargo metadata`.
 //!
 //! ```text
-//! elm-core <- state-prediction <------+
-//! icub-kinematics <-------------------+-- hysteresis-experiments <- xtask
-//! stick-tool <------------------------+
+//! elm-core <- state-prediction <---+------------+
+//! icub-kinematics <----------------+-- tool-use <-+-- hysteresis-experiments <- xtask
+//! stick-tool <---------------------+------------+
 //! ```
 
 use std::collections::BTreeMap;
@@ -16,6 +16,11 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("state-prediction", &["elm-core"]),
     ("icub-kinematics", &[]),
     ("stick-tool", &[]),
+    // The coupled model: nets, arms and tools meet here (no paper protocol).
+    (
+        "tool-use",
+        &["state-prediction", "icub-kinematics", "stick-tool"],
+    ),
     (
         "hysteresis-experiments",
         &[
@@ -23,6 +28,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "state-prediction",
             "icub-kinematics",
             "stick-tool",
+            "tool-use",
         ],
     ),
     // xtask writes the URDF fixture from the DH table that icub-kinematics holds.
@@ -36,6 +42,7 @@ const FORBIDDEN_EXTERNAL: &[(&str, &[&str])] = &[
     ("state-prediction", &["glam", "urdf-rs", "k"]),
     ("icub-kinematics", &["faer"]),
     ("stick-tool", &["faer", "urdf-rs"]),
+    ("tool-use", &["urdf-rs", "plotters"]),
 ];
 
 fn metadata() -> serde_json::Value {

@@ -44,7 +44,7 @@ mod config;
 mod stick;
 
 pub use config::{ToolConfig, ToolConfigRange};
-pub use stick::{Allowed, GraspMorphology, Solution, Stick};
+pub use stick::{Allowed, EndThumbs, GraspMorphology, Solution, Stick};
 
 use glam::DVec3;
 use rand::Rng;
@@ -100,6 +100,14 @@ pub trait Tool {
     /// Angle (rad) between the grasp axis and the nearest valid grasp direction, ignoring the
     /// thumb's sign where the tool allows both.
     fn orientation_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64;
+
+    /// Whether the grasp's thumb direction is one the tool's morphology allows at the grasp's
+    /// nearest point of the tool.
+    fn allows(&self, config: &ToolConfig, grasp: &Grasp) -> bool;
+
+    /// The tool's outline placed by `config`, a polyline through the part a hand may hold (for
+    /// drawings and result files): a stick's two ends.
+    fn outline(&self, config: &ToolConfig) -> Vec<DVec3>;
 }
 
 /// Errors of this crate.

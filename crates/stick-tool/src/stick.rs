@@ -10,9 +10,9 @@ use crate::{Grasp, Tool, ToolConfig, ToolError};
 /// Which thumb directions the morphology allows at a point of the stick.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Allowed {
-    /// Only d = +x (thumb toward the right end): the left end zone.
+    /// Only d = +x (thumb toward the right end): the paper's left end zone.
     TowardRight,
-    /// Only d = -x (thumb toward the left end): the right end zone.
+    /// Only d = -x (thumb toward the left end): the paper's right end zone.
     TowardLeft,
     /// Both directions: the range of indifference.
     Both,
@@ -29,21 +29,49 @@ pub enum Solution {
     Right,
 }
 
+/// Which way the thumb must point in the end zones of a stick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndThumbs {
+    /// The paper's (Sect. 4.1): at the left end the thumb points toward the right end
+    /// (d = +x), at the right end toward the left end (d = -x).
+    #[default]
+    Inward,
+    /// The mirror image: at the left end the thumb points toward the left end (d = -x), at the
+    /// right end toward the right end (d = +x). This is the pattern an arm shows where it can
+    /// hold only the direction pointing away from the middle near each end.
+    Outward,
+}
+
+impl EndThumbs {
+    /// Whether this is [`EndThumbs::Inward`], the paper's.
+    pub fn is_inward(&self) -> bool {
+        *self == Self::Inward
+    }
+}
+
 /// The grasp morphology of Sect. 4.1 (e.g. an ergonomic handle at each end).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspMorphology {
     /// Half-width (m) of the central range of indifference where both thumb directions are
-    /// valid; the paper's is 0.25 (both axes in -0.25 m to 0.25 m). Beyond it, toward the left
-    /// end only d = +x is valid, toward the right end only d = -x.
+    /// valid; the paper's is 0.25 (both axes in -0.25 m to 0.25 m). Beyond it only one
+    /// direction is valid, as `end_thumbs` says.
     pub indifference_half_width_m: f64,
+    /// The thumb direction of the end zones; the paper's is [`EndThumbs::Inward`] (the default
+    /// when a config omits it, and not written when it has that value, so files written before
+    /// the field existed read and write the same).
+    #[serde(default, skip_serializing_if = "EndThumbs::is_inward")]
+    pub end_thumbs: EndThumbs,
 }
 
 impl GraspMorphology {
-    /// The paper's morphology: indifference in [-0.25, 0.25] m.
+    /// The paper's morphology: indifference in [-0.25, 0.25] m, thumbs pointing inward at the
+    /// ends.
     pub fn paper() -> Self {
         Self {
             indifference_half_width_m: 0.25,
+            end_thumbs: EndThumbs::Inward,
         }
     }
 
@@ -51,10 +79,14 @@ impl GraspMorphology {
     /// the range of indifference).
     pub fn allowed_at(&self, t: f64) -> Allowed {
         let w = self.indifference_half_width_m;
+        let (left_zone, right_zone) = match self.end_thumbs {
+            EndThumbs::Inward => (Allowed::TowardRight, Allowed::TowardLeft),
+            EndThumbs::Outward => (Allowed::TowardLeft, Allowed::TowardRight),
+        };
         if t < -w {
-            Allowed::TowardRight
+            left_zone
         } else if t > w {
-            Allowed::TowardLeft
+            right_zone
         } else {
             Allowed::Both
         }
@@ -208,5 +240,16 @@ impl Tool for Stick {
         // atan2 of (|cross|, dot) is accurate near 0, unlike acos.
         let s = grasp.axis.cross(self.axis(config)).length() / n;
         s.atan2(c)
+    }
+
+    /// [`Stick::respects_morphology`].
+    fn allows(&self, config: &ToolConfig, grasp: &Grasp) -> bool {
+        self.respects_morphology(config, grasp)
+    }
+
+    /// The left and the right end.
+    fn outline(&self, config: &ToolConfig) -> Vec<DVec3> {
+        let (a, b) = self.ends(config);
+        vec![a, b]
     }
 }

@@ -7,7 +7,8 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use stick_tool::{
-    Allowed, Grasp, GraspMorphology, Solution, Stick, Tool, ToolConfig, ToolConfigRange, ToolError,
+    Allowed, EndThumbs, Grasp, GraspMorphology, Solution, Stick, Tool, ToolConfig, ToolConfigRange,
+    ToolError,
 };
 
 fn deg(x: f64) -> f64 {
@@ -48,6 +49,43 @@ fn morphology_zones() {
     ];
     for (t, want) in table {
         assert_eq!(m.allowed_at(t), want, "t = {t}");
+    }
+}
+
+#[test]
+fn outward_morphology_mirrors_the_end_zones() {
+    let m = GraspMorphology {
+        indifference_half_width_m: 0.05,
+        end_thumbs: EndThumbs::Outward,
+    };
+    let table = [
+        (-0.15, Allowed::TowardLeft),
+        (-0.0501, Allowed::TowardLeft),
+        (-0.05, Allowed::Both),
+        (0.05, Allowed::Both),
+        (0.0501, Allowed::TowardRight),
+        (0.15, Allowed::TowardRight),
+    ];
+    for (t, want) in table {
+        assert_eq!(m.allowed_at(t), want, "t = {t}");
+    }
+    // A config that omits the field reads as the paper's inward morphology.
+    let read: GraspMorphology =
+        serde_json::from_str(r#"{"indifference_half_width_m": 0.25}"#).unwrap();
+    assert_eq!(read, GraspMorphology::paper());
+    // Sampled grasps respect it.
+    let stick = Stick {
+        length_m: 0.3,
+        morphology: m,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..200 {
+        let g = stick.sample_grasp(&ToolConfig::NOMINAL, &mut rng);
+        assert!(stick.allows(&ToolConfig::NOMINAL, &g));
+        let t = g.position.x;
+        if t.abs() > 0.05 {
+            assert_eq!(g.axis.x.signum(), t.signum(), "outward thumb at t = {t}");
+        }
     }
 }
 

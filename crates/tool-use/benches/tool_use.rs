@@ -1,0 +1,2 @@
+//! Benchmarks of the coupled model (filled in with the model).
+fn main() {}
