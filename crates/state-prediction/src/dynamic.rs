@@ -166,6 +166,7 @@ impl DynamicElm {
             scratch: self.scratch(),
             imposed: Vec::new(),
             state_bound: f64::INFINITY,
+            state_box: None,
         }
     }
 
@@ -188,6 +189,7 @@ pub struct Trial<'a> {
     scratch: StepScratch,
     imposed: Vec<(usize, f64)>,
     state_bound: f64,
+    state_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Renormalises each block of `x` to unit Euclidean norm (a zero block is left as is): the
@@ -258,6 +260,47 @@ impl Trial<'_> {
             .any(|v| !(v.is_finite() && v.abs() <= self.state_bound))
     }
 
+    /// Keeps the state inside the box `lower <= x <= upper` (per component): after every step,
+    /// after the unit-block projection and before the imposed components, each component is
+    /// clamped into its interval (e.g. a robot's joint limits on an IK net's state). Infinite
+    /// bounds leave a side open.
+    ///
+    /// # Errors
+    /// [`SpError::DimensionMismatch`] unless both have length X, [`SpError::InvalidConfig`] for
+    /// a NaN bound or a lower bound above its upper one.
+    pub fn set_state_box(&mut self, lower: &[f64], upper: &[f64]) -> Result<(), SpError> {
+        let n = self.net.n_state();
+        for v in [lower, upper] {
+            if v.len() != n {
+                return Err(SpError::DimensionMismatch {
+                    what: "state box",
+                    expected: n,
+                    found: v.len(),
+                });
+            }
+        }
+        if let Some(i) =
+            (0..n).find(|&i| lower[i].is_nan() || upper[i].is_nan() || lower[i] > upper[i])
+        {
+            return Err(SpError::InvalidConfig {
+                field: "state box",
+                reason: format!(
+                    "component {i}: need lower <= upper, got [{}, {}]",
+                    lower[i], upper[i]
+                ),
+            });
+        }
+        self.state_box = Some((lower.to_vec(), upper.to_vec()));
+        Ok(())
+    }
+
+    /// The box of [`Trial::set_state_box`], if any.
+    pub fn state_box(&self) -> Option<(&[f64], &[f64])> {
+        self.state_box
+            .as_ref()
+            .map(|(l, u)| (l.as_slice(), u.as_slice()))
+    }
+
     /// Lets component `index` evolve freely again.
     pub fn release(&mut self, index: usize) {
         self.imposed.retain(|(i, _)| *i != index);
@@ -274,8 +317,8 @@ impl Trial<'_> {
         }
     }
 
-    /// One step: `x += dt y(p, x)` (Eq. 2), then the unit-block projection, then the imposed
-    /// components. Returns the Euclidean norm of the change of `x`. Same bits as
+    /// One step: `x += dt y(p, x)` (Eq. 2), then the unit-block projection, the state box (if
+    /// set), then the imposed components. Returns the Euclidean norm of the change of `x`. Same bits as
     /// [`DynamicElm::step`] when nothing is imposed.
     ///
     /// # Panics
@@ -293,6 +336,11 @@ impl Trial<'_> {
             *xi += dt * v;
         }
         self.net.project(x);
+        if let Some((lower, upper)) = &self.state_box {
+            for ((xi, lo), hi) in x.iter_mut().zip(lower).zip(upper) {
+                *xi = xi.clamp(*lo, *hi);
+            }
+        }
         self.apply_imposed(x);
         x.iter()
             .zip(&self.scratch.previous)

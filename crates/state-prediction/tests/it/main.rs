@@ -682,6 +682,49 @@ fn runaway_and_non_finite_states_are_reported_as_diverged() {
     );
 }
 
+#[test]
+fn a_state_box_holds_a_runaway_state_and_rejects_bad_bounds() {
+    // The drifting net moves x by about +0.2 per step: with the box [-1, 0.5] it stops at 0.5
+    // and then converges (the clamped state no longer changes).
+    let net = drifting_net(1.0);
+    let mut trial = net.trial(&[0.0]);
+    trial.set_state_box(&[-1.0], &[0.5]).unwrap();
+    let mut x = [0.0];
+    let report = trial.run(&mut x, 10_000, 1e-12);
+    assert_eq!(x[0], 0.5);
+    assert!(report.converged && !report.diverged, "{report:?}");
+    // Imposed components win over the box.
+    trial.impose(0, 3.0);
+    trial.step(&mut x);
+    assert_eq!(x[0], 3.0);
+    // Bad boxes are typed errors and leave the old box in place.
+    for (lower, upper) in [
+        (vec![0.0, 0.0], vec![1.0, 1.0]),
+        (vec![1.0], vec![0.0]),
+        (vec![f64::NAN], vec![0.0]),
+    ] {
+        assert!(
+            trial.set_state_box(&lower, &upper).is_err(),
+            "{lower:?} {upper:?}"
+        );
+    }
+    assert_eq!(trial.state_box(), Some((&[-1.0][..], &[0.5][..])));
+    // Infinite bounds leave a side open: the same bits as no box.
+    let mut open = net.trial(&[0.0]);
+    open.set_state_box(&[f64::NEG_INFINITY], &[f64::INFINITY])
+        .unwrap();
+    let mut a = [0.1];
+    for _ in 0..20 {
+        open.step(&mut a);
+    }
+    let mut c = [0.1];
+    let mut plain = net.trial(&[0.0]);
+    for _ in 0..20 {
+        plain.step(&mut c);
+    }
+    assert_eq!(a[0].to_bits(), c[0].to_bits());
+}
+
 // ---------------------------------------------------------------------------------------
 // Cascade (Eq. 7-8).
 
