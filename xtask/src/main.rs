@@ -3,7 +3,8 @@
 //!
 //! - `reproduce`: regenerate the datasets, train, evaluate every figure and table of the paper,
 //!   print them side by side with the published numbers, write `target/reproduce/`.
-//! - `gen-urdf`: write `fixtures/icub/icub_left_arm_v2.urdf` from the DH table in
+//! - `gen-urdf`: write `fixtures/icub/icub_left_arm_v2.urdf` (torso blocked, 7 joints) and
+//!   `fixtures/icub/icub_left_arm_v2_torso.urdf` (torso released, 10 joints) from the DH table in
 //!   `icub-kinematics`.
 
 use std::path::{Path, PathBuf};
@@ -56,9 +57,10 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
-    /// Write the iCub left-arm URDF fixture from the DH table held in icub-kinematics.
+    /// Write the iCub left-arm URDF fixtures (torso blocked and torso released) from the DH
+    /// table held in icub-kinematics.
     GenUrdf {
-        /// Fail if the committed fixture differs from the generated text (write nothing).
+        /// Fail if either committed fixture differs from the generated text (write nothing).
         #[arg(long)]
         check: bool,
     },
@@ -135,24 +137,37 @@ fn main() -> Result<()> {
             };
             sweep(&root, seeds, config.as_deref(), &out, only.as_deref())?;
         }
-        Command::GenUrdf { check } => {
-            let path = root.join("fixtures/icub/icub_left_arm_v2.urdf");
-            let text = icub_kinematics::icub::left_arm_v2_urdf();
-            if check {
-                let old = std::fs::read_to_string(&path)
-                    .with_context(|| format!("reading {}", path.display()))?;
-                if old != text {
-                    bail!(
-                        "{} differs from the DH table: run `cargo xtask gen-urdf`",
-                        path.display()
-                    );
-                }
+        Command::GenUrdf { check } => gen_urdf(&root, check)?,
+    }
+    Ok(())
+}
+
+/// Writes (or with `check` compares) every iCub fixture generated from the DH table; with
+/// `check`, fails naming each stale fixture.
+fn gen_urdf(root: &Path, check: bool) -> Result<()> {
+    use icub_kinematics::icub::{Torso, left_arm_v2_urdf_with};
+    let mut stale = Vec::new();
+    for torso in [Torso::Blocked, Torso::Free] {
+        let path = root.join(torso.fixture_path());
+        let text = left_arm_v2_urdf_with(torso);
+        if check {
+            let old = std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            if old == text {
                 println!("{} is up to date", path.display());
             } else {
-                hysteresis_experiments::io::write_atomic(&path, text.as_bytes())?;
-                println!("wrote {}", path.display());
+                stale.push(path.display().to_string());
             }
+        } else {
+            hysteresis_experiments::io::write_atomic(&path, text.as_bytes())?;
+            println!("wrote {}", path.display());
         }
+    }
+    if !stale.is_empty() {
+        bail!(
+            "stale, not what the DH table generates: {}; run `cargo xtask gen-urdf`",
+            stale.join(", ")
+        );
     }
     Ok(())
 }

@@ -1,7 +1,8 @@
 //! The iCub preset: iKin's left arm, hardware version 2 (`iCubArm("left_v2")`), with the torso
-//! blocked at zero, as a URDF fixture plus link names, constraints, hand axes and the two
-//! solution families of Sect. 4.2. iCub is a preset, not a code path: everything here is data fed
-//! to the generic [`Chain`] and [`crate::solve`].
+//! blocked at zero ([`left_arm_v2`], 7 joints) or released ([`left_arm_v2_torso`], 10 joints:
+//! torso pitch, roll, yaw first), as URDF fixtures plus link names, constraints, hand axes and
+//! the two solution families of Sect. 4.2. iCub is a preset, not a code path: everything here is
+//! data fed to the generic [`Chain`] and [`crate::solve`].
 //!
 //! Frames (see `docs/frames.md`): the root frame has x backward, y to the robot's right, z up;
 //! the hand frame is iKin's end-effector frame (`l_hand_dh_frame`), with
@@ -31,6 +32,26 @@ pub const LEFT_ARM_JOINTS: [&str; 7] = [
     "l_wrist_pitch",
     "l_wrist_yaw",
 ];
+/// Path of the torso-released fixture relative to the workspace root (written by
+/// `cargo xtask gen-urdf`).
+pub const LEFT_ARM_V2_TORSO_FIXTURE_PATH: &str = "fixtures/icub/icub_left_arm_v2_torso.urdf";
+/// The torso-released fixture's text, embedded at compile time; equal to
+/// [`left_arm_v2_torso_urdf`] (tested).
+pub const LEFT_ARM_V2_TORSO_URDF: &str =
+    include_str!("../../../fixtures/icub/icub_left_arm_v2_torso.urdf");
+/// The 10 movable joints of the torso-released chain in chain order: `torso_pitch`,
+/// `torso_roll`, `torso_yaw`, then [`LEFT_ARM_JOINTS`] (the joint names of [`LEFT_ARM_V2_DH`]).
+pub const LEFT_ARM_TORSO_JOINTS: [&str; 10] = {
+    let mut names = [""; 10];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = LEFT_ARM_V2_DH[i].joint;
+        i += 1;
+    }
+    names
+};
+/// Number of torso joints at the head of [`LEFT_ARM_V2_DH`] (pitch, roll, yaw).
+pub const TORSO_DOF: usize = 3;
 
 /// Point axis (finger direction) in the hand frame: hand x, along the last DH link a_9 from the
 /// wrist to the palm.
@@ -61,7 +82,8 @@ pub struct DhRow {
     pub min_deg: f64,
     /// Upper limit of q (deg).
     pub max_deg: f64,
-    /// False for the torso joints, which the preset blocks at q = 0.
+    /// False for the torso joints, which the 7-joint preset blocks at q = 0 ([`Torso::Blocked`]);
+    /// [`Torso::Free`] makes them movable too.
     pub movable: bool,
 }
 
@@ -70,7 +92,8 @@ pub struct DhRow {
 pub const LEFT_ARM_V2_H0: [[f64; 3]; 3] = [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]];
 
 /// iKin's `iCubArm("left_v2")` DH table (`robotology/icub-main`, `iKinFwd.cpp`): torso pitch,
-/// roll, yaw (blocked), then the 7 arm joints. The single copy of these numbers in the code.
+/// roll, yaw (blocked by `iCubArm::allocate`, `blockLink(0..2, 0.0)`; released by
+/// [`Torso::Free`]), then the 7 arm joints. The single copy of these numbers in the code.
 pub const LEFT_ARM_V2_DH: [DhRow; 10] = [
     dh(
         "torso_pitch",
@@ -233,29 +256,95 @@ fn triple(v: [f64; 3]) -> String {
     format!("{} {} {}", number(v[0]), number(v[1]), number(v[2]))
 }
 
-/// The URDF text of the left arm v2, generated from [`LEFT_ARM_V2_DH`]: the content of
-/// `fixtures/icub/icub_left_arm_v2.urdf` byte for byte (`cargo xtask gen-urdf` writes it).
+/// Whether the three torso joints (rows 0-2 of [`LEFT_ARM_V2_DH`]) move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Torso {
+    /// Torso blocked at q = 0, iKin's default for `iCubArm`: the 7-joint chain
+    /// ([`left_arm_v2`], [`LEFT_ARM_JOINTS`]).
+    Blocked,
+    /// Torso pitch, roll and yaw released with iKin's limits: the 10-joint chain
+    /// ([`left_arm_v2_torso`], [`LEFT_ARM_TORSO_JOINTS`]).
+    Free,
+}
+
+impl Torso {
+    /// Number of movable joints of the chain: 7 or 10.
+    #[must_use]
+    pub fn dof(self) -> usize {
+        match self {
+            Self::Blocked => LEFT_ARM_JOINTS.len(),
+            Self::Free => LEFT_ARM_TORSO_JOINTS.len(),
+        }
+    }
+
+    /// The fixture's path relative to the workspace root.
+    #[must_use]
+    pub fn fixture_path(self) -> &'static str {
+        match self {
+            Self::Blocked => LEFT_ARM_V2_FIXTURE_PATH,
+            Self::Free => LEFT_ARM_V2_TORSO_FIXTURE_PATH,
+        }
+    }
+
+    /// The embedded fixture text.
+    #[must_use]
+    pub fn embedded_urdf(self) -> &'static str {
+        match self {
+            Self::Blocked => LEFT_ARM_V2_URDF,
+            Self::Free => LEFT_ARM_V2_TORSO_URDF,
+        }
+    }
+}
+
+/// The URDF text of the left arm v2 with the torso blocked, generated from [`LEFT_ARM_V2_DH`]:
+/// the content of `fixtures/icub/icub_left_arm_v2.urdf` byte for byte (`cargo xtask gen-urdf`
+/// writes it). [`left_arm_v2_urdf_with`] with [`Torso::Blocked`].
+#[must_use]
+pub fn left_arm_v2_urdf() -> String {
+    left_arm_v2_urdf_with(Torso::Blocked)
+}
+
+/// The URDF text of the left arm v2 with the torso released: the content of
+/// `fixtures/icub/icub_left_arm_v2_torso.urdf` byte for byte. [`left_arm_v2_urdf_with`] with
+/// [`Torso::Free`].
+#[must_use]
+pub fn left_arm_v2_torso_urdf() -> String {
+    left_arm_v2_urdf_with(Torso::Free)
+}
+
+/// The URDF text of the left arm v2, generated from [`LEFT_ARM_V2_DH`], with the torso blocked
+/// or released.
 ///
 /// Each DH row becomes a joint whose origin is the *previous* row's fixed part
 /// `Rz(offset) Tz(d) Tx(a) Rx(alpha)` (URDF xyz = (a cos offset, a sin offset, d),
 /// rpy = (alpha, 0, offset)) and whose axis is z, so the URDF joint angle is iKin's q; the first
 /// origin is `H0` (rpy = (pi/2, -pi/2, 0)) and the last row's fixed part becomes the fixed joint
-/// to `l_hand_dh_frame`. Torso joints are `fixed` (blocked at 0). No inertia or geometry.
+/// to `l_hand_dh_frame`. With [`Torso::Blocked`] the torso joints are `fixed` (blocked at 0);
+/// with [`Torso::Free`] they are `revolute` with iKin's limits like the arm joints. No inertia or
+/// geometry.
 #[must_use]
-pub fn left_arm_v2_urdf() -> String {
+pub fn left_arm_v2_urdf_with(torso: Torso) -> String {
+    let (robot, torso_note, generator) = match torso {
+        Torso::Blocked => ("icub_left_arm_v2", "torso blocked at 0", "left_arm_v2_urdf"),
+        Torso::Free => (
+            "icub_left_arm_v2_torso",
+            "torso pitch, roll, yaw released",
+            "left_arm_v2_torso_urdf",
+        ),
+    };
     let mut out = String::new();
     let w = &mut out;
     // Writing to a String cannot fail.
     let _ = writeln!(w, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
         w,
-        "<!-- iCub left arm, hardware v2: iKin's iCubArm(\"left_v2\") DH model, torso blocked at 0."
+        "<!-- iCub left arm, hardware v2: iKin's iCubArm(\"left_v2\") DH model, {torso_note}."
     );
     let _ = writeln!(
         w,
-        "     Generated by icub_kinematics::icub::left_arm_v2_urdf(); do not edit, run `cargo xtask gen-urdf`. -->"
+        "     Generated by icub_kinematics::icub::{generator}(); do not edit, run `cargo xtask gen-urdf`. -->"
     );
-    let _ = writeln!(w, "<robot name=\"icub_left_arm_v2\">");
+    let _ = writeln!(w, "<robot name=\"{robot}\">");
     let _ = writeln!(w, "  <link name=\"{BASE_LINK}\"/>");
     for row in &LEFT_ARM_V2_DH {
         let _ = writeln!(w, "  <link name=\"{}\"/>", row.child_link);
@@ -266,7 +355,8 @@ pub fn left_arm_v2_urdf() -> String {
     let mut origin_xyz = [0.0, 0.0, 0.0];
     let mut origin_rpy = rpy_of(&LEFT_ARM_V2_H0);
     for row in &LEFT_ARM_V2_DH {
-        let kind = if row.movable { "revolute" } else { "fixed" };
+        let movable = row.movable || torso == Torso::Free;
+        let kind = if movable { "revolute" } else { "fixed" };
         let _ = writeln!(w, "  <joint name=\"{}\" type=\"{kind}\">", row.joint);
         let _ = writeln!(
             w,
@@ -276,7 +366,7 @@ pub fn left_arm_v2_urdf() -> String {
         );
         let _ = writeln!(w, "    <parent link=\"{parent}\"/>");
         let _ = writeln!(w, "    <child link=\"{}\"/>", row.child_link);
-        if row.movable {
+        if movable {
             let _ = writeln!(w, "    <axis xyz=\"0 0 1\"/>");
             let _ = writeln!(
                 w,
@@ -317,6 +407,17 @@ pub fn left_arm_v2() -> Result<Chain, KinematicsError> {
     Chain::from_urdf_str(LEFT_ARM_V2_URDF, BASE_LINK, TIP_LINK)
 }
 
+/// The left arm v2 chain with the torso released (iKin's `iCubArm("left_v2")` with all three
+/// torso links unblocked), from `root_link` to `l_hand_dh_frame`, loaded from the embedded
+/// fixture: 10 joints, [`LEFT_ARM_TORSO_JOINTS`] (torso pitch, roll, yaw, then the arm). At
+/// torso = 0 its FK equals [`left_arm_v2`]'s (tested).
+///
+/// # Errors
+/// None in practice (the fixture is tested); the `Result` is the loader's.
+pub fn left_arm_v2_torso() -> Result<Chain, KinematicsError> {
+    Chain::from_urdf_str(LEFT_ARM_V2_TORSO_URDF, BASE_LINK, TIP_LINK)
+}
+
 /// iKin's extra linear joint constraints of the arm (`iCubShoulderConstr` and the
 /// elbow/pronosupination coupling), in radians over the 7 arm joints
 /// (sp, sr, sy, el, wps, wp, wy). In degrees:
@@ -348,11 +449,46 @@ pub fn left_arm_v2_constraints() -> LinearConstraints {
         .with_row(row([0.0, 0.0, 0.0, 2.5, -1.0, 0.0, 0.0]), deg(302.5))
 }
 
+/// iKin's linear joint constraints for the 10-joint chain ([`left_arm_v2_torso`]): the rows of
+/// [`left_arm_v2_constraints`] with zero coefficients for the three leading torso columns
+/// (pitch, roll, yaw).
+///
+/// iKin adds no torso-specific linear constraint for `iCubArm`: `iCubShoulderConstr::update`
+/// (`robotology/icub-main`, `src/libraries/iKin/src/iKinIpOpt.cpp`; attached to the arm solver
+/// by `iCubArmCartesianSolver::getPartDesc` in `iKinSlv.cpp`) only counts the released torso
+/// links to find the offset of the shoulder columns (`offs`) and writes the same cable-length,
+/// torso-clearance, abduction and elbow/pronosupination rows there; the torso columns stay zero.
+/// The torso is bounded by its joint limits only.
+#[must_use]
+pub fn left_arm_v2_torso_constraints() -> LinearConstraints {
+    with_leading_zero_columns(left_arm_v2_constraints(), TORSO_DOF)
+}
+
+/// `constraints` over `n` extra joints placed before its columns, with zero coefficients there.
+fn with_leading_zero_columns(constraints: LinearConstraints, n: usize) -> LinearConstraints {
+    constraints
+        .rows
+        .into_iter()
+        .fold(LinearConstraints::new(), |padded, row| {
+            let coefficients = std::iter::repeat_n(0.0, n)
+                .chain(row.coefficients)
+                .collect();
+            padded.with_row(coefficients, row.bound)
+        })
+}
+
 /// [`SolverConfig::default`] plus [`left_arm_v2_constraints`]: how the real iCub solver keeps
 /// the arm.
 #[must_use]
 pub fn left_arm_v2_solver_config() -> SolverConfig {
     SolverConfig::default().with_constraints(left_arm_v2_constraints())
+}
+
+/// [`SolverConfig::default`] plus [`left_arm_v2_torso_constraints`], for the 10-joint chain
+/// [`left_arm_v2_torso`].
+#[must_use]
+pub fn left_arm_v2_torso_solver_config() -> SolverConfig {
+    SolverConfig::default().with_constraints(left_arm_v2_torso_constraints())
 }
 
 /// The two solution families of Sect. 4.2: the point axis tilted up or down by pi/4.

@@ -5,9 +5,15 @@ use icub_kinematics::icub;
 
 use crate::{max_abs_diff, random_q, rng};
 
-/// Independent iKin-style DH forward kinematics, written from the reading notes' table (not
-/// from the crate's table): T = H0 * prod Rz(q_i + off_i) Tz(d_i) Tx(a_i) Rx(alpha_i).
+/// [`dh_forward_with_torso`] with the torso at zero (the 7-joint preset).
 fn dh_forward(q_arm: &[f64]) -> DAffine3 {
+    dh_forward_with_torso([0.0; 3], q_arm)
+}
+
+/// Independent iKin-style DH forward kinematics, written from the reading notes' table (not
+/// from the crate's table): T = H0 * prod Rz(q_i + off_i) Tz(d_i) Tx(a_i) Rx(alpha_i), with the
+/// torso pitch, roll, yaw angles `q_torso` and the 7 arm angles `q_arm`.
+pub(crate) fn dh_forward_with_torso(q_torso: [f64; 3], q_arm: &[f64]) -> DAffine3 {
     // (a, d, alpha deg, offset deg)
     let table = [
         (0.032, 0.0, 90.0, 0.0),
@@ -28,7 +34,7 @@ fn dh_forward(q_arm: &[f64]) -> DAffine3 {
     ));
     let mut t = h0;
     for (i, (a, d, alpha, offset)) in table.into_iter().enumerate() {
-        let q = if i < 3 { 0.0 } else { q_arm[i - 3] };
+        let q = if i < 3 { q_torso[i] } else { q_arm[i - 3] };
         let theta = q + f64::to_radians(offset);
         let (st, ct) = theta.sin_cos();
         let (sa, ca) = f64::to_radians(alpha).sin_cos();

@@ -5,6 +5,7 @@ mod fk;
 mod icub_preset;
 mod ik;
 mod loader;
+mod torso;
 
 use glam::{DAffine3, DMat3, DVec3};
 use rand::{RngExt, SeedableRng};
@@ -21,6 +22,11 @@ pub fn workspace_root() -> std::path::PathBuf {
 /// The committed iCub fixture.
 pub fn fixture_path() -> std::path::PathBuf {
     workspace_root().join(icub_kinematics::icub::LEFT_ARM_V2_FIXTURE_PATH)
+}
+
+/// The committed torso-released iCub fixture.
+pub fn torso_fixture_path() -> std::path::PathBuf {
+    workspace_root().join(icub_kinematics::icub::LEFT_ARM_V2_TORSO_FIXTURE_PATH)
 }
 
 /// A uniformly random q inside the chain's limits and, if given, the constraints.
