@@ -19,7 +19,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     // The coupled model: nets, arms and tools meet here (no paper protocol).
     (
         "tool-use",
-        &["state-prediction", "icub-kinematics", "stick-tool"],
+        &[
+            "elm-core",
+            "state-prediction",
+            "icub-kinematics",
+            "stick-tool",
+        ],
     ),
     (
         "hysteresis-experiments",

@@ -6,15 +6,20 @@
 //! WORK IN PROGRESS.
 
 pub mod arm;
+pub mod coupled;
+pub mod data;
 mod error;
 pub mod graspability;
 pub mod placement;
+pub mod trials;
 
 pub use arm::{ArmDescription, FamilyClassifier, HandAxes};
+pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};
 pub use error::ToolUseError;
 pub use placement::Placement;
 
 // The crates whose types appear in this API, re-exported so a user need not guess versions.
+pub use faer;
 pub use glam;
 pub use icub_kinematics;
 pub use rand;

@@ -1,0 +1,414 @@
+//! Grasp trials: the coupled model asked for a grasp, judged only through the ground-truth FK
+//! of the joint angles it returns, beside an oracle (the cartesian solver's best reach of the
+//! same final grasp from the same start posture).
+
+use glam::DVec3;
+use icub_kinematics::{IkTarget, Orientation, Priority, SolverConfig};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use stick_tool::{Tool, ToolConfig, ToolConfigRange};
+
+use crate::{ArmDescription, CoupledModel, ToolUseError};
+
+/// The oracle: the cartesian solver, asked for the coupled model's final grasp.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OracleConfig {
+    /// The oracle reaches a grasp when its hand is this close to it (m); 1 mm.
+    pub position_tolerance_m: f64,
+    /// ... and its grasp axis this close (rad); 1 degree.
+    pub axis_tolerance_rad: f64,
+    /// The solver (weighted; the arm's constraints are added); 20 restarts.
+    pub solver: SolverConfig,
+}
+
+impl OracleConfig {
+    /// 1 mm, 1 degree, the weighted solver with 20 restarts.
+    pub fn standard() -> Self {
+        Self {
+            position_tolerance_m: 1e-3,
+            axis_tolerance_rad: 1f64.to_radians(),
+            solver: SolverConfig {
+                priority: Priority::Weighted,
+                max_restarts: 20,
+                ..SolverConfig::default()
+            },
+        }
+    }
+}
+
+/// Where each trial's robot starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum StartPostures {
+    /// The arm's rest posture.
+    Rest,
+    /// One of these postures, drawn uniformly per trial (e.g. D2's).
+    OneOf(Vec<Vec<f64>>),
+}
+
+/// A set of grasp trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspTrialConfig {
+    /// Trials; 100.
+    pub n_trials: usize,
+    /// Seed (trial i on stream i).
+    pub seed: u64,
+    /// The tool-pose range p is drawn from (uniform).
+    pub tool_range: ToolConfigRange,
+    /// A trial succeeds when the hand (FK) is this close to the tool (m); 1 cm.
+    pub success_position_m: f64,
+    /// ... and its grasp axis this close to the tool's axis (rad); 5 degrees.
+    pub success_axis_rad: f64,
+    /// The oracle.
+    pub oracle: OracleConfig,
+}
+
+impl GraspTrialConfig {
+    /// 100 trials over `tool_range`, success within 1 cm and 5 degrees, the standard oracle.
+    pub fn standard(tool_range: ToolConfigRange, seed: u64) -> Self {
+        Self {
+            n_trials: 100,
+            seed,
+            tool_range,
+            success_position_m: 0.01,
+            success_axis_rad: 5f64.to_radians(),
+            oracle: OracleConfig::standard(),
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str, dof: usize) -> Result<(), ToolUseError> {
+        let field = |f: &str| format!("{prefix}.{f}");
+        if self.n_trials == 0 {
+            return Err(ToolUseError::config(
+                field("n_trials"),
+                "must be at least 1",
+            ));
+        }
+        self.tool_range
+            .validate()
+            .map_err(|e| ToolUseError::config(field("tool_range"), e.to_string()))?;
+        for (f, v) in [
+            ("success_position_m", self.success_position_m),
+            ("success_axis_rad", self.success_axis_rad),
+            (
+                "oracle.position_tolerance_m",
+                self.oracle.position_tolerance_m,
+            ),
+            ("oracle.axis_tolerance_rad", self.oracle.axis_tolerance_rad),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ToolUseError::config(
+                    field(f),
+                    format!("must be finite and > 0, got {v}"),
+                ));
+            }
+        }
+        self.oracle
+            .solver
+            .validate(dof)
+            .map_err(|e| ToolUseError::config(field("oracle.solver"), e.to_string()))
+    }
+}
+
+/// A posture judged through FK against the placed tool.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HandOnTool {
+    /// Hand position FK(q), root frame (m).
+    pub position: [f64; 3],
+    /// Unit grasp axis FK(q), root frame.
+    pub axis: [f64; 3],
+    /// Distance from the hand to the placed tool (cm).
+    pub position_cm: f64,
+    /// Angle between the hand's grasp axis and the tool's axis there (deg).
+    pub axis_deg: f64,
+    /// The thumb direction is one the tool's morphology allows at the nearest point.
+    pub thumb_allowed: bool,
+    /// The solution family of the posture (`None` on the boundary).
+    pub family: Option<usize>,
+}
+
+/// What the oracle did.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OracleReach {
+    /// The solver reached the coupled model's final grasp within the oracle's tolerances.
+    pub reached: bool,
+    /// Its posture (rad).
+    pub q: Vec<f64>,
+    /// Its hand judged against the tool.
+    pub hand: HandOnTool,
+}
+
+/// One trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraspTrial {
+    /// The tool pose p = (s1, s2, s3, theta1, theta2, theta3) (m, rad).
+    pub tool_pose: [f64; 6],
+    /// The start posture (rad).
+    pub q0: Vec<f64>,
+    /// The coupled model's joint angles (rad).
+    pub q: Vec<f64>,
+    /// The placed tool's outline in the root frame (a stick's two ends) (m).
+    pub stick: Vec<[f64; 3]>,
+    /// The arm at `q`, judged through FK.
+    pub hand: HandOnTool,
+    /// Hand distance to the tool (cm) (= `hand.position_cm`, at the top level for readers).
+    pub position_cm: f64,
+    /// Grasp-axis angle to the tool (deg) (= `hand.axis_deg`).
+    pub axis_deg: f64,
+    /// Within the success tolerances.
+    pub success: bool,
+    /// The tool ELM's final grasp, root frame: position (m) and unit axis.
+    pub target: [f64; 6],
+    /// Steps of Eq. 7-8.
+    pub steps: usize,
+    /// Both nets converged.
+    pub converged: bool,
+    /// A state became non-finite.
+    pub diverged: bool,
+    /// The oracle on the same final grasp from the same start.
+    pub oracle: OracleReach,
+}
+
+fn judge<T: Tool>(
+    arm: &ArmDescription,
+    model: &CoupledModel,
+    tool: &T,
+    p: &ToolConfig,
+    q: &[f64],
+) -> Result<HandOnTool, ToolUseError> {
+    let (g, pose) = arm.grasp_of(q)?;
+    let g = stick_tool::Grasp::new(g.position, g.axis.normalize());
+    let in_tool = model.placement.grasp_to_tool(&g);
+    Ok(HandOnTool {
+        position: g.position.to_array(),
+        axis: g.axis.to_array(),
+        position_cm: 100.0 * tool.position_error(p, &in_tool),
+        axis_deg: tool.orientation_error(p, &in_tool).to_degrees(),
+        thumb_allowed: tool.allows(p, &in_tool),
+        family: arm.families().classify(&pose, q),
+    })
+}
+
+/// Runs the trials (in parallel; trial `i` draws its tool pose and start on stream `i`).
+///
+/// # Errors
+/// [`ToolUseError::Config`] for a bad config or start postures of the wrong length, the
+/// errors of [`CoupledModel::grasp`] and of the solver.
+pub fn run_grasp_trials<T: Tool + Sync>(
+    model: &CoupledModel,
+    arm: &ArmDescription,
+    tool: &T,
+    cfg: &GraspTrialConfig,
+    starts: &StartPostures,
+) -> Result<Vec<GraspTrial>, ToolUseError> {
+    cfg.validate("grasp_trials", arm.dof())?;
+    if let StartPostures::OneOf(qs) = starts {
+        if qs.is_empty() {
+            return Err(ToolUseError::config("starts", "needs at least one posture"));
+        }
+        for (i, q) in qs.iter().enumerate() {
+            arm.check_input(&format!("starts[{i}]"), q)?;
+        }
+    }
+    let oracle_solver = SolverConfig {
+        priority: Priority::Weighted,
+        ..arm.solver_config(&cfg.oracle.solver)
+    };
+    (0..cfg.n_trials)
+        .into_par_iter()
+        .map(|i| {
+            let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+            rng.set_stream(i as u64);
+            let p = cfg.tool_range.sample(&mut rng);
+            let q0 = match starts {
+                StartPostures::Rest => arm.rest_posture().to_vec(),
+                StartPostures::OneOf(qs) => qs[rng.random_range(0..qs.len())].clone(),
+            };
+            let out = model.grasp_config(arm, &p, &q0)?;
+            let outline = tool
+                .outline(&p)
+                .into_iter()
+                .map(|v| model.placement.point_to_root(v).to_array())
+                .collect();
+            let q_ok = out.q.iter().all(|v| v.is_finite());
+            let hand = if q_ok {
+                judge(arm, model, tool, &p, &out.q)?
+            } else {
+                HandOnTool {
+                    position: [f64::NAN; 3],
+                    axis: [f64::NAN; 3],
+                    position_cm: f64::INFINITY,
+                    axis_deg: 90.0,
+                    thumb_allowed: false,
+                    family: None,
+                }
+            };
+            let target_pos = out.grasp_root.position;
+            let target_axis = out.grasp_root.axis.normalize_or_zero();
+            let oracle_q = if target_pos.is_finite() && target_axis != DVec3::ZERO {
+                let target = IkTarget {
+                    position: target_pos,
+                    orientation: Orientation::Axis {
+                        tip_axis: arm.hand().grasp_axis,
+                        target: target_axis,
+                    },
+                };
+                let sol = icub_kinematics::solve(arm.chain(), &target, &q0, &oracle_solver)?;
+                let reached = sol.position_error_m <= cfg.oracle.position_tolerance_m
+                    && sol.orientation_error_rad <= cfg.oracle.axis_tolerance_rad;
+                Some((reached, sol.q))
+            } else {
+                None
+            };
+            let oracle = match oracle_q {
+                Some((reached, q)) => OracleReach {
+                    reached,
+                    hand: judge(arm, model, tool, &p, &q)?,
+                    q,
+                },
+                None => OracleReach {
+                    reached: false,
+                    hand: judge(arm, model, tool, &p, &q0)?,
+                    q: q0.clone(),
+                },
+            };
+            let success = hand.position_cm <= 100.0 * cfg.success_position_m
+                && hand.axis_deg <= cfg.success_axis_rad.to_degrees();
+            let mut target = [0.0; 6];
+            target[..3].copy_from_slice(&target_pos.to_array());
+            target[3..].copy_from_slice(&target_axis.to_array());
+            Ok(GraspTrial {
+                tool_pose: p.to_array(),
+                q0,
+                q: out.q,
+                stick: outline,
+                position_cm: hand.position_cm,
+                axis_deg: hand.axis_deg,
+                hand,
+                success,
+                target,
+                steps: out.steps,
+                converged: out.converged,
+                diverged: out.diverged,
+                oracle,
+            })
+        })
+        .collect()
+}
+
+/// The numbers of a set of trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraspTrialSummary {
+    /// Trials run.
+    pub trials: usize,
+    /// Trials whose final grasp the oracle could not reach.
+    pub oracle_unreachable: usize,
+    /// Share of trials the oracle reached.
+    pub oracle_reach_rate: f64,
+    /// Share of the oracle-reachable trials that succeeded (within the tolerances): the
+    /// headline number.
+    pub success_rate: f64,
+    /// Share of all trials that succeeded.
+    pub success_rate_all: f64,
+    /// Median hand distance to the tool over all trials (cm).
+    pub median_position_cm: f64,
+    /// Mean hand distance to the tool over all trials (cm).
+    pub mean_position_cm: f64,
+    /// 90th percentile of the hand distance (cm).
+    pub p90_position_cm: f64,
+    /// Mean grasp-axis angle to the tool (deg).
+    pub mean_axis_deg: f64,
+    /// Median grasp-axis angle (deg).
+    pub median_axis_deg: f64,
+    /// Share of trials whose thumb direction the morphology allows where the hand is.
+    pub thumb_allowed_rate: f64,
+    /// Share of trials in which both nets converged.
+    pub converged_rate: f64,
+    /// Median steps of Eq. 7-8.
+    pub median_steps: f64,
+    /// The oracle's median hand distance to the tool over the trials it reached (cm).
+    pub oracle_median_position_cm: f64,
+    /// Mean over the oracle-reachable trials of (model error - oracle error) (cm): the gap to
+    /// the oracle.
+    pub gap_to_oracle_cm: f64,
+}
+
+/// The median of finite-or-infinite values (NaN sorts last); NaN for none.
+pub fn median(values: &[f64]) -> f64 {
+    quantile(values, 0.5)
+}
+
+/// The q-quantile (linear interpolation between order statistics); NaN for none.
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let pos = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    if lo == hi {
+        v[lo]
+    } else {
+        v[lo] + (pos - lo as f64) * (v[hi] - v[lo])
+    }
+}
+
+fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        f64::NAN
+    } else {
+        values.iter().sum::<f64>() / values.len() as f64
+    }
+}
+
+impl GraspTrialSummary {
+    /// Summarises `trials`.
+    pub fn of(trials: &[GraspTrial]) -> Self {
+        let n = trials.len().max(1) as f64;
+        let share =
+            |f: &dyn Fn(&GraspTrial) -> bool| trials.iter().filter(|t| f(t)).count() as f64 / n;
+        let reachable: Vec<&GraspTrial> = trials.iter().filter(|t| t.oracle.reached).collect();
+        let pos: Vec<f64> = trials.iter().map(|t| t.position_cm).collect();
+        let axis: Vec<f64> = trials.iter().map(|t| t.axis_deg).collect();
+        Self {
+            trials: trials.len(),
+            oracle_unreachable: trials.len() - reachable.len(),
+            oracle_reach_rate: reachable.len() as f64 / n,
+            success_rate: if reachable.is_empty() {
+                f64::NAN
+            } else {
+                reachable.iter().filter(|t| t.success).count() as f64 / reachable.len() as f64
+            },
+            success_rate_all: share(&|t| t.success),
+            median_position_cm: median(&pos),
+            mean_position_cm: mean(&pos),
+            p90_position_cm: quantile(&pos, 0.9),
+            mean_axis_deg: mean(&axis),
+            median_axis_deg: median(&axis),
+            thumb_allowed_rate: share(&|t| t.hand.thumb_allowed),
+            converged_rate: share(&|t| t.converged),
+            median_steps: median(&trials.iter().map(|t| t.steps as f64).collect::<Vec<_>>()),
+            oracle_median_position_cm: median(
+                &reachable
+                    .iter()
+                    .map(|t| t.oracle.hand.position_cm)
+                    .collect::<Vec<_>>(),
+            ),
+            gap_to_oracle_cm: mean(
+                &reachable
+                    .iter()
+                    .map(|t| t.position_cm - t.oracle.hand.position_cm)
+                    .collect::<Vec<_>>(),
+            ),
+        }
+    }
+}
