@@ -47,6 +47,7 @@
 //! # Features
 //! No optional features; serde is always on (configs and model files).
 
+mod approach;
 mod cascade;
 mod config;
 mod dynamic;
@@ -54,6 +55,7 @@ mod error;
 pub mod io;
 mod synth;
 
+pub use approach::ApproachFamily;
 pub use cascade::{Cascade, CascadeReport, Identity, ParamMap};
 pub use config::{PerturbationConfig, PerturbationSpace, SpConfig, Variance, WideMixture};
 pub use dynamic::{DynamicElm, RunReport, StepScratch, Trial, project_unit_blocks};

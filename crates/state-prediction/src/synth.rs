@@ -272,7 +272,7 @@ pub fn fit_scaling(
 }
 
 /// Unit blocks must be non-empty and lie within `0..n_state`.
-fn check_unit_blocks(blocks: &[Range<usize>], n_state: usize) -> Result<(), SpError> {
+pub(crate) fn check_unit_blocks(blocks: &[Range<usize>], n_state: usize) -> Result<(), SpError> {
     if let Some(b) = blocks.iter().find(|b| b.start >= b.end || b.end > n_state) {
         return Err(SpError::InvalidConfig {
             field: "unit_blocks",

@@ -1331,3 +1331,53 @@ fn family_weight_settings_equal_separate_trainings_and_do_not_depend_on_each_oth
         assert!(err.to_string().contains("family_weights"), "{err}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Approach sequences (from given start states).
+
+#[test]
+fn approach_sequences_run_from_the_start_to_the_sample() {
+    let fam = state_prediction::ApproachFamily {
+        starts: vec![vec![2.0, -1.0], vec![-3.0, 0.5]],
+        n_sequences: 4,
+        n_steps: 5,
+        weight: 0.1,
+        variance: state_prediction::Variance::Isotropic(0.0),
+        unit_blocks: vec![],
+    };
+    SequenceFamily::validate(&fam, 1, 2).unwrap();
+    let x = [0.25, 0.5];
+    let mut points = vec![0.0; 5 * 2];
+    let mut r = rng(4);
+    for _ in 0..8 {
+        SequenceFamily::sequence(&fam, 0, 0, &[0.0], &x, &mut r, &mut points);
+        // x^(k) = x_n + (1 - k/K)^2 (x_0 - x_n): the start is recovered from the first point.
+        let c1 = (1.0 - 1.0 / 5.0_f64).powi(2);
+        let start: Vec<f64> = (0..2).map(|i| x[i] + (points[i] - x[i]) / c1).collect();
+        assert!(
+            fam.starts
+                .iter()
+                .any(|s| s.iter().zip(&start).all(|(a, b)| (a - b).abs() < 1e-12)),
+            "{start:?}"
+        );
+        for k in 1..=5 {
+            let c = (1.0 - k as f64 / 5.0).powi(2);
+            for i in 0..2 {
+                let want = x[i] + c * (start[i] - x[i]);
+                assert!((points[(k - 1) * 2 + i] - want).abs() < 1e-12);
+            }
+        }
+        assert_eq!(&points[8..], &x[..], "the last point is the sample");
+    }
+    // Bad families are typed errors.
+    let mut bad = fam.clone();
+    bad.starts = vec![vec![0.0; 3]];
+    assert!(SequenceFamily::validate(&bad, 1, 2).is_err());
+    bad.starts = vec![];
+    assert!(SequenceFamily::validate(&bad, 1, 2).is_err());
+    bad.starts = vec![vec![f64::NAN, 0.0]];
+    assert!(SequenceFamily::validate(&bad, 1, 2).is_err());
+    bad.starts = vec![vec![0.0, 0.0]];
+    bad.unit_blocks = vec![1..3];
+    assert!(SequenceFamily::validate(&bad, 1, 2).is_err());
+}
