@@ -4,7 +4,7 @@
 //! stick line per line, `{"centre":[x,y,z],"axis":[x,y,z]}` (root frame, m), and prints
 //! `{"centre":..,"axis":..,"plus_span_m":[a,b]|null,"minus_span_m":..,"both_span_m":..,
 //! "t_m":[..],"plus":[bool..],"minus":[bool..]}`: for coordinates t along the axis (from -0.35
-//! to 0.35 m in 2.5 cm steps), whether the hand reaches the point with its grasp axis along
+//! to 0.35 m in 2.5 cm steps; `--t-max`, `--t-step`), whether the hand reaches the point with its grasp axis along
 //! +axis or -axis within 1 mm and 1 degree (joint limits and constraints held). Errors go to
 //! stderr with a non-zero exit status.
 
@@ -37,23 +37,32 @@ struct Reply {
 #[derive(clap::Parser)]
 #[command(name = "graspability")]
 struct Args {
-    /// The arm: `icub-left` (iKin's left arm v2, torso blocked).
+    /// The arm: `icub-left` (iKin's left arm v2, torso blocked) or `icub-left-torso` (torso
+    /// released, 10 joints).
     #[arg(long, default_value = "icub-left")]
     arm: String,
+    /// Scan t from -T to T along the line (m).
+    #[arg(long, value_name = "T", default_value_t = 0.35)]
+    t_max: f64,
+    /// Step of t (m).
+    #[arg(long, default_value_t = 0.025)]
+    t_step: f64,
+    /// Solver restarts per family seed.
+    #[arg(long, default_value_t = 60)]
+    restarts: usize,
 }
 
 fn run(args: Args) -> Result<(), String> {
     let arm = match args.arm.as_str() {
         "icub-left" => ArmDescription::icub_left_v2().map_err(|e| e.to_string())?,
-        other => return Err(format!("unknown arm `{other}` (known: icub-left)")),
+        "icub-left-torso" => ArmDescription::icub_left_v2_torso().map_err(|e| e.to_string())?,
+        other => return Err(format!("unknown arm `{other}` (known: icub-left, icub-left-torso)")),
     };
     let mut cfg = GraspabilityConfig::standard();
-    if let Ok(r) = std::env::var("RESTARTS") {
-        cfg.solver.max_restarts = r.parse().unwrap();
-    }
-    if let Ok(r) = std::env::var("RNGSEED") {
-        cfg.solver.rng_seed = r.parse().unwrap();
-    }
+    cfg.t_min_m = -args.t_max;
+    cfg.t_max_m = args.t_max;
+    cfg.t_step_m = args.t_step;
+    cfg.solver.max_restarts = args.restarts;
     let mut out = std::io::stdout().lock();
     for (i, line) in std::io::stdin().lock().lines().enumerate() {
         let fail = |e: String| format!("line {}: {e}", i + 1);

@@ -302,12 +302,45 @@ impl ArmDescription {
                 grasp_axis: icub::GRASP_AXIS,
                 point_axis: icub::POINT_AXIS,
             },
-            deg([-30.0, 30.0, 0.0, 50.0, 0.0, 0.0, 0.0]),
+            deg(ICUB_REST_POSTURE_DEG),
         )?
         .with_constraints(icub::left_arm_v2_constraints())?
         .with_families(
             FamilyClassifier::icub(),
             vec![deg(ICUB_UPPER_POSTURE_DEG), deg(ICUB_LOWER_POSTURE_DEG)],
+        )
+    }
+
+    /// The iCub left arm v2 with the torso released (iKin's 10-joint arm chain: torso pitch,
+    /// roll, yaw, then the 7 arm joints; `icub_kinematics::icub::left_arm_v2_torso`), with the
+    /// same hand axes and families as [`ArmDescription::icub_left_v2`] and the torso at 0 in
+    /// the rest and family postures.
+    ///
+    /// # Errors
+    /// None in practice (the preset is tested); the `Result` is the loader's.
+    pub fn icub_left_v2_torso() -> Result<Self, ToolUseError> {
+        let with_torso = |v: [f64; 7]| {
+            [0.0; icub::TORSO_DOF]
+                .into_iter()
+                .chain(v.iter().map(|x| x.to_radians()))
+                .collect::<Vec<_>>()
+        };
+        Self::new(
+            "icub-left-torso",
+            icub::left_arm_v2_torso()?,
+            HandAxes {
+                grasp_axis: icub::GRASP_AXIS,
+                point_axis: icub::POINT_AXIS,
+            },
+            with_torso(ICUB_REST_POSTURE_DEG),
+        )?
+        .with_constraints(icub::left_arm_v2_torso_constraints())?
+        .with_families(
+            FamilyClassifier::icub(),
+            vec![
+                with_torso(ICUB_UPPER_POSTURE_DEG),
+                with_torso(ICUB_LOWER_POSTURE_DEG),
+            ],
         )
     }
 
@@ -478,6 +511,9 @@ impl ArmDescription {
     }
 }
 
+/// The iCub's rest posture (deg): shoulder pitch -30, roll 30, yaw 0, elbow 50, wrist neutral
+/// (a relaxed arm in front of the body; D2's solver start).
+pub const ICUB_REST_POSTURE_DEG: [f64; 7] = [-30.0, 30.0, 0.0, 50.0, 0.0, 0.0, 0.0];
 /// The iCub's typical upper-family posture (deg), the seed of its upper solutions.
 pub const ICUB_UPPER_POSTURE_DEG: [f64; 7] = [-40.0, 40.0, 30.0, 70.0, 0.0, -20.0, 0.0];
 /// The iCub's typical lower-family posture (deg), the seed of its lower solutions.

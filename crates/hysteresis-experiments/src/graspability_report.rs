@@ -1,0 +1,1 @@
+//! Where the iCub left arm can grasp a stick (being written).

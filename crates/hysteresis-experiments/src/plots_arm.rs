@@ -1,0 +1,1 @@
+//! SVG drawings of the arm from FK (being written).
