@@ -3,6 +3,7 @@
 mod fig56;
 mod fig9_variants;
 mod ik_figs;
+mod plots_arm;
 
 use std::path::{Path, PathBuf};
 
