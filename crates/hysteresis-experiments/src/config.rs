@@ -7,6 +7,7 @@ use state_prediction::{GaussianFamily, SpConfig, Variance, WideMixture};
 
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
+use crate::embodied::EmbodiedConfig;
 use crate::fig5::Fig5Config;
 use crate::fig6::Fig6Config;
 use crate::fig7::Fig7Config;
@@ -57,6 +58,9 @@ pub struct ExperimentConfig {
     pub table1: Table1Config,
     /// Fig. 9 left: the tool-ELM training variants compared, how one is chosen, the protocol.
     pub hysteresis: HysteresisConfig,
+    /// Tool use on the arm: the embodied stick, the coupled model's data and nets, the grasp
+    /// trials and Fig. 9 left on the arm (not in the paper's protocols; `docs/REPRODUCTION.md`).
+    pub tool_use: EmbodiedConfig,
 }
 
 impl ExperimentConfig {
@@ -91,6 +95,7 @@ impl ExperimentConfig {
             fig9_right: Fig9RightConfig::paper(),
             table1: Table1Config::paper(),
             hysteresis: HysteresisConfig::paper(),
+            tool_use: EmbodiedConfig::preset(),
         }
     }
 
@@ -127,6 +132,7 @@ impl ExperimentConfig {
         self.fig8.validate("fig8")?;
         self.fig9_right.validate("fig9_right")?;
         self.hysteresis.validate("hysteresis")?;
+        self.tool_use.validate("tool_use")?;
         self.table1.validate("table1")
     }
 

@@ -60,6 +60,9 @@ pub enum ExperimentError {
     /// The tool geometry rejected its input.
     #[error(transparent)]
     Tool(#[from] stick_tool::ToolError),
+    /// Coupling the tool and an arm (arm description, placement, graspability scan) failed.
+    #[error(transparent)]
+    ToolUse(#[from] tool_use::ToolUseError),
 }
 
 impl ExperimentError {

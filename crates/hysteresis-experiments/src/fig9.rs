@@ -530,7 +530,7 @@ impl Fig9LeftResult {
     }
 }
 
-fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
+pub(crate) fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
     let sign_ok = |v: f64| if from_positive { v > 0.0 } else { v < 0.0 };
     (1..d1.len()).find_map(|i| {
         (sign_ok(d1[i - 1]) && !sign_ok(d1[i])).then(|| {

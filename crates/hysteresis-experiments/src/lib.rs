@@ -44,6 +44,7 @@
 
 pub mod config;
 pub mod dataset;
+pub mod embodied;
 mod error;
 pub mod fig5;
 pub mod fig6;

@@ -9,10 +9,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use state_prediction::DynamicElm;
 use stick_tool::Stick;
+use tool_use::data::GraspDataStats;
 
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::{self, Sidecar, ToolSample};
+use crate::embodied::{self, EmbodiedSeed};
 use crate::fig5::{self, Fig5Result};
 use crate::fig6::{self, Fig6Result};
 use crate::fig7::{self, Fig7Result};
@@ -110,6 +112,33 @@ pub struct SeedResult {
     pub fig9_left_coupled: Fig9CoupledResult,
     /// Fig. 9 right: the IK ELM along the path and back.
     pub fig9_right: Fig9RightResult,
+    /// Tool use on the arm: `grasp_trials` (from the rest posture), `grasp_trials_from_d2`
+    /// and `fig9_left_arm` (the coupled model on the embodied stick, judged through FK).
+    #[serde(flatten)]
+    pub tool_use: EmbodiedSeed,
+}
+
+/// What the tool-use experiment ran on (the per-seed numbers are in [`SeedResult`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToolUseRun {
+    /// The arm description's name.
+    pub arm: String,
+    /// The chain's base link (the root frame every position is in).
+    pub base_link: String,
+    /// The chain's tip link (the hand frame).
+    pub tip_link: String,
+    /// The movable joints, in the order of every `q`.
+    pub joints: Vec<String>,
+    /// The hand's grasp axis in the tip frame.
+    pub grasp_axis_in_tip: [f64; 3],
+    /// The rest posture (rad).
+    pub rest_posture: Vec<f64>,
+    /// The family names (index order of `family`).
+    pub families: Vec<String>,
+    /// How the grasp data's draws went.
+    pub data: GraspDataStats,
+    /// The saved coupled models, relative to the output folder.
+    pub models: Vec<String>,
 }
 
 /// The seeds of a run.
@@ -167,6 +196,8 @@ pub struct Results {
     pub table1: Table1Result,
     /// Every seed's results.
     pub per_seed: Vec<SeedResult>,
+    /// The tool-use experiment's arm, data and model files.
+    pub tool_use: ToolUseRun,
     /// The side-by-side rows (paper, first seed, across seeds).
     pub comparison: Vec<Row>,
     /// Dataset generation statistics (acceptance per family, where each survives).
@@ -535,6 +566,13 @@ pub fn run(
         "Fig. 9 right: where the families exist along the path",
         || fig9_right::path_support(&cfg.fig9_right, &cfg.robot_data, &chain, &train),
     )?;
+    let embodied_data = clock.phase(
+        &format!(
+            "tool use: grasp data on the embodied stick ({} samples)",
+            cfg.tool_use.data.n_samples
+        ),
+        || embodied::generate_data(&cfg.tool_use),
+    )?;
     let mut tool_figures = None;
     let hyst = &cfg.hysteresis;
     let half_width = stick.morphology.indifference_half_width_m;
@@ -640,6 +678,7 @@ pub fn run(
     )
     .upper;
     let mut seeds_out = Vec::new();
+    let mut model_files = Vec::new();
     for (i, (seed, fig7, table1, fig9_left_paper_local, fig9_right, nets)) in
         per_seed.into_iter().enumerate()
     {
@@ -674,6 +713,20 @@ pub fn run(
         if i >= chosen_runs.len() {
             chosen_runs.push(outcome.clone());
         }
+        let coupled = clock.phase(
+            &format!("seed {seed}: tool use: train the coupled model"),
+            || embodied::train(&cfg.tool_use, &embodied_data, seed),
+        )?;
+        let model_name = format!("models/coupled_seed{seed}.json");
+        coupled.save(&embodied_data.arm, &opts.out_dir.join(&model_name))?;
+        model_files.push(model_name);
+        let tool_use = clock.phase(
+            &format!(
+                "seed {seed}: tool use: grasp trials (2 x {}) and Fig. 9 left on the arm",
+                cfg.tool_use.trials.n_trials
+            ),
+            || embodied::run_seed(&cfg.tool_use, &embodied_data, &coupled, seed),
+        )?;
         seeds_out.push(SeedResult {
             seed,
             fig7,
@@ -683,6 +736,7 @@ pub fn run(
             fig7_hysteresis: outcome.fig7,
             fig9_left_coupled,
             fig9_right,
+            tool_use,
         });
     }
     let per_seed = seeds_out;
@@ -705,6 +759,7 @@ pub fn run(
         table1: per_seed[0].table1.clone(),
         comparison: rows.clone(),
         per_seed,
+        tool_use: tool_use_run(&embodied_data, model_files),
         datasets: dataset_stats,
         seeds: Seeds {
             tool_data: cfg.tool_data.seed,
@@ -767,6 +822,26 @@ pub fn run(
         report_path,
         results,
     })
+}
+
+fn tool_use_run(data: &embodied::EmbodiedData, models: Vec<String>) -> ToolUseRun {
+    let arm = &data.arm;
+    ToolUseRun {
+        arm: arm.name().to_owned(),
+        base_link: arm.chain().base_link().to_owned(),
+        tip_link: arm.chain().tip_link().to_owned(),
+        joints: arm.chain().joint_names().to_vec(),
+        grasp_axis_in_tip: arm.hand().grasp_axis.to_array(),
+        rest_posture: arm.rest_posture().to_vec(),
+        families: arm
+            .families()
+            .names()
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect(),
+        data: data.stats.clone(),
+        models,
+    }
 }
 
 fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
@@ -897,6 +972,7 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         );
     }
     coupled_report(&mut md, results);
+    tool_use_report(&mut md, results);
     ik_figures_report(&mut md, results);
     let _ = writeln!(md, "\n## Datasets\n");
     let _ = writeln!(
@@ -1133,4 +1209,119 @@ fn coupled_report(md: &mut String, results: &Results) {
             crate::stats::median(&errors)
         );
     }
+}
+
+fn tool_use_report(md: &mut String, results: &Results) {
+    use std::fmt::Write as _;
+    let t = &results.tool_use;
+    let c = &results.config.tool_use;
+    let p = &c.placement;
+    let m = &c.stick.morphology;
+    let _ = writeln!(
+        md,
+        "\n## Tool use on the arm (Eq. 6-8, judged through FK)\n\nThe coupled model on the \
+         embodied stick: arm `{}` ({} joints, `{}` to `{}`), a {:.3} m stick centred at ({:.3}, \
+         {:.3}, {:.3}) m along ({:.3}, {:.3}, {:.3}) (root frame), both thumb directions within \
+         +-{:.4} m of its centre and, beyond, the thumb pointing {} (`{:?}`); tool poses within \
+         +-{:.3} m and +-{:.0} deg. Grasp data: {} samples kept of {} draws ({} reached in another \
+         family than drawn), by family {:?} ({}). Every number below comes from the ground-truth FK \
+         of the joint angles the coupled model returns. Success: within {:.0} cm and {:.0} deg of \
+         the stick; the oracle is the cartesian solver asked for the same final grasp from the \
+         same start (reached: within {:.0} mm and {:.0} deg).\n",
+        t.arm,
+        t.joints.len(),
+        t.base_link,
+        t.tip_link,
+        c.stick.length_m,
+        p.stick_centre_m.x,
+        p.stick_centre_m.y,
+        p.stick_centre_m.z,
+        p.tool_x_in_root.x,
+        p.tool_x_in_root.y,
+        p.tool_x_in_root.z,
+        m.indifference_half_width_m,
+        match m.end_thumbs {
+            stick_tool::EndThumbs::Inward => "toward the middle",
+            stick_tool::EndThumbs::Outward => "away from the middle",
+        },
+        m.end_thumbs,
+        c.tool_range.max_translation_m,
+        c.tool_range.max_angle_rad.to_degrees(),
+        t.data.kept_by_family.iter().sum::<usize>(),
+        t.data.draws,
+        t.data.other_family,
+        t.data.kept_by_family,
+        t.families.join(" / "),
+        100.0 * c.trials.success_position_m,
+        c.trials.success_axis_rad.to_degrees(),
+        1000.0 * c.trials.oracle.position_tolerance_m,
+        c.trials.oracle.axis_tolerance_rad.to_degrees(),
+    );
+    let _ = writeln!(
+        md,
+        "| seed | start | trials | oracle reaches | success (of those) | success (all) | median / mean position (cm) | p90 (cm) | mean axis (deg) | thumb allowed | converged | median steps | oracle median (cm) |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for s in &results.per_seed {
+        for g in [&s.tool_use.grasp_trials, &s.tool_use.grasp_trials_from_d2] {
+            let v = &g.summary;
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.0}% | {:.1}% | {:.0}% | {:.2} / {:.2} | {:.2} | {:.2} | {:.0}% | {:.0}% | {:.0} | {:.2} |",
+                s.seed,
+                g.start,
+                v.trials,
+                100.0 * v.oracle_reach_rate,
+                100.0 * v.success_rate,
+                100.0 * v.success_rate_all,
+                v.median_position_cm,
+                v.mean_position_cm,
+                v.p90_position_cm,
+                v.mean_axis_deg,
+                100.0 * v.thumb_allowed_rate,
+                100.0 * v.converged_rate,
+                v.median_steps,
+                v.oracle_median_position_cm,
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n### Fig. 9 left on the arm\n\nThe tool ELM's e_1 imposed and ramped over the embodied \
+         stick and back ({} points, {} steps each, {} sweeps) while both nets run; the arm's grasp \
+         axis through FK. A loop of the paper's kind flips beyond +-{:.4} m both ways.\n",
+        c.sweep.ramp_points, c.sweep.steps_per_point, c.sweep.repeats, m.indifference_half_width_m
+    );
+    let _ = writeln!(
+        md,
+        "| seed | arm switch going right (m) | going left (m) | open loop | same every sweep | median hand error (cm) |"
+    );
+    let _ = writeln!(md, "|---|---:|---:|---|---|---:|");
+    let opt = |v: Option<f64>| v.map_or_else(|| "none".to_owned(), |v| format!("{v:+.3}"));
+    for s in &results.per_seed {
+        let f = &s.tool_use.fig9_left_arm;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.2} |",
+            s.seed,
+            opt(f.switch_right_m),
+            opt(f.switch_left_m),
+            if f.open_loop { "yes" } else { "no" },
+            if f.same_every_sweep { "yes" } else { "no" },
+            100.0 * f.median_arm_error_m
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nThe coupled models are saved as {} (read them with `cargo run --release -p tool-use \
+         --example grasp -- --model FILE`).",
+        t.models
+            .iter()
+            .map(|m| format!("`{m}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
 }

@@ -56,7 +56,11 @@ fn run(args: Args) -> Result<(), String> {
     let arm = match args.arm.as_str() {
         "icub-left" => ArmDescription::icub_left_v2().map_err(|e| e.to_string())?,
         "icub-left-torso" => ArmDescription::icub_left_v2_torso().map_err(|e| e.to_string())?,
-        other => return Err(format!("unknown arm `{other}` (known: icub-left, icub-left-torso)")),
+        other => {
+            return Err(format!(
+                "unknown arm `{other}` (known: icub-left, icub-left-torso)"
+            ));
+        }
     };
     let mut cfg = GraspabilityConfig::standard();
     cfg.t_min_m = -args.t_max;

@@ -92,6 +92,10 @@ pub struct CoupledModel {
     pub placement: Placement,
     /// How the model is iterated.
     pub config: CoupledConfig,
+    /// The tool's outline at p = 0 in the nominal tool frame ([`stick_tool::Tool::outline`],
+    /// e.g. a stick's two ends), kept with the model so that a user of a model file can place
+    /// the tool ([`CoupledModel::placed_outline`]); empty if unknown.
+    pub tool_outline: Vec<DVec3>,
 }
 
 /// The ChaCha8 stream of a network seed that draws the tool ELM.
@@ -194,6 +198,8 @@ struct ModelFile {
     dof: usize,
     placement: Placement,
     config: CoupledConfig,
+    #[serde(default)]
+    tool_outline: Vec<DVec3>,
     tool_net: serde_json::Value,
     ik_net: serde_json::Value,
 }
@@ -221,9 +227,27 @@ impl CoupledModel {
             ik_net,
             placement,
             config,
+            tool_outline: Vec::new(),
         };
         model.check_arm(arm)?;
         Ok(model)
+    }
+
+    /// This model with the tool's outline at p = 0 (nominal tool frame).
+    #[must_use]
+    pub fn with_tool_outline(mut self, outline: Vec<DVec3>) -> Self {
+        self.tool_outline = outline;
+        self
+    }
+
+    /// The tool's outline placed by the tool pose `tool_pose`, in the root frame (a rigid tool:
+    /// the nominal outline moved by p's pose, then by the placement).
+    pub fn placed_outline(&self, tool_pose: &ToolConfig) -> Vec<DVec3> {
+        let pose = tool_pose.pose();
+        self.tool_outline
+            .iter()
+            .map(|v| self.placement.point_to_root(pose.transform_point3(*v)))
+            .collect()
     }
 
     fn check_arm(&self, arm: &ArmDescription) -> Result<(), ToolUseError> {
@@ -339,6 +363,7 @@ impl CoupledModel {
             dof: self.ik_net.n_state(),
             placement: self.placement,
             config: self.config,
+            tool_outline: self.tool_outline.clone(),
             tool_net: value(&self.tool_net)?,
             ik_net: value(&self.ik_net)?,
         };
@@ -351,6 +376,12 @@ impl CoupledModel {
     /// [`ToolUseError::ModelFile`] for i/o or serialisation failures.
     pub fn save(&self, arm: &ArmDescription, path: &Path) -> Result<(), ToolUseError> {
         let text = self.to_json(arm.name(), path)?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| ToolUseError::ModelFile {
+                path: path.to_path_buf(),
+                reason: format!("cannot create {}: {e}", dir.display()),
+            })?;
+        }
         elm_core::io::write_atomic(path, text.as_bytes()).map_err(|e| ToolUseError::ModelFile {
             path: path.to_path_buf(),
             reason: e.to_string(),
@@ -416,6 +447,7 @@ impl CoupledModel {
             file.config,
             arm,
         )
+        .map(|m| m.with_tool_outline(file.tool_outline))
         .map_err(|e| fail(e.to_string()))
     }
 }

@@ -1,0 +1,527 @@
+//! Tool use on the arm: the coupled model (Eq. 6-8) on an embodied stick, a stick pose, length
+//! and morphology the iCub left arm can actually grasp, judged through the ground-truth FK.
+//!
+//! The paper's 1 m stick at the nominal pose is mostly out of the left arm's reach, and where it
+//! is in reach the arm holds only one thumb direction (`docs/frames.md`, "Where the left arm
+//! can grasp a stick"). The embodied stick is chosen by a rule over measured graspability
+//! ([`crate::graspability_report::choose_embodied`]): the line with the longest span where the
+//! arm holds both thumb directions, with one direction only near each end. The preset is that
+//! choice: the arm with the torso released (10 joints), a 0.525 m stick tilted down toward the
+//! robot's right, both directions over its middle +-0.2125 m, and near each end only the thumb
+//! pointing away from the middle (`EndThumbs::Outward`, the mirror of the paper's handle).
+//!
+//! Per network seed: the grasp data (D1 and D2 in one pass, [`tool_use::data`]), the tool ELM
+//! (the paper's local sequences, approach sequences from the robot's rest grasp, the grasp-axis
+//! family that teaches the end morphology), the IK ELM (local, wide and approach sequences from
+//! the rest posture), grasp trials from the rest posture and from D2's postures, and Fig. 9 left
+//! on the arm (the imposed sweep of e_1 through Eq. 7-8, the arm's grasp axis read by FK).
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use state_prediction::{ApproachFamily, SequenceFamily, SpConfig, Variance, WideMixture};
+use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
+use tool_use::data::{GraspDataConfig, GraspDataStats, GraspSample};
+use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
+use tool_use::{ArmDescription, CoupledConfig, CoupledModel, Placement};
+
+use crate::ExperimentError;
+use crate::fig9::{GraspAxisFamily, Switches, first_crossing, max_drift};
+
+/// Which arm description the embodied experiment uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EmbodiedArm {
+    /// iKin's left arm v2, torso blocked (7 joints).
+    IcubLeft,
+    /// iKin's left arm v2 with the torso released (10 joints).
+    IcubLeftTorso,
+}
+
+impl EmbodiedArm {
+    /// The arm description.
+    ///
+    /// # Errors
+    /// The preset's loader errors (none in practice).
+    pub fn description(self) -> Result<ArmDescription, ExperimentError> {
+        Ok(match self {
+            Self::IcubLeft => ArmDescription::icub_left_v2()?,
+            Self::IcubLeftTorso => ArmDescription::icub_left_v2_torso()?,
+        })
+    }
+}
+
+/// The approach sequences ([`ApproachFamily`]) of both nets: from the robot's rest posture
+/// (IK ELM) and from the hand's rest grasp in the nominal tool frame (tool ELM) to every sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachConfig {
+    /// Sequences per sample (each net); 3.
+    pub n_sequences: usize,
+    /// K, points per sequence; 10.
+    pub n_steps: usize,
+    /// Row weight in the ridge sums; 0.1.
+    pub weight: f64,
+    /// Variance of the start's position perturbation, tool ELM (m^2); 0.003.
+    pub position_variance: f64,
+    /// Variance of the start's grasp-axis perturbation, tool ELM; 0.05.
+    pub axis_variance: f64,
+    /// Variance of the start posture's perturbation, IK ELM (rad^2); 0.01.
+    pub posture_variance: f64,
+}
+
+impl ApproachConfig {
+    /// The measured setting (docs/REPRODUCTION.md, "Tool use on the arm").
+    pub fn standard() -> Self {
+        Self {
+            n_sequences: 3,
+            n_steps: 10,
+            weight: 0.1,
+            position_variance: 0.003,
+            axis_variance: 0.05,
+            posture_variance: 0.01,
+        }
+    }
+}
+
+/// Fig. 9 left on the arm: the sweep of e_1 over the embodied stick through Eq. 7-8.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmSweepConfig {
+    /// Steps at the left end before the ramp, from the rest posture; 300.
+    pub settle_steps: usize,
+    /// Ramp points each way; 100.
+    pub ramp_points: usize,
+    /// Steps per ramp point; 30.
+    pub steps_per_point: usize,
+    /// Sweeps right and back, each from the state the previous one left; 3.
+    pub repeats: usize,
+    /// The sweeps trace the same loop when no switch moves by more than this (m); 1e-6.
+    pub persistence_tolerance_m: f64,
+}
+
+impl ArmSweepConfig {
+    /// The tool-level Fig. 9 left protocol scaled to the embodied stick.
+    pub fn standard() -> Self {
+        Self {
+            settle_steps: 300,
+            ramp_points: 100,
+            steps_per_point: 30,
+            repeats: 3,
+            persistence_tolerance_m: 1e-6,
+        }
+    }
+}
+
+/// Everything the embodied experiment uses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "EmbodiedConfig::preset", deny_unknown_fields)]
+pub struct EmbodiedConfig {
+    /// The arm.
+    pub arm: EmbodiedArm,
+    /// The embodied stick's nominal pose in the root frame.
+    pub placement: Placement,
+    /// The embodied stick (length, morphology).
+    pub stick: Stick,
+    /// The tool-pose range of the data and the trials.
+    pub tool_range: ToolConfigRange,
+    /// The grasp data (D1 and D2 of the coupled model).
+    pub data: GraspDataConfig,
+    /// The tool ELM (S, K, Sigma, dt, R, alpha, ...).
+    pub tool_net: SpConfig,
+    /// The IK ELM.
+    pub ik_net: SpConfig,
+    /// Approach sequences of both nets.
+    pub approach: ApproachConfig,
+    /// The grasp-axis family that teaches the end morphology (None: the paper's local
+    /// sequences only, no flip).
+    pub morphology_family: Option<GraspAxisFamily>,
+    /// How the coupled model is iterated.
+    pub coupled: CoupledConfig,
+    /// The grasp trials (run from the rest posture and from D2's postures).
+    pub trials: GraspTrialConfig,
+    /// Fig. 9 left on the arm.
+    pub sweep: ArmSweepConfig,
+}
+
+/// The preset's stick line: through (-0.220, -0.331, 0.055) m along (0, 0.5, -0.87), the stick
+/// centred 0.1 m along it (the middle of the span where both thumb directions are reachable).
+pub fn preset_placement() -> Placement {
+    let axis = DVec3::new(0.0, 0.5, -0.87).normalize();
+    let centre = DVec3::new(-0.220, -0.331, 0.055) + 0.1 * axis;
+    Placement::through(centre, axis, DVec3::X).expect("the preset's axes are valid")
+}
+
+impl EmbodiedConfig {
+    /// The measured choice (module docs).
+    pub fn preset() -> Self {
+        let stick = Stick {
+            length_m: 0.525,
+            morphology: GraspMorphology {
+                indifference_half_width_m: 0.2125,
+                end_thumbs: EndThumbs::Outward,
+            },
+        };
+        let tool_range = ToolConfigRange {
+            max_translation_m: 0.025,
+            max_angle_rad: 10f64.to_radians(),
+        };
+        let mut tool_net = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
+        tool_net.elm = tool_net.elm.with_input_weight_scale(0.2);
+        let mut ik_net = SpConfig::paper().with_dt(1.0);
+        ik_net.n_sequences = 10;
+        ik_net.perturbation.wide = Some(WideMixture {
+            n_sequences: 3,
+            variance: Variance::Isotropic(0.3),
+        });
+        Self {
+            arm: EmbodiedArm::IcubLeftTorso,
+            placement: preset_placement(),
+            stick,
+            tool_range,
+            data: GraspDataConfig::standard(tool_range, 11),
+            tool_net,
+            ik_net,
+            approach: ApproachConfig::standard(),
+            morphology_family: Some(GraspAxisFamily {
+                stick,
+                ..GraspAxisFamily::prototype()
+            }),
+            coupled: CoupledConfig::standard(),
+            trials: GraspTrialConfig::standard(tool_range, 21),
+            sweep: ArmSweepConfig::standard(),
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        let f = |s: &str| format!("{prefix}.{s}");
+        self.placement.validate(&f("placement"))?;
+        self.stick
+            .validate()
+            .map_err(|e| ExperimentError::config(f("stick"), e.to_string()))?;
+        let dof = match self.arm {
+            EmbodiedArm::IcubLeft => 7,
+            EmbodiedArm::IcubLeftTorso => 10,
+        };
+        self.data.validate(&f("data"), dof)?;
+        self.trials.validate(&f("trials"), dof)?;
+        self.coupled.validate(&f("coupled"))?;
+        for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
+            sp.validate()
+                .map_err(|e| ExperimentError::config(f(name), e.to_string()))?;
+        }
+        let a = &self.approach;
+        if a.n_steps < 2
+            || [
+                a.weight,
+                a.position_variance,
+                a.axis_variance,
+                a.posture_variance,
+            ]
+            .iter()
+            .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(ExperimentError::config(
+                f("approach"),
+                "needs n_steps >= 2 and finite, non-negative weight and variances",
+            ));
+        }
+        if let Some(m) = &self.morphology_family {
+            m.validate(6, 6)
+                .map_err(|e| ExperimentError::config(f("morphology_family"), e.to_string()))?;
+        }
+        let s = &self.sweep;
+        if s.ramp_points < 2 || s.steps_per_point == 0 {
+            return Err(ExperimentError::config(
+                f("sweep"),
+                "needs ramp_points >= 2 and steps_per_point >= 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The grasp data of one run, with how they were drawn.
+#[derive(Clone, Debug)]
+pub struct EmbodiedData {
+    /// The arm.
+    pub arm: ArmDescription,
+    /// The samples (D1 and D2).
+    pub samples: Vec<GraspSample>,
+    /// How the draws went.
+    pub stats: GraspDataStats,
+}
+
+/// Generates the grasp data.
+///
+/// # Errors
+/// A bad config, or a tool out of the arm's reach.
+pub fn generate_data(cfg: &EmbodiedConfig) -> Result<EmbodiedData, ExperimentError> {
+    cfg.validate("tool_use")?;
+    let arm = cfg.arm.description()?;
+    let (samples, stats) = tool_use::data::generate(&arm, &cfg.stick, &cfg.placement, &cfg.data)?;
+    Ok(EmbodiedData {
+        arm,
+        samples,
+        stats,
+    })
+}
+
+/// Trains the coupled model of network seed `seed`.
+///
+/// # Errors
+/// The training errors.
+pub fn train(
+    cfg: &EmbodiedConfig,
+    data: &EmbodiedData,
+    seed: u64,
+) -> Result<CoupledModel, ExperimentError> {
+    let arm = &data.arm;
+    let a = &cfg.approach;
+    let (rest, _) = arm.grasp_of(arm.rest_posture())?;
+    let rest_e = cfg.placement.grasp_to_tool(&rest);
+    let rest_e = stick_tool::Grasp::new(rest_e.position, rest_e.axis.normalize());
+    let tool_approach = ApproachFamily {
+        starts: vec![rest_e.to_array().to_vec()],
+        n_sequences: a.n_sequences,
+        n_steps: a.n_steps,
+        weight: a.weight,
+        variance: Variance::PerComponent(vec![
+            a.position_variance,
+            a.position_variance,
+            a.position_variance,
+            a.axis_variance,
+            a.axis_variance,
+            a.axis_variance,
+        ]),
+        unit_blocks: std::iter::once(3..6).collect(),
+    };
+    let ik_approach = ApproachFamily {
+        starts: vec![arm.rest_posture().to_vec()],
+        n_sequences: a.n_sequences,
+        n_steps: a.n_steps,
+        weight: a.weight,
+        variance: Variance::Isotropic(a.posture_variance),
+        unit_blocks: vec![],
+    };
+    let mut tool_families: Vec<&dyn SequenceFamily> = vec![&tool_approach];
+    if let Some(m) = &cfg.morphology_family {
+        tool_families.push(m);
+    }
+    let s = &data.samples;
+    let tool_net = tool_use::coupled::train_tool_net(
+        &cfg.tool_net,
+        &tool_families,
+        &s.iter().map(GraspSample::p).collect::<Vec<_>>(),
+        &s.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
+        seed,
+    )?;
+    let ik_net = tool_use::coupled::train_ik_net(
+        &cfg.ik_net,
+        &[&ik_approach],
+        &s.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
+        &s.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
+        seed,
+    )?;
+    Ok(
+        CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?.with_tool_outline(
+            stick_tool::Tool::outline(&cfg.stick, &stick_tool::ToolConfig::NOMINAL),
+        ),
+    )
+}
+
+/// A set of grasp trials: the numbers and every trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraspTrials {
+    /// Where the robot started.
+    pub start: String,
+    /// The summary (success rate, errors, the oracle).
+    #[serde(flatten)]
+    pub summary: GraspTrialSummary,
+    /// Every trial.
+    pub trials: Vec<GraspTrial>,
+}
+
+/// Fig. 9 left on the arm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmSweepResult {
+    /// e_1 of the ramp going right (m) (the tool ELM's imposed position along the stick).
+    pub e1_right_m: Vec<f64>,
+    /// The arm's grasp axis (FK) along the stick, d_1 in the nominal tool frame, going right.
+    pub arm_d1_right: Vec<f64>,
+    /// The tool ELM's d_1 going right.
+    pub tool_d1_right: Vec<f64>,
+    /// The hand's distance (FK) to the stick going right (m).
+    pub arm_error_right_m: Vec<f64>,
+    /// e_1 going left (m).
+    pub e1_left_m: Vec<f64>,
+    /// The arm's d_1 going left.
+    pub arm_d1_left: Vec<f64>,
+    /// The tool ELM's d_1 going left.
+    pub tool_d1_left: Vec<f64>,
+    /// The hand's distance to the stick going left (m).
+    pub arm_error_left_m: Vec<f64>,
+    /// Where the arm's grasp direction flips going right (m), first sweep; `None`: no flip.
+    pub switch_right_m: Option<f64>,
+    /// Where it flips going left (m), first sweep.
+    pub switch_left_m: Option<f64>,
+    /// The switches of every sweep (`forward` = going right).
+    pub repeats: Vec<Switches>,
+    /// Every sweep switched at the same points (within the persistence tolerance).
+    pub same_every_sweep: bool,
+    /// Both switches lie in the end zones (beyond the range of indifference): a loop of the
+    /// paper's kind, in the arm.
+    pub open_loop: bool,
+    /// Median hand distance to the stick over both sweeps of the first repeat (m).
+    pub median_arm_error_m: f64,
+    /// The arm's postures at 9 evenly spaced ramp points going right, then left (for the
+    /// pictures).
+    pub strip_q: Vec<Vec<f64>>,
+}
+
+/// Runs Fig. 9 left on the arm: at p = 0 the tool ELM's e_1 is imposed, ramped from the
+/// stick's left end to its right end and back while both nets run (Eq. 7-8); the robot starts
+/// at rest and the tool ELM at the left end with the thumb the morphology allows there.
+///
+/// # Errors
+/// A kinematics error for a non-finite posture.
+pub fn run_sweep(
+    cfg: &ArmSweepConfig,
+    model: &CoupledModel,
+    arm: &ArmDescription,
+    stick: &Stick,
+) -> Result<ArmSweepResult, ExperimentError> {
+    let h = stick.half_length();
+    let (lo, hi) = (-h, h);
+    // The allowed thumb at the left end: +x for the paper's inward morphology, -x for outward.
+    let left_thumb = match stick.morphology.allowed_at(lo) {
+        stick_tool::Allowed::TowardLeft => -1.0,
+        _ => 1.0,
+    };
+    let mut cascade = state_prediction::Cascade::new(
+        &model.tool_net,
+        &model.ik_net,
+        &[0.0; 6],
+        tool_use::coupled::tool_to_root_map(model.placement),
+    )?;
+    if model.config.clamp_to_limits {
+        let (l, u) = arm.joint_box();
+        cascade.second_mut().set_state_box(&l, &u)?;
+    }
+    let mut e = [lo, 0.0, 0.0, left_thumb, 0.0, 0.0];
+    let mut q = arm.rest_posture().to_vec();
+    cascade.first_mut().impose(0, lo);
+    for _ in 0..cfg.settle_steps {
+        cascade.step(&mut e, &mut q);
+    }
+    let n = cfg.ramp_points;
+    let p0 = stick_tool::ToolConfig::NOMINAL;
+    let strip_at: Vec<usize> = (0..9).map(|k| k * (n - 1) / 8).collect();
+    type Trace = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
+    let mut sweep = |from: f64,
+                     to: f64,
+                     e: &mut [f64; 6],
+                     q: &mut Vec<f64>|
+     -> Result<Trace, ExperimentError> {
+        let mut t: Trace = Default::default();
+        for i in 0..n {
+            let e1 = from + (to - from) * i as f64 / (n - 1) as f64;
+            cascade.first_mut().impose(0, e1);
+            for _ in 0..cfg.steps_per_point {
+                cascade.step(e, q);
+            }
+            let (g, _) = arm.grasp_of(q)?;
+            let g = model.placement.grasp_to_tool(&g);
+            t.0.push(e1);
+            t.1.push(g.axis.x / g.axis.length());
+            t.2.push(e[3]);
+            t.3.push(stick_tool::Tool::position_error(stick, &p0, &g));
+            if strip_at.contains(&i) {
+                t.4.push(q.clone());
+            }
+        }
+        Ok(t)
+    };
+    let mut repeats = Vec::new();
+    let mut first: Option<(Trace, Trace)> = None;
+    // Going right the arm starts with the left end's thumb and flips away from it.
+    let right_from_positive = left_thumb > 0.0;
+    for _ in 0..cfg.repeats.max(1) {
+        let r = sweep(lo, hi, &mut e, &mut q)?;
+        let l = sweep(hi, lo, &mut e, &mut q)?;
+        repeats.push(Switches {
+            forward_m: first_crossing(&r.0, &r.1, right_from_positive),
+            backward_m: first_crossing(&l.0, &l.1, !right_from_positive),
+        });
+        first.get_or_insert((r, l));
+    }
+    let (r, l) = first.expect("one sweep runs");
+    let drift = max_drift(&repeats);
+    let w = stick.morphology.indifference_half_width_m;
+    let sw = repeats[0];
+    let mut errors: Vec<f64> = r.3.iter().chain(&l.3).copied().collect();
+    errors.sort_by(f64::total_cmp);
+    Ok(ArmSweepResult {
+        switch_right_m: sw.forward_m,
+        switch_left_m: sw.backward_m,
+        same_every_sweep: drift.is_some_and(|d| d <= cfg.persistence_tolerance_m),
+        open_loop: sw.open_beyond(w),
+        median_arm_error_m: tool_use::trials::median(&errors),
+        strip_q: r.4.into_iter().chain(l.4).collect(),
+        repeats,
+        e1_right_m: r.0,
+        arm_d1_right: r.1,
+        tool_d1_right: r.2,
+        arm_error_right_m: r.3,
+        e1_left_m: l.0,
+        arm_d1_left: l.1,
+        tool_d1_left: l.2,
+        arm_error_left_m: l.3,
+    })
+}
+
+/// One network seed's tool use on the arm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EmbodiedSeed {
+    /// Grasp trials from the rest posture.
+    pub grasp_trials: GraspTrials,
+    /// Grasp trials from postures of D2 (drawn uniformly).
+    pub grasp_trials_from_d2: GraspTrials,
+    /// Fig. 9 left on the arm.
+    pub fig9_left_arm: ArmSweepResult,
+}
+
+/// Runs the trials and the sweep of one trained model.
+///
+/// # Errors
+/// The errors of the trials and the sweep.
+pub fn run_seed(
+    cfg: &EmbodiedConfig,
+    data: &EmbodiedData,
+    model: &CoupledModel,
+    seed: u64,
+) -> Result<EmbodiedSeed, ExperimentError> {
+    let arm = &data.arm;
+    let trials_cfg = GraspTrialConfig {
+        seed: cfg.trials.seed.wrapping_add(seed),
+        ..cfg.trials.clone()
+    };
+    let run = |name: &str, starts: &StartPostures| -> Result<GraspTrials, ExperimentError> {
+        let trials =
+            tool_use::trials::run_grasp_trials(model, arm, &cfg.stick, &trials_cfg, starts)?;
+        Ok(GraspTrials {
+            start: name.to_owned(),
+            summary: GraspTrialSummary::of(&trials),
+            trials,
+        })
+    };
+    let d2 = StartPostures::OneOf(data.samples.iter().map(|s| s.q.clone()).collect());
+    Ok(EmbodiedSeed {
+        grasp_trials: run("rest posture", &StartPostures::Rest)?,
+        grasp_trials_from_d2: run("random postures of D2", &d2)?,
+        fig9_left_arm: run_sweep(&cfg.sweep, model, arm, &cfg.stick)?,
+    })
+}
