@@ -2,6 +2,7 @@
 
 mod fig56;
 mod fig9_variants;
+mod graspability;
 mod ik_figs;
 mod plots_arm;
 
