@@ -525,3 +525,144 @@ pub fn run_seed(
         fig9_left_arm: run_sweep(&cfg.sweep, model, arm, &cfg.stick)?,
     })
 }
+
+/// The pictures of the arm on the embodied stick (drawn from FK by
+/// [`crate::plots_arm::draw_scenes`]): one grasp with both solution families (where the data
+/// hold one: the same grasp solved from the other family's typical posture), two trials that
+/// end with opposite thumb directions, and the arm along Fig. 9 left on the arm.
+///
+/// # Errors
+/// A kinematics error of the solver.
+pub fn scenes(
+    cfg: &EmbodiedConfig,
+    data: &EmbodiedData,
+    seed: &EmbodiedSeed,
+) -> Result<Vec<crate::plots_arm::Scene>, ExperimentError> {
+    use crate::plots_arm::{ArmPose, Scene};
+    let arm = &data.arm;
+    let names = arm.families().names();
+    let stick_of = |outline: &[[f64; 3]]| -> Vec<[DVec3; 2]> {
+        match outline {
+            [a, b] => vec![[DVec3::from(*a), DVec3::from(*b)]],
+            _ => Vec::new(),
+        }
+    };
+    let nominal = {
+        let (a, b) = cfg.stick.ends(&stick_tool::ToolConfig::NOMINAL);
+        vec![[
+            cfg.placement.point_to_root(a),
+            cfg.placement.point_to_root(b),
+        ]]
+    };
+    let colors = [(214, 39, 40), (31, 119, 180)];
+    let mut out = Vec::new();
+    // (a) One grasp, both families: a sample of the rarer family, solved again from the other
+    // family's typical posture.
+    if arm.families().n_families() == 2 {
+        let rare = usize::from(data.stats.kept_by_family[1] < data.stats.kept_by_family[0]);
+        let solver = icub_kinematics::SolverConfig {
+            max_restarts: 0,
+            ..arm.solver_config(&cfg.data.solver)
+        };
+        for s in data.samples.iter().filter(|s| s.family == rare).take(50) {
+            let target = icub_kinematics::IkTarget {
+                position: s.position,
+                orientation: icub_kinematics::Orientation::Axis {
+                    tip_axis: arm.hand().grasp_axis,
+                    target: s.axis,
+                },
+            };
+            let other = 1 - rare;
+            let sol =
+                icub_kinematics::solve(arm.chain(), &target, arm.family_posture(other), &solver)?;
+            if sol.converged && arm.family_of(&sol.q)? == Some(other) {
+                let ends = cfg.stick.ends(&s.tool_pose);
+                out.push(Scene {
+                    title: format!(
+                        "one grasp, two solutions: `{}` and `{}` (the same hand pose)",
+                        names[rare], names[other]
+                    ),
+                    poses: vec![
+                        ArmPose {
+                            q: s.q.clone(),
+                            label: names[rare].to_owned(),
+                            color: colors[0],
+                        },
+                        ArmPose {
+                            q: sol.q,
+                            label: names[other].to_owned(),
+                            color: colors[1],
+                        },
+                    ],
+                    sticks: vec![[
+                        cfg.placement.point_to_root(ends.0),
+                        cfg.placement.point_to_root(ends.1),
+                    ]],
+                    axis_length_m: 0.05,
+                });
+                break;
+            }
+        }
+    }
+    // (b) Two trials from the rest posture that end with opposite thumb directions.
+    let trials = &seed.grasp_trials.trials;
+    let thumb = |t: &GraspTrial| {
+        let d = DVec3::from(t.hand.axis);
+        let (a, b) = (DVec3::from(t.stick[0]), DVec3::from(t.stick[1]));
+        d.dot(b - a) > 0.0
+    };
+    let pick = |right: bool| {
+        trials
+            .iter()
+            .filter(|t| t.success && t.stick.len() == 2 && thumb(t) == right)
+            .min_by(|a, b| a.position_cm.total_cmp(&b.position_cm))
+    };
+    if let (Some(r), Some(l)) = (pick(true), pick(false)) {
+        out.push(Scene {
+            title: "two grasps from the rest posture: thumb toward the right end / the left end"
+                .into(),
+            poses: vec![
+                ArmPose {
+                    q: r.q.clone(),
+                    label: format!("thumb to the right end ({:.2} cm)", r.position_cm),
+                    color: colors[0],
+                },
+                ArmPose {
+                    q: l.q.clone(),
+                    label: format!("thumb to the left end ({:.2} cm)", l.position_cm),
+                    color: colors[1],
+                },
+            ],
+            sticks: stick_of(&r.stick)
+                .into_iter()
+                .chain(stick_of(&l.stick))
+                .collect(),
+            axis_length_m: 0.05,
+        });
+    }
+    // (c) The arm along Fig. 9 left on the arm, going right.
+    let strip = &seed.fig9_left_arm.strip_q;
+    let n = strip.len() / 2;
+    out.push(Scene {
+        title: "Fig. 9 left on the arm: postures along the sweep going right".into(),
+        poses: strip[..n]
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                let f = i as f64 / (n.max(2) - 1) as f64;
+                ArmPose {
+                    q: q.clone(),
+                    label: format!("{:.0}% of the way", 100.0 * f),
+                    color: (
+                        (31.0 + f * (214.0 - 31.0)) as u8,
+                        (119.0 - f * 80.0) as u8,
+                        (180.0 - f * 140.0) as u8,
+                    ),
+                }
+            })
+            .collect(),
+        sticks: nominal,
+        axis_length_m: 0.04,
+    });
+    Ok(out)
+}

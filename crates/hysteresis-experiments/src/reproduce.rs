@@ -811,6 +811,15 @@ pub fn run(
         &format!("Fig. 9 right: the IK ELM along the path and back, network seed {seed1}"),
         &fig_dir.join("fig9_right.svg"),
     )?;
+    crate::plots_arm::draw_scenes(
+        &embodied_data.arm,
+        &embodied::scenes(
+            &results.config.tool_use,
+            &embodied_data,
+            &results.per_seed[0].tool_use,
+        )?,
+        &fig_dir.join("tool_use_arm.svg"),
+    )?;
     let report_path = opts.out_dir.join("report.md");
     write_atomic(
         &report_path,
@@ -1314,6 +1323,11 @@ fn tool_use_report(md: &mut String, results: &Results) {
             100.0 * f.median_arm_error_m
         );
     }
+    let _ = writeln!(
+        md,
+        "\n![The arm on the embodied stick, network seed {}](figures/tool_use_arm.svg)",
+        results.seeds.networks[0]
+    );
     let _ = writeln!(
         md,
         "\nThe coupled models are saved as {} (read them with `cargo run --release -p tool-use \

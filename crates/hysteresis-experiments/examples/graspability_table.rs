@@ -1,6 +1,6 @@
 //! Where the iCub left arm can grasp a stick, and the embodied stick the rule picks.
 //!
-//! `cargo run --release -p hysteresis-experiments --example graspability -- [SVG]` scans the
+//! `cargo run --release -p hysteresis-experiments --example graspability_table -- [SVG]` scans the
 //! six candidate lines of `docs/frames.md` for the 7-joint arm (torso blocked) and the 10-joint
 //! arm (torso released), t from -0.6 to 0.6 m in 2.5 cm steps, 1 mm and 1 degree, 60 restarts
 //! per family seed (`GraspabilityConfig::standard()` with the wider range). Prints a Markdown
