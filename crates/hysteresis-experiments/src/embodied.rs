@@ -416,6 +416,7 @@ pub fn run_sweep(
     cascade.first_mut().impose(0, lo);
     for _ in 0..cfg.settle_steps {
         cascade.step(&mut e, &mut q);
+        model.project_posture(arm, &mut q);
     }
     let n = cfg.ramp_points;
     let p0 = stick_tool::ToolConfig::NOMINAL;
@@ -432,6 +433,7 @@ pub fn run_sweep(
             cascade.first_mut().impose(0, e1);
             for _ in 0..cfg.steps_per_point {
                 cascade.step(e, q);
+                model.project_posture(arm, q);
             }
             let (g, _) = arm.grasp_of(q)?;
             let g = model.placement.grasp_to_tool(&g);

@@ -1,2 +1,120 @@
-//! Benchmarks of the coupled model (filled in with the model).
-fn main() {}
+//! `coupled_step/icub_left_torso`: one step of Eq. 7-8 (tool ELM 6 -> 6 and IK ELM 6 -> 10,
+//! R = 1000 each, the reproduction's sizes) on the iCub left arm with the torso released.
+//! `coupled_grasp/icub_left_torso`: one whole `CoupledModel::grasp` call from the rest posture
+//! (until both nets converge, at most 2000 steps). `grasp_data/icub_left_torso_100`: 100 grasp
+//! samples drawn and solved by the ground-truth solver. The nets are trained on 300 samples
+//! (the step cost does not depend on the data, only on R and the dimensions).
+
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::DVec3;
+use state_prediction::{Cascade, SpConfig};
+use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
+use tool_use::data::{GraspDataConfig, generate};
+use tool_use::{ArmDescription, CoupledConfig, CoupledModel, Placement};
+
+struct Setup {
+    arm: ArmDescription,
+    stick: Stick,
+    placement: Placement,
+    range: ToolConfigRange,
+}
+
+fn setup() -> Setup {
+    // The embodied stick of the reproduction (docs/REPRODUCTION.md, "Tool use on the arm").
+    let axis = DVec3::new(0.0, 0.5, -0.87).normalize();
+    Setup {
+        arm: ArmDescription::icub_left_v2_torso().unwrap(),
+        stick: Stick {
+            length_m: 0.525,
+            morphology: GraspMorphology {
+                indifference_half_width_m: 0.2125,
+                end_thumbs: EndThumbs::Outward,
+            },
+        },
+        placement: Placement::through(
+            DVec3::new(-0.220, -0.331, 0.055) + 0.1 * axis,
+            axis,
+            DVec3::X,
+        )
+        .unwrap(),
+        range: ToolConfigRange {
+            max_translation_m: 0.025,
+            max_angle_rad: 10f64.to_radians(),
+        },
+    }
+}
+
+fn model(s: &Setup) -> CoupledModel {
+    let mut cfg = GraspDataConfig::standard(s.range, 11);
+    cfg.n_samples = 300;
+    let (samples, _) = generate(&s.arm, &s.stick, &s.placement, &cfg).unwrap();
+    let mut tool_sp = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
+    tool_sp.elm = tool_sp.elm.with_input_weight_scale(0.2);
+    let ik_sp = SpConfig::paper().with_dt(1.0);
+    let tool = tool_use::coupled::train_tool_net(
+        &tool_sp,
+        &[],
+        &samples.iter().map(|x| x.p()).collect::<Vec<_>>(),
+        &samples.iter().map(|x| x.e_tool()).collect::<Vec<_>>(),
+        1,
+    )
+    .unwrap();
+    let ik = tool_use::coupled::train_ik_net(
+        &ik_sp,
+        &[],
+        &samples.iter().map(|x| x.e_root()).collect::<Vec<_>>(),
+        &samples.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
+        1,
+    )
+    .unwrap();
+    CoupledModel::new(tool, ik, s.placement, CoupledConfig::standard(), &s.arm).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let s = setup();
+    let m = model(&s);
+    let p = [0.01, -0.005, 0.0, 0.05, -0.02, 0.03];
+    let e0 = m.start_state(&s.arm, s.arm.rest_posture()).unwrap();
+    let mut cascade = Cascade::new(
+        &m.tool_net,
+        &m.ik_net,
+        &p,
+        tool_use::coupled::tool_to_root_map(m.placement),
+    )
+    .unwrap();
+    let (lo, hi) = s.arm.joint_box();
+    cascade.second_mut().set_state_box(&lo, &hi).unwrap();
+    let mut e = e0;
+    let mut q = s.arm.rest_posture().to_vec();
+    c.bench_function("coupled_step/icub_left_torso", |b| {
+        b.iter(|| {
+            // Restart now and then so the state stays where a grasp runs.
+            if e[0].abs() > 10.0 {
+                e = e0;
+                q.copy_from_slice(s.arm.rest_posture());
+            }
+            black_box(cascade.step(&mut e, &mut q))
+        })
+    });
+    let mut group = c.benchmark_group("coupled_grasp");
+    group.sample_size(20);
+    group.bench_function("icub_left_torso", |b| {
+        b.iter(|| black_box(m.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap()))
+    });
+    group.finish();
+    let mut group = c.benchmark_group("grasp_data");
+    group.sample_size(10);
+    let mut cfg = GraspDataConfig::standard(s.range, 5);
+    cfg.n_samples = 100;
+    group.bench_function("icub_left_torso_100", |b| {
+        b.iter(|| black_box(generate(&s.arm, &s.stick, &s.placement, &cfg).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -24,7 +24,8 @@ pub struct CoupledConfig {
     /// Converged when, in one step, both state changes ||e^(k+1) - e^k|| (m and unit axis)
     /// and ||q^(k+1) - q^k|| (rad) are below this; 1e-6.
     pub tolerance: f64,
-    /// Keep the IK ELM's state inside the arm's joint limits (a box after every step); true.
+    /// Keep the IK ELM's state inside the arm's joint limits (a box after every step) and its
+    /// linear constraints (a projection after every step); true.
     pub clamp_to_limits: bool,
 }
 
@@ -274,6 +275,18 @@ impl CoupledModel {
         Ok(())
     }
 
+    /// Projects a posture of the IK ELM onto the arm's linear constraints (within the joint
+    /// limits) when [`CoupledConfig::clamp_to_limits`] is set; the step of every run of
+    /// [`CoupledModel::grasp`].
+    pub fn project_posture(&self, arm: &ArmDescription, q: &mut [f64]) {
+        if self.config.clamp_to_limits
+            && let Some(c) = arm.constraints()
+            && q.iter().all(|v| v.is_finite())
+        {
+            c.project(q, arm.limits());
+        }
+    }
+
     /// The tool ELM's start state for posture `q0`: the hand's current grasp (FK) in the
     /// nominal tool frame, grasp axis normalised.
     ///
@@ -314,7 +327,40 @@ impl CoupledModel {
             let (lo, hi) = arm.joint_box();
             cascade.second_mut().set_state_box(&lo, &hi)?;
         }
-        let report = cascade.run(&mut e, &mut q, self.config.max_steps, self.config.tolerance);
+        // Eq. 7-8 step by step: after each step the posture is projected onto the arm's
+        // linear constraints (the box is the IK trial's), and its change is measured after
+        // that projection, so a posture held at a constraint counts as converged.
+        let mut prev = q.clone();
+        let diverged = |c: &mut Cascade<'_, _>, e: &[f64], q: &[f64]| {
+            c.first_mut().is_diverged(e) || c.second_mut().is_diverged(q)
+        };
+        let mut report = state_prediction::CascadeReport {
+            steps: 0,
+            converged: false,
+            final_step_norm_first: f64::INFINITY,
+            final_step_norm_second: f64::INFINITY,
+            diverged: diverged(&mut cascade, &e, &q),
+        };
+        while !report.diverged && report.steps < self.config.max_steps {
+            prev.copy_from_slice(&q);
+            let (de, _) = cascade.step(&mut e, &mut q);
+            self.project_posture(arm, &mut q);
+            let dq = q
+                .iter()
+                .zip(&prev)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            report.steps += 1;
+            report.final_step_norm_first = de;
+            report.final_step_norm_second = dq;
+            if diverged(&mut cascade, &e, &q) {
+                report.diverged = true;
+            } else if de < self.config.tolerance && dq < self.config.tolerance {
+                report.converged = true;
+                break;
+            }
+        }
         let grasp_tool = Grasp::from_slice(&e)
             .unwrap_or(Grasp::new(DVec3::splat(f64::NAN), DVec3::splat(f64::NAN)));
         Ok(GraspOutcome {
