@@ -1,7 +1,7 @@
 //! `coupled_step/icub_left_torso`: one step of Eq. 7-8 (tool ELM 6 -> 6 and IK ELM 6 -> 10,
 //! R = 1000 each, the reproduction's sizes) on the iCub left arm with the torso released.
 //! `coupled_grasp/icub_left_torso`: one whole `CoupledModel::grasp` call from the rest posture
-//! (until both nets converge, at most 2000 steps). `grasp_data/icub_left_torso_100`: 100 grasp
+//! (until both nets converge; the benchmarked one does, checked before timing). `grasp_data/icub_left_torso_100`: 100 grasp
 //! samples drawn and solved by the ground-truth solver. The nets are trained on 300 samples
 //! (the step cost does not depend on the data, only on R and the dimensions).
 
@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
-use state_prediction::{Cascade, SpConfig};
+use state_prediction::{ApproachFamily, Cascade, SpConfig, Variance};
 use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
 use tool_use::data::{GraspDataConfig, generate};
 use tool_use::{ArmDescription, CoupledConfig, CoupledModel, Placement};
@@ -55,9 +55,27 @@ fn model(s: &Setup) -> CoupledModel {
     let mut tool_sp = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
     tool_sp.elm = tool_sp.elm.with_input_weight_scale(0.2);
     let ik_sp = SpConfig::paper().with_dt(1.0);
+    // Approach sequences from the rest posture, as the reproduction trains them: without them a
+    // run from rest leaves the data and the states run off (and time non-finite arithmetic).
+    let (rest, _) = s.arm.grasp_of(s.arm.rest_posture()).unwrap();
+    let rest_e = s.placement.grasp_to_tool(&rest);
+    let approach = |start: Vec<f64>, variance: f64, unit: bool| ApproachFamily {
+        starts: vec![start],
+        n_sequences: 3,
+        n_steps: 10,
+        weight: 0.1,
+        variance: Variance::Isotropic(variance),
+        unit_blocks: if unit {
+            std::iter::once(3..6).collect()
+        } else {
+            Vec::new()
+        },
+    };
+    let tool_family = approach(rest_e.to_array().to_vec(), 0.003, true);
+    let ik_family = approach(s.arm.rest_posture().to_vec(), 0.01, false);
     let tool = tool_use::coupled::train_tool_net(
         &tool_sp,
-        &[],
+        &[&tool_family],
         &samples.iter().map(|x| x.p()).collect::<Vec<_>>(),
         &samples.iter().map(|x| x.e_tool()).collect::<Vec<_>>(),
         1,
@@ -65,7 +83,7 @@ fn model(s: &Setup) -> CoupledModel {
     .unwrap();
     let ik = tool_use::coupled::train_ik_net(
         &ik_sp,
-        &[],
+        &[&ik_family],
         &samples.iter().map(|x| x.e_root()).collect::<Vec<_>>(),
         &samples.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
         1,
@@ -90,10 +108,12 @@ fn bench(c: &mut Criterion) {
     cascade.second_mut().set_state_box(&lo, &hi).unwrap();
     let mut e = e0;
     let mut q = s.arm.rest_posture().to_vec();
+    let mut steps = 0_u64;
     c.bench_function("coupled_step/icub_left_torso", |b| {
         b.iter(|| {
-            // Restart now and then so the state stays where a grasp runs.
-            if e[0].abs() > 10.0 {
+            // Restart every 400 steps (a grasp's length) so the state stays where grasps run.
+            steps += 1;
+            if steps % 400 == 0 || !e[0].is_finite() {
                 e = e0;
                 q.copy_from_slice(s.arm.rest_posture());
             }
@@ -102,6 +122,11 @@ fn bench(c: &mut Criterion) {
     });
     let mut group = c.benchmark_group("coupled_grasp");
     group.sample_size(20);
+    let out = m.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap();
+    assert!(
+        out.converged && !out.diverged,
+        "the benchmarked grasp converges: {out:?}"
+    );
     group.bench_function("icub_left_torso", |b| {
         b.iter(|| black_box(m.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap()))
     });
