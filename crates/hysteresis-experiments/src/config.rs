@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use state_prediction::{GaussianFamily, SpConfig, Variance, WideMixture};
+use state_prediction::{GaussianFamily, SpConfig};
 
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
@@ -67,18 +67,11 @@ impl ExperimentConfig {
     /// The reproduction's preset.
     pub fn paper() -> Self {
         // The tool ELM: the paper's sequences with the perturbed grasp axes put back on the unit
-        // sphere, where the closed loop keeps them (docs/REPRODUCTION.md).
-        let mut tool_net = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
-        tool_net.elm = tool_net.elm.with_input_weight_scale(0.2);
-        // The IK ELM: the paper's 7 local sequences plus 3 wide ones (variance 0.3 rad^2 per
-        // joint), so that runs from a family's mean posture fall into the sample's basin
-        // (see docs/REPRODUCTION.md for the sweep).
-        let mut ik_net = SpConfig::paper().with_dt(1.0);
-        ik_net.n_sequences = 10;
-        ik_net.perturbation.wide = Some(WideMixture {
-            n_sequences: 3,
-            variance: Variance::Isotropic(0.3),
-        });
+        // sphere, where the closed loop keeps them; the IK ELM: the paper's 7 local sequences plus
+        // 3 wide ones, so that runs from a family's mean posture fall into the sample's basin
+        // (docs/REPRODUCTION.md for the sweep). The presets live with the coupled model.
+        let tool_net = tool_use::coupled::tool_net_preset();
+        let ik_net = tool_use::coupled::ik_net_preset();
         Self {
             tool_data: ToolDataConfig::paper(),
             robot_data: RobotDataConfig::paper(),

@@ -18,7 +18,7 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::{ApproachFamily, SequenceFamily, SpConfig, Variance, WideMixture};
+use state_prediction::{ApproachFamily, SequenceFamily, SpConfig, Variance};
 use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
 use tool_use::data::{GraspDataConfig, GraspDataStats, GraspSample};
 use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
@@ -165,22 +165,14 @@ impl EmbodiedConfig {
             max_translation_m: 0.025,
             max_angle_rad: 10f64.to_radians(),
         };
-        let mut tool_net = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
-        tool_net.elm = tool_net.elm.with_input_weight_scale(0.2);
-        let mut ik_net = SpConfig::paper().with_dt(1.0);
-        ik_net.n_sequences = 10;
-        ik_net.perturbation.wide = Some(WideMixture {
-            n_sequences: 3,
-            variance: Variance::Isotropic(0.3),
-        });
         Self {
             arm: EmbodiedArm::IcubLeftTorso,
             placement: preset_placement(),
             stick,
             tool_range,
             data: GraspDataConfig::standard(tool_range, 11),
-            tool_net,
-            ik_net,
+            tool_net: tool_use::coupled::tool_net_preset(),
+            ik_net: tool_use::coupled::ik_net_preset(),
             approach: ApproachConfig::standard(),
             morphology_family: Some(GraspAxisFamily {
                 stick,

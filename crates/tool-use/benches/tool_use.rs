@@ -113,7 +113,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             // Restart every 400 steps (a grasp's length) so the state stays where grasps run.
             steps += 1;
-            if steps % 400 == 0 || !e[0].is_finite() {
+            if steps.is_multiple_of(400) || !e[0].is_finite() {
                 e = e0;
                 q.copy_from_slice(s.arm.rest_posture());
             }

@@ -111,6 +111,29 @@ pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
+/// The tool ELM's preset (the reproduction's Fig. 7 tool ELM): the paper's S = 7, K = 5,
+/// Sigma = 0.001 I (Sect. 2.2), dt = 1 (the increments replayed), the grasp axis (state 3..6)
+/// renormalised in every training point as the closed loop keeps it, R = 1000, alpha = 1e-6,
+/// W_in ~ U(-0.2, 0.2) (`docs/REPRODUCTION.md`, "The sweep").
+pub fn tool_net_preset() -> SpConfig {
+    let mut sp = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
+    sp.elm = sp.elm.with_input_weight_scale(0.2);
+    sp
+}
+
+/// The IK ELM's preset (the reproduction's Table 1 IK ELM): the paper's 7 local sequences plus
+/// 3 wide ones (variance 0.3 rad^2 per joint) so that runs from a family's typical posture fall
+/// into the sample's basin, dt = 1, R = 1000, alpha = 1e-6.
+pub fn ik_net_preset() -> SpConfig {
+    let mut sp = SpConfig::paper().with_dt(1.0);
+    sp.n_sequences = 10;
+    sp.perturbation.wide = Some(state_prediction::WideMixture {
+        n_sequences: 3,
+        variance: state_prediction::Variance::Isotropic(0.3),
+    });
+    sp
+}
+
 /// Rows of equal length as a matrix.
 ///
 /// # Errors

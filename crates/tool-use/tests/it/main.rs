@@ -1,6 +1,8 @@
 //! API tests of `tool-use`: a small non-iCub arm built for the tests, end to end, and the
 //! typed errors of bad input.
 
+mod grasp_command;
+
 use glam::DVec3;
 use icub_kinematics::{Chain, LinearConstraints};
 use state_prediction::{ApproachFamily, SpConfig, Variance};
