@@ -158,4 +158,3 @@ fn grasp_answers_tool_poses_with_joints_and_rejects_bad_lines() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
-
