@@ -4,32 +4,17 @@
 //! - Tool ELM: parameters p = (s, θ) (6), state e = (position, grasp axis) (6) in the nominal
 //!   tool frame; the grasp axis (state components 3..6) is renormalised after every step.
 //! - IK ELM: parameters e in the root frame (6), state q (7 joint angles).
-//! - Between them: the nominal stick pose ([`Placement`]) maps the tool ELM's state to the IK
+//! - Between them: the nominal stick pose ([`tool_use::Placement`]) maps the tool ELM's state to the IK
 //!   ELM's parameters.
 
 use faer::Mat;
-use glam::DVec3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use state_prediction::{DynamicElm, GaussianFamily, SequenceFamily, SpConfig, train_families};
-use stick_tool::Grasp;
 
 use crate::ExperimentError;
 use crate::dataset::ToolSample;
-use crate::placement::Placement;
 use crate::robot_data::RobotSample;
 
-/// ChaCha8 stream of a network seed that draws the tool ELM (hidden layer, perturbations).
-pub const TOOL_NET_STREAM: u64 = 1;
-/// ChaCha8 stream of a network seed that draws the IK ELM.
-pub const IK_NET_STREAM: u64 = 2;
-
-/// The generator for one purpose of one seed.
-pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    rng
-}
+pub use tool_use::coupled::{IK_NET_STREAM, TOOL_NET_STREAM, rng_for, tool_to_root_map};
 
 fn matrix<const N: usize>(rows: impl ExactSizeIterator<Item = [f64; N]>) -> Mat<f64> {
     let rows: Vec<[f64; N]> = rows.collect();
@@ -121,13 +106,4 @@ pub fn train_ik_net(
         &as_dyn(families),
         &mut rng,
     )?)
-}
-
-/// The parameter map of the cascade: the tool ELM's state (nominal tool frame) to the IK ELM's
-/// parameters (root frame).
-pub fn tool_to_root_map(placement: Placement) -> impl Fn(&[f64], &mut [f64]) {
-    move |e: &[f64], out: &mut [f64]| {
-        let g = Grasp::new(DVec3::new(e[0], e[1], e[2]), DVec3::new(e[3], e[4], e[5]));
-        out.copy_from_slice(&placement.grasp_to_root(&g).to_array());
-    }
 }
