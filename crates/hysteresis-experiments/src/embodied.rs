@@ -7,8 +7,10 @@
 //! ([`crate::graspability_report::choose_embodied`]): the line with the longest span where the
 //! arm holds both thumb directions, with one direction only near each end. The preset is that
 //! choice: the arm with the torso released (10 joints), a 0.525 m stick tilted down toward the
-//! robot's right, both directions over its middle +-0.2125 m, and near each end only the thumb
-//! pointing away from the middle (`EndThumbs::Outward`, the mirror of the paper's handle).
+//! robot's right, which the arm can hold with both thumb directions over its middle +-0.2125 m
+//! and near each end only with the thumb pointing away from the middle (`EndThumbs::Outward`,
+//! the mirror of the paper's handle). Its morphology allows both directions over +-0.13125 m
+//! (the paper's proportion; shorter end zones do not flip) and only the outward thumb beyond.
 //!
 //! Per network seed: the grasp data (D1 and D2 in one pass, [`tool_use::data`]), the tool ELM
 //! (the paper's local sequences, approach sequences from the robot's rest grasp, the grasp-axis
@@ -151,13 +153,33 @@ pub fn preset_placement() -> Placement {
     Placement::through(centre, axis, DVec3::X).expect("the preset's axes are valid")
 }
 
+/// The embodied tool ELM: the Fig. 7 preset with per-input W_in scales that undo the input
+/// scaling of the small tool-pose range. With theta within +-10 deg the data's e_2, e_3 and
+/// d_2, d_3 span a third of what they span at +-30 deg, so the scaling to [-1, 1] multiplies
+/// them about 3x more, and the grasp-axis family's rows near the forbidden thumb direction land
+/// far outside the data, where they no longer shape the flow: no flip. W_in 0.15 on p, 0.2 on
+/// e_1 and d_1, 0.064 on e_2, e_3 and 0.07 on d_2, d_3 (0.2 x the ratio of the two ranges)
+/// restore it (measured, `docs/REPRODUCTION.md`).
+pub fn embodied_tool_net() -> SpConfig {
+    let mut sp = tool_use::coupled::tool_net_preset();
+    sp.elm = sp.elm.with_input_weight_scales(vec![
+        0.15, 0.15, 0.15, 0.15, 0.15, 0.15, // p = (s, theta)
+        0.2, 0.064, 0.064, // e_1, e_2, e_3
+        0.2, 0.07, 0.07, // d_1, d_2, d_3
+    ]);
+    sp
+}
+
 impl EmbodiedConfig {
     /// The measured choice (module docs).
     pub fn preset() -> Self {
+        // The rule's stick (length 0.525 m, outward thumbs), its indifference narrowed from the
+        // arm's both-thumb span (+-0.2125 m) to half the half-length, the paper's proportion
+        // (0.25 of 0.5 m): with 5 cm end zones no training tried makes the tool ELM flip.
         let stick = Stick {
             length_m: 0.525,
             morphology: GraspMorphology {
-                indifference_half_width_m: 0.2125,
+                indifference_half_width_m: 0.13125,
                 end_thumbs: EndThumbs::Outward,
             },
         };
@@ -171,11 +193,13 @@ impl EmbodiedConfig {
             stick,
             tool_range,
             data: GraspDataConfig::standard(tool_range, 11),
-            tool_net: tool_use::coupled::tool_net_preset(),
+            tool_net: embodied_tool_net(),
             ik_net: tool_use::coupled::ik_net_preset(),
             approach: ApproachConfig::standard(),
             morphology_family: Some(GraspAxisFamily {
                 stick,
+                n_steps: 20,
+                weight: 0.1,
                 ..GraspAxisFamily::prototype()
             }),
             coupled: CoupledConfig::standard(),

@@ -31,7 +31,7 @@ fn setup() -> Setup {
         stick: Stick {
             length_m: 0.525,
             morphology: GraspMorphology {
-                indifference_half_width_m: 0.2125,
+                indifference_half_width_m: 0.13125,
                 end_thumbs: EndThumbs::Outward,
             },
         },
