@@ -289,7 +289,9 @@ impl ArmDescription {
     /// The iCub left arm, hardware version 2 (iKin's `iCubArm("left_v2")`, torso blocked): the
     /// `icub_kinematics::icub` chain and constraints, hand x as the point axis and hand y as the
     /// grasp axis, the upper/lower families by the point axis' tilt, rest posture
-    /// (-30, 30, 0, 50, 0, 0, 0) deg, family postures as documented in `docs/frames.md`.
+    /// (-30, 30, 0, 50, 0, 0, 0) deg ([`ICUB_REST_POSTURE_DEG`]), family postures
+    /// [`ICUB_UPPER_POSTURE_DEG`] and [`ICUB_LOWER_POSTURE_DEG`] (near the means of the paper-reading
+    /// D2's families, checked to classify as their family).
     ///
     /// # Errors
     /// None in practice (the preset is tested); the `Result` is the loader's.
