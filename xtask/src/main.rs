@@ -186,14 +186,14 @@ fn sweep(
     };
     let dir = root.join("fixtures/datasets");
     let tool = dataset::read_tool_csv(&dir.join("tool_train.csv"))?;
-    let train = robot_data::read_robot_csv(&dir.join("robot_train.csv"))?;
-    let test = robot_data::read_robot_csv(&dir.join("robot_test.csv"))?;
-    let chain = icub_kinematics::icub::left_arm_v2()?;
+    let arm = ExperimentConfig::paper_arm()?;
+    let train = robot_data::read_robot_csv(&dir.join("robot_train.csv"), &arm)?;
+    let test = robot_data::read_robot_csv(&dir.join("robot_test.csv"), &arm)?;
     let data = sweep::SweepData {
         tool: &tool,
         train: &train,
         test: &test,
-        chain: &chain,
+        arm: &arm,
     };
     let points: Vec<_> = sweep::default_points(&cfg)
         .into_iter()

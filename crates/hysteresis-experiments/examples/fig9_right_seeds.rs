@@ -12,7 +12,7 @@ use hysteresis_experiments::config::ExperimentConfig;
 use hysteresis_experiments::fig8::{self, Fig8Config};
 use hysteresis_experiments::fig9_right::{self, Fig9RightConfig, PathStart};
 use hysteresis_experiments::{model, plots_ik, robot_data};
-use icub_kinematics::icub::{self, Family};
+use icub_kinematics::icub::Family;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -28,8 +28,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(other) => return Err(format!("unknown start {other}").into()),
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let train = robot_data::read_robot_csv(&root.join("fixtures/datasets/robot_train.csv"))?;
-    let chain = icub::left_arm_v2()?;
+    let arm = ExperimentConfig::paper_arm()?;
+    let train = robot_data::read_robot_csv(&root.join("fixtures/datasets/robot_train.csv"), &arm)?;
     let exp = ExperimentConfig::paper();
 
     let t = Instant::now();
@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     let t = Instant::now();
-    let support = fig9_right::path_support(&cfg, &exp.robot_data, &chain, &train)?;
+    let support = fig9_right::path_support(&cfg, &exp.robot_data, &arm, &train)?;
     println!("path_support: {:.3} s", t.elapsed().as_secs_f64());
     println!("  both in data {:?}", support.both_in_data);
     println!("  only upper in data {:?}", support.only_upper_in_data);
@@ -70,7 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let net = model::train_ik_net(&exp.ik_net, &[], &train, seed)?;
         let train_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let r = fig9_right::run(&cfg, &net, &chain, &train, &support)?;
+        let r = fig9_right::run(&cfg, &net, &arm, &train, &support)?;
         let run_s = t.elapsed().as_secs_f64();
         plots_ik::fig9_right_svg(
             &r,

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, SpConfig};
+use tool_use::ArmDescription;
 
 use crate::ExperimentError;
 use crate::dataset::ToolDataConfig;
@@ -92,13 +93,33 @@ impl ExperimentConfig {
         }
     }
 
-    /// Checks every field; the error names the first bad one.
+    /// The arm of the paper's pipeline (D2, Table 1, Fig. 9 right, Fig. 9 left through
+    /// Eq. 7-8): the iCub left arm v2, torso blocked ([`ArmDescription::icub_left_v2`]). The
+    /// tool-use experiment picks its own ([`EmbodiedConfig::arm`]).
     ///
     /// # Errors
-    /// [`ExperimentError::Config`].
+    /// The preset's loader errors (none in practice).
+    pub fn paper_arm() -> Result<ArmDescription, ExperimentError> {
+        Ok(ArmDescription::icub_left_v2()?)
+    }
+
+    /// Checks every field against the paper's arm ([`ExperimentConfig::paper_arm`]); the error
+    /// names the first bad one.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`], [`ExperimentError::Posture`].
     pub fn validate(&self) -> Result<(), ExperimentError> {
+        self.validate_for(&Self::paper_arm()?)
+    }
+
+    /// Checks every field, the joint vectors and the IK ELM's families against `arm`; the error
+    /// names the first bad one.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`], [`ExperimentError::Posture`].
+    pub fn validate_for(&self, arm: &ArmDescription) -> Result<(), ExperimentError> {
         self.tool_data.validate("tool_data")?;
-        self.robot_data.validate("robot_data")?;
+        self.robot_data.validate_for("robot_data", arm)?;
         self.placement.validate("placement")?;
         for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
             sp.validate()
@@ -106,7 +127,7 @@ impl ExperimentConfig {
         }
         for (name, families, n_params, n_state) in [
             ("tool_families", &self.tool_families, 6, 6),
-            ("ik_families", &self.ik_families, 6, 7),
+            ("ik_families", &self.ik_families, 6, arm.dof()),
         ] {
             for (i, f) in families.iter().enumerate() {
                 state_prediction::SequenceFamily::validate(f, n_params, n_state)
@@ -123,10 +144,10 @@ impl ExperimentConfig {
         self.fig6.validate("fig6")?;
         self.fig7.validate("fig7")?;
         self.fig8.validate("fig8")?;
-        self.fig9_right.validate("fig9_right")?;
+        self.fig9_right.validate_for("fig9_right", arm)?;
         self.hysteresis.validate("hysteresis")?;
         self.tool_use.validate("tool_use")?;
-        self.table1.validate("table1")
+        self.table1.validate_for("table1", arm)
     }
 
     /// Reads and validates a config file (JSON; unknown fields are errors, missing ones take
@@ -134,7 +155,8 @@ impl ExperimentConfig {
     ///
     /// # Errors
     /// [`ExperimentError::Io`], [`ExperimentError::Json`] naming the file (and the field, line
-    /// and column serde reports), or [`ExperimentError::Config`].
+    /// and column serde reports), [`ExperimentError::Config`] or [`ExperimentError::Posture`]
+    /// (checked against [`ExperimentConfig::paper_arm`]).
     pub fn from_file(path: &Path) -> Result<Self, ExperimentError> {
         let text = read_text(path)?;
         let cfg: Self = serde_json::from_str(&text).map_err(|source| ExperimentError::Json {

@@ -12,15 +12,20 @@
 //! the mirror of the paper's handle). Its morphology allows both directions over +-0.13125 m
 //! (the paper's proportion; shorter end zones do not flip) and only the outward thumb beyond.
 //!
-//! Per network seed: the grasp data (D1 and D2 in one pass, [`tool_use::data`]), the tool ELM
-//! (the paper's local sequences, approach sequences from the robot's rest grasp, the grasp-axis
-//! family that teaches the end morphology), the IK ELM (local, wide and approach sequences from
-//! the rest posture), grasp trials from the rest posture and from D2's postures, and Fig. 9 left
-//! on the arm (the imposed sweep of e_1 through Eq. 7-8, the arm's grasp axis read by FK).
+//! The grasp data ([`tool_use::data`], once per run): D1 for the tool ELM from the stick's
+//! morphology, D2 for the IK ELM from the same stick with its zone of indifference widened by
+//! [`EmbodiedConfig::d2_margin_m`] (the tool ELM, converging from the hand's grasp, ends at and
+//! just beyond the zone edges, and an IK ELM fitted on data that stop at an edge misses there by
+//! 1-2 cm; measured in `docs/REPRODUCTION.md`). Both are solved by the ground-truth solver.
+//! Per network seed: the tool ELM (the paper's local sequences, approach sequences from the
+//! robot's rest grasp, the grasp-axis family that teaches the end morphology), the IK ELM (local
+//! sequences, wide ones with a small row weight, approach sequences from the rest posture), grasp
+//! trials from the rest posture and from D2's postures, and Fig. 9 left on the arm (the imposed
+//! sweep of e_1 through Eq. 7-8, the arm's grasp axis read by FK).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::{ApproachFamily, SequenceFamily, SpConfig, Variance};
+use state_prediction::{ApproachFamily, GaussianFamily, SequenceFamily, SpConfig, Variance};
 use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
 use tool_use::data::{GraspDataConfig, GraspDataStats, GraspSample};
 use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
@@ -57,7 +62,8 @@ impl EmbodiedArm {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ApproachConfig {
-    /// Sequences per sample (each net); 3.
+    /// Sequences per sample (each net); 2 (3 cost 20% more rows and, with D2 widened, lost the
+    /// left flip on one seed; measured in `docs/REPRODUCTION.md`).
     pub n_sequences: usize,
     /// K, points per sequence; 10.
     pub n_steps: usize,
@@ -75,7 +81,7 @@ impl ApproachConfig {
     /// The measured setting (docs/REPRODUCTION.md, "Tool use on the arm").
     pub fn standard() -> Self {
         Self {
-            n_sequences: 3,
+            n_sequences: 2,
             n_steps: 10,
             weight: 0.1,
             position_variance: 0.003,
@@ -126,12 +132,19 @@ pub struct EmbodiedConfig {
     pub stick: Stick,
     /// The tool-pose range of the data and the trials.
     pub tool_range: ToolConfigRange,
-    /// The grasp data (D1 and D2 of the coupled model).
+    /// The grasp data (D1 and D2 of the coupled model; the same draws config, D2 on the widened
+    /// stick).
     pub data: GraspDataConfig,
+    /// D2 (the IK ELM's data) is drawn from the stick with its zone of indifference this much
+    /// wider on each side (m); 0.08. 0 gives D2 = D1.
+    pub d2_margin_m: f64,
     /// The tool ELM (S, K, Sigma, dt, R, alpha, ...).
     pub tool_net: SpConfig,
     /// The IK ELM.
     pub ik_net: SpConfig,
+    /// Wide sequences of the IK ELM with their own row weight, which widen its basins (the arm
+    /// follows the tool ELM's flip) without pulling much on the fit at the samples (None: none).
+    pub ik_wide_family: Option<GaussianFamily>,
     /// Approach sequences of both nets.
     pub approach: ApproachConfig,
     /// The grasp-axis family that teaches the end morphology (None: the paper's local
@@ -159,14 +172,29 @@ pub fn preset_placement() -> Placement {
 /// them about 3x more, and the grasp-axis family's rows near the forbidden thumb direction land
 /// far outside the data, where they no longer shape the flow: no flip. W_in 0.15 on p, 0.2 on
 /// e_1 and d_1, 0.064 on e_2, e_3 and 0.07 on d_2, d_3 (0.2 x the ratio of the two ranges)
-/// restore it (measured, `docs/REPRODUCTION.md`).
+/// restore it (measured, `docs/REPRODUCTION.md`). R = 700: on this small tool-pose range it
+/// reaches the grasp as well as R = 1000 (grasp trials from rest 97-99% against 96-98% on 5
+/// seeds, the same loop) at half the cost of the ridge sums.
 pub fn embodied_tool_net() -> SpConfig {
     let mut sp = tool_use::coupled::tool_net_preset();
+    sp.elm = sp.elm.with_n_hidden(700);
     sp.elm = sp.elm.with_input_weight_scales(vec![
         0.15, 0.15, 0.15, 0.15, 0.15, 0.15, // p = (s, theta)
         0.2, 0.064, 0.064, // e_1, e_2, e_3
         0.2, 0.07, 0.07, // d_1, d_2, d_3
     ]);
+    sp
+}
+
+/// The embodied IK ELM: the paper's 7 local sequences per sample (Sigma = 0.001 I, K = 5),
+/// dt = 1 as the reproduction's IK preset, R = 800, alpha = 1e-6. The Table 1 preset's 3 wide
+/// sequences have row weight 1 and cost accuracy at the samples (grasp trials from rest: median
+/// 0.19 against 0.10 cm without them, measured); [`EmbodiedConfig::ik_wide_family`] brings
+/// them back with row weight 0.3. R = 800 and 7 sequences reach the grasps as well as R = 1000
+/// and 10 (98-99% against 96-99% of trials from rest, 5 seeds) for 30% less training.
+pub fn embodied_ik_net() -> SpConfig {
+    let mut sp = SpConfig::paper().with_dt(1.0);
+    sp.elm = sp.elm.with_n_hidden(800);
     sp
 }
 
@@ -193,8 +221,16 @@ impl EmbodiedConfig {
             stick,
             tool_range,
             data: GraspDataConfig::standard(tool_range, 11),
+            d2_margin_m: 0.08,
             tool_net: embodied_tool_net(),
-            ik_net: tool_use::coupled::ik_net_preset(),
+            ik_net: embodied_ik_net(),
+            ik_wide_family: Some(GaussianFamily {
+                n_sequences: 3,
+                n_steps: 5,
+                weight: 0.3,
+                variance: Variance::Isotropic(0.3),
+                unit_blocks: Vec::new(),
+            }),
             approach: ApproachConfig::standard(),
             morphology_family: Some(GraspAxisFamily {
                 stick,
@@ -249,6 +285,16 @@ impl EmbodiedConfig {
             m.validate(6, 6)
                 .map_err(|e| ExperimentError::config(f("morphology_family"), e.to_string()))?;
         }
+        if let Some(w) = &self.ik_wide_family {
+            w.validate(6, dof)
+                .map_err(|e| ExperimentError::config(f("ik_wide_family"), e.to_string()))?;
+        }
+        if !(self.d2_margin_m.is_finite() && self.d2_margin_m >= 0.0) {
+            return Err(ExperimentError::config(
+                f("d2_margin_m"),
+                format!("must be finite and >= 0, got {}", self.d2_margin_m),
+            ));
+        }
         let s = &self.sweep;
         if s.ramp_points < 2 || s.steps_per_point == 0 {
             return Err(ExperimentError::config(
@@ -265,10 +311,25 @@ impl EmbodiedConfig {
 pub struct EmbodiedData {
     /// The arm.
     pub arm: ArmDescription,
-    /// The samples (D1 and D2).
-    pub samples: Vec<GraspSample>,
-    /// How the draws went.
-    pub stats: GraspDataStats,
+    /// D1: the tool ELM's pairs (p, e), grasps the morphology allows and the arm can make.
+    pub d1: Vec<GraspSample>,
+    /// How D1's draws went.
+    pub d1_stats: GraspDataStats,
+    /// D2: the IK ELM's pairs (e, q), drawn as D1 on the stick with the widened zone of
+    /// indifference ([`EmbodiedConfig::d2_margin_m`]).
+    pub d2: Vec<GraspSample>,
+    /// How D2's draws went.
+    pub d2_stats: GraspDataStats,
+}
+
+/// The stick D2 is drawn from: the embodied stick with its zone of indifference widened by
+/// [`EmbodiedConfig::d2_margin_m`] on each side (at most to the whole stick).
+pub fn d2_stick(cfg: &EmbodiedConfig) -> Stick {
+    let mut s = cfg.stick;
+    let m = &mut s.morphology;
+    m.indifference_half_width_m =
+        (m.indifference_half_width_m + cfg.d2_margin_m).min(0.5 * s.length_m);
+    s
 }
 
 /// Generates the grasp data.
@@ -278,11 +339,18 @@ pub struct EmbodiedData {
 pub fn generate_data(cfg: &EmbodiedConfig) -> Result<EmbodiedData, ExperimentError> {
     cfg.validate("tool_use")?;
     let arm = cfg.arm.description()?;
-    let (samples, stats) = tool_use::data::generate(&arm, &cfg.stick, &cfg.placement, &cfg.data)?;
+    let (d1, d1_stats) = tool_use::data::generate(&arm, &cfg.stick, &cfg.placement, &cfg.data)?;
+    let (d2, d2_stats) = if cfg.d2_margin_m > 0.0 {
+        tool_use::data::generate(&arm, &d2_stick(cfg), &cfg.placement, &cfg.data)?
+    } else {
+        (d1.clone(), d1_stats.clone())
+    };
     Ok(EmbodiedData {
         arm,
-        samples,
-        stats,
+        d1,
+        d1_stats,
+        d2,
+        d2_stats,
     })
 }
 
@@ -323,23 +391,26 @@ pub fn train(
         variance: Variance::Isotropic(a.posture_variance),
         unit_blocks: vec![],
     };
+    let mut ik_families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
+    if let Some(w) = &cfg.ik_wide_family {
+        ik_families.push(w);
+    }
     let mut tool_families: Vec<&dyn SequenceFamily> = vec![&tool_approach];
     if let Some(m) = &cfg.morphology_family {
         tool_families.push(m);
     }
-    let s = &data.samples;
     let tool_net = tool_use::coupled::train_tool_net(
         &cfg.tool_net,
         &tool_families,
-        &s.iter().map(GraspSample::p).collect::<Vec<_>>(),
-        &s.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
+        &data.d1.iter().map(GraspSample::p).collect::<Vec<_>>(),
+        &data.d1.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
         seed,
     )?;
     let ik_net = tool_use::coupled::train_ik_net(
         &cfg.ik_net,
-        &[&ik_approach],
-        &s.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
-        &s.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
+        &ik_families,
+        &data.d2.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
+        &data.d2.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
         seed,
     )?;
     Ok(
@@ -536,7 +607,7 @@ pub fn run_seed(
             trials,
         })
     };
-    let d2 = StartPostures::OneOf(data.samples.iter().map(|s| s.q.clone()).collect());
+    let d2 = StartPostures::OneOf(data.d2.iter().map(|s| s.q.clone()).collect());
     Ok(EmbodiedSeed {
         grasp_trials: run("rest posture", &StartPostures::Rest)?,
         grasp_trials_from_d2: run("random postures of D2", &d2)?,
@@ -577,12 +648,12 @@ pub fn scenes(
     // (a) One grasp, both families: a sample of the rarer family, solved again from the other
     // family's typical posture.
     if arm.families().n_families() == 2 {
-        let rare = usize::from(data.stats.kept_by_family[1] < data.stats.kept_by_family[0]);
+        let rare = usize::from(data.d2_stats.kept_by_family[1] < data.d2_stats.kept_by_family[0]);
         let solver = icub_kinematics::SolverConfig {
             max_restarts: 0,
             ..arm.solver_config(&cfg.data.solver)
         };
-        for s in data.samples.iter().filter(|s| s.family == rare).take(50) {
+        for s in data.d2.iter().filter(|s| s.family == rare).take(50) {
             let target = icub_kinematics::IkTarget {
                 position: s.position,
                 orientation: icub_kinematics::Orientation::Axis {

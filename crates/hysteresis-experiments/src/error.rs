@@ -43,6 +43,18 @@ pub enum ExperimentError {
         /// Why it is invalid.
         reason: String,
     },
+    /// A joint vector (a start posture, a sample's angles) does not have the arm's joint count.
+    #[error("{what}: {found} joint angles, but arm `{arm}` has {expected} joints")]
+    Posture {
+        /// Which joint vector, e.g. `table1.start`.
+        what: String,
+        /// The arm's name.
+        arm: String,
+        /// The arm's joint count.
+        expected: usize,
+        /// The vector's length.
+        found: usize,
+    },
     /// Data generation failed.
     #[error("generating {what}: {reason}")]
     Generation {
@@ -71,6 +83,27 @@ impl ExperimentError {
         Self::Config {
             field: field.into(),
             reason: reason.into(),
+        }
+    }
+
+    /// Checks that the joint vector `q` (named `what`) has one entry per joint of `arm`.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Posture`] otherwise.
+    pub fn check_dof(
+        arm: &tool_use::ArmDescription,
+        what: impl Into<String>,
+        q: &[f64],
+    ) -> Result<(), Self> {
+        if q.len() == arm.dof() {
+            Ok(())
+        } else {
+            Err(Self::Posture {
+                what: what.into(),
+                arm: arm.name().to_owned(),
+                expected: arm.dof(),
+                found: q.len(),
+            })
         }
     }
 }

@@ -258,6 +258,8 @@ pub struct HysteresisConfig {
     /// How the reported variant is chosen.
     pub choice: VariantChoice,
     /// The comparison runs on the first this many network seeds; the chosen variant on all.
+    /// 0: no comparison, the variant named by `choice` only (the default: the comparison costs
+    /// about 25 s; `fixtures/configs/fig9_variants.json` runs it on 3 seeds).
     pub compare_seeds: usize,
     /// The protocol.
     pub fig9_left: Fig9LeftConfig,
@@ -291,7 +293,8 @@ fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
 }
 
 impl HysteresisConfig {
-    /// The variants the issue asks to compare, chosen by rule, on 3 seeds.
+    /// The compared variants, and the one the rule chose over them on 3 seeds (`grasp-axis
+    /// family w 0.05`), named so that `reproduce` trains only that one.
     ///
     /// - `paper-local, raw`: the paper's sequences with the grasp-axis points left off the sphere.
     /// - `per-block Sigma`: Sigma = diag(0.001 I_3, 0.5 I_3), wide on the grasp axis only.
@@ -341,8 +344,8 @@ impl HysteresisConfig {
                 grasp_axis_variant(0.03),
                 grasp_axis_variant(0.02),
             ],
-            choice: VariantChoice::Rule,
-            compare_seeds: 3,
+            choice: VariantChoice::Named(grasp_axis_variant(0.05).name),
+            compare_seeds: 0,
             fig9_left: Fig9LeftConfig::paper(),
             coupled_follow_tolerance_m: 0.02,
         }
@@ -382,10 +385,10 @@ impl HysteresisConfig {
                 "needs at least one variant",
             ));
         }
-        if self.compare_seeds == 0 {
+        if self.compare_seeds == 0 && self.choice == VariantChoice::Rule {
             return Err(ExperimentError::config(
                 format!("{prefix}.compare_seeds"),
-                "must be at least 1",
+                "the rule needs at least 1 compared seed (or name the variant in `choice`)",
             ));
         }
         if !(self.coupled_follow_tolerance_m.is_finite() && self.coupled_follow_tolerance_m > 0.0) {
@@ -791,19 +794,21 @@ pub struct Fig9CoupledResult {
 }
 
 /// Runs Fig. 9 left through Eq. 7-8: the tool ELM at p = 0 with e_1 imposed as in [`run`], the
-/// IK ELM from `start_q` following it, one sweep right and back; the arm counts as following
-/// where its hand is within `follow_tolerance_m` of the tool ELM's grasp position.
+/// IK ELM of `arm` from `start_q` following it, one sweep right and back; the arm (its FK and
+/// grasp axis) counts as following where its hand is within `follow_tolerance_m` of the tool
+/// ELM's grasp position.
 ///
 /// # Errors
+/// [`ExperimentError::Posture`] for a start posture that is not one angle per joint of `arm`,
 /// [`ExperimentError::Generation`] for nets of the wrong shape, a kinematics error if the
 /// posture becomes non-finite.
 pub fn run_coupled(
     cfg: &Fig9LeftConfig,
     tool_net: &DynamicElm,
     ik_net: &DynamicElm,
-    start_q: &[f64; 7],
+    start_q: &[f64],
     placement: &crate::placement::Placement,
-    chain: &icub_kinematics::Chain,
+    arm: &tool_use::ArmDescription,
     follow_tolerance_m: f64,
 ) -> Result<Fig9CoupledResult, ExperimentError> {
     cfg.validate("fig9_left")?;
@@ -813,29 +818,38 @@ pub fn run_coupled(
             "must be finite and > 0",
         ));
     }
+    ExperimentError::check_dof(
+        arm,
+        "the start posture of Fig. 9 left through Eq. 7-8",
+        start_q,
+    )?;
     if (
         tool_net.n_params(),
         tool_net.n_state(),
         ik_net.n_params(),
         ik_net.n_state(),
-    ) != (6, 6, 6, 7)
+    ) != (6, 6, 6, arm.dof())
     {
         return Err(ExperimentError::Generation {
             what: "Fig. 9 left through Eq. 7-8".into(),
-            reason: "needs a tool ELM (6 -> 6) and an IK ELM (6 -> 7)".into(),
+            reason: format!(
+                "needs a tool ELM (6 -> 6) and an IK ELM (6 -> {})",
+                arm.dof()
+            ),
         });
     }
+    let (chain, grasp_axis) = (arm.chain(), arm.hand().grasp_axis);
     let [lo, hi] = cfg.e1_range_m;
     let map = crate::model::tool_to_root_map(*placement);
     let mut cascade = state_prediction::Cascade::new(tool_net, ik_net, &[0.0; 6], map)?;
     let mut e = [lo, 0.0, 0.0, 1.0, 0.0, 0.0];
-    let mut q = *start_q;
+    let mut q = start_q.to_vec();
     cascade.first_mut().impose(0, lo);
     for _ in 0..cfg.settle_steps {
         cascade.step(&mut e, &mut q);
     }
     let n = cfg.ramp_points;
-    let mut sweep = |from: f64, to: f64, e: &mut [f64; 6], q: &mut [f64; 7]| {
+    let mut sweep = |from: f64, to: f64, e: &mut [f64; 6], q: &mut [f64]| {
         let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for i in 0..n {
             let e1 = from + (to - from) * i as f64 / (n - 1) as f64;
@@ -846,7 +860,7 @@ pub fn run_coupled(
             let pose = chain.forward(q)?;
             let arm = placement.grasp_to_tool(&stick_tool::Grasp::new(
                 pose.translation,
-                pose.matrix3 * icub_kinematics::icub::GRASP_AXIS,
+                pose.matrix3 * grasp_axis,
             ));
             out.0.push(e1);
             out.1.push(e[3]);

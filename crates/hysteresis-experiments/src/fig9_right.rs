@@ -6,9 +6,11 @@
 //! low and close to the body up and forward. The grasp axis stays fixed. At every path point
 //! the IK ELM's parameters are set to the point's e = (p, d) and the net runs
 //! `steps_per_point` steps (Eq. 2) *from the posture it already has*: the state carries over,
-//! which is what lets the current solution family persist. The z component of the hand's
-//! point axis (root frame, through the ground-truth FK) tells the family, the "z-value of the
-//! hand orientation" of the paper. The path is swept forward (0 to 100) and back (100 to 0),
+//! which is what lets the current solution family persist. The arm's family classifier
+//! ([`ArmDescription`], through the ground-truth FK) tells the family; for the iCub it is the
+//! sign of the z component of the hand's point axis (root frame), the "z-value of the hand
+//! orientation" of the paper, which is recorded as the point axis' component along the arm's
+//! up direction. The path is swept forward (0 to 100) and back (100 to 0),
 //! `repeats` times in a row, continuing from the last posture.
 //!
 //! Whether a switch *can* happen at a step depends on the arm: [`path_support`] counts, per
@@ -19,14 +21,15 @@
 //! [`path_support`] uses its own seeded restarts (`SolverConfig::rng_seed`).
 
 use glam::DVec3;
-use icub_kinematics::icub::{self, Family};
-use icub_kinematics::{Chain, IkTarget, Orientation};
+use icub_kinematics::icub::Family;
+use icub_kinematics::{IkTarget, Orientation};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use state_prediction::DynamicElm;
+use tool_use::ArmDescription;
 
 use crate::ExperimentError;
-use crate::robot_data::{RobotDataConfig, RobotSample};
+use crate::robot_data::{RobotDataConfig, RobotSample, paper_family, up_of};
 
 /// The paper's three path points e^{L,0}, e^{L,50}, e^{L,100} (root frame) (m) (Sect. 5.2).
 pub const PAPER_WAYPOINTS_M: [[f64; 3]; 3] = [
@@ -43,8 +46,8 @@ pub enum PathStart {
     FamilyMean(Family),
     /// The mean joint vector of all of D2 (favours neither family).
     TrainingMean,
-    /// A given posture (rad).
-    Posture([f64; 7]),
+    /// A given posture (rad), one angle per joint of the arm.
+    Posture(Vec<f64>),
 }
 
 /// The protocol of Fig. 9 right.
@@ -118,7 +121,7 @@ impl Fig9RightConfig {
         }
     }
 
-    /// Checks the values.
+    /// Checks the values that do not depend on the arm (see [`Fig9RightConfig::validate_for`]).
     ///
     /// # Errors
     /// [`ExperimentError::Config`] naming the field.
@@ -131,11 +134,8 @@ impl Fig9RightConfig {
         if self.n_path_steps < 2 || !self.n_path_steps.is_multiple_of(2) {
             return err("n_path_steps", "must be even and at least 2");
         }
-        if icub::grasp_orientation(self.grasp_axis_root, Family::Upper).is_err() {
-            return err(
-                "grasp_axis_root",
-                "must be finite, non-zero, not vertical and not in the root x-z plane",
-            );
+        if !(self.grasp_axis_root.is_finite() && self.grasp_axis_root.length() > 1e-9) {
+            return err("grasp_axis_root", "must be finite and non-zero");
         }
         if let PathStart::Posture(q) = &self.start
             && q.iter().any(|v| !v.is_finite())
@@ -158,6 +158,28 @@ impl Fig9RightConfig {
             && self.exact_orientation_tolerance_rad > 0.0)
         {
             return err("exact_orientation_tolerance_rad", "must be finite and > 0");
+        }
+        Ok(())
+    }
+
+    /// [`Fig9RightConfig::validate`], then the values against `arm`: a hand orientation must
+    /// exist around the grasp axis ([`ArmDescription::grasp_orientation`]: not vertical, not
+    /// orthogonal to the front; for the iCub not in the root x-z plane), and a given start
+    /// posture must have the arm's length.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field, [`ExperimentError::Posture`].
+    pub fn validate_for(&self, prefix: &str, arm: &ArmDescription) -> Result<(), ExperimentError> {
+        self.validate(prefix)?;
+        up_of(arm)?;
+        if let Err(e) = arm.grasp_orientation(self.grasp_axis_root, std::f64::consts::FRAC_PI_4) {
+            return Err(ExperimentError::config(
+                format!("{prefix}.grasp_axis_root"),
+                format!("no hand orientation of arm `{}` around it: {e}", arm.name()),
+            ));
+        }
+        if let PathStart::Posture(q) = &self.start {
+            ExperimentError::check_dof(arm, format!("{prefix}.start"), q)?;
         }
         Ok(())
     }
@@ -195,34 +217,31 @@ impl Fig9RightConfig {
     }
 }
 
-/// The start posture of a protocol for a training set (rad).
+/// The start posture of a protocol for a training set of `arm` (rad).
 ///
 /// # Errors
 /// [`ExperimentError::Config`] (`fig9_right.start`) if the training set holds no sample to
-/// average (no sample at all, or none of the chosen family).
+/// average (no sample at all, or none of the chosen family); [`ExperimentError::Posture`] for a
+/// given posture or a sample whose length is not the arm's joint count.
 pub fn start_posture(
     cfg: &Fig9RightConfig,
+    arm: &ArmDescription,
     train: &[RobotSample],
-) -> Result<[f64; 7], ExperimentError> {
+) -> Result<Vec<f64>, ExperimentError> {
     let mean = |keep: &dyn Fn(&RobotSample) -> bool| {
-        let mut q = [0.0; 7];
-        let mut n = 0usize;
-        for s in train.iter().filter(|s| keep(s)) {
-            for (m, v) in q.iter_mut().zip(&s.q) {
-                *m += v;
-            }
-            n += 1;
-        }
-        if n == 0 {
+        if !train.iter().any(keep) {
             return Err(ExperimentError::config(
                 "fig9_right.start",
                 "the training set holds no sample to average for the start posture",
             ));
         }
-        Ok(q.map(|v| v / n as f64))
+        crate::table1::mean_posture(arm, train.iter().filter(|s| keep(s)))
     };
     match &cfg.start {
-        PathStart::Posture(q) => Ok(*q),
+        PathStart::Posture(q) => {
+            ExperimentError::check_dof(arm, "fig9_right.start", q)?;
+            Ok(q.clone())
+        }
         PathStart::TrainingMean => mean(&|_| true),
         PathStart::FamilyMean(f) => mean(&|s| s.family == *f),
     }
@@ -273,9 +292,11 @@ pub fn family_changes(families: &[Option<Family>]) -> usize {
 pub struct Sweep {
     /// The path steps in sweep order (0..=100 forward, 100..=0 backward).
     pub steps: Vec<usize>,
-    /// Root-frame z of the hand's point axis after the steps at each path point.
+    /// The hand's point axis' component along the arm's up direction (root-frame z for the
+    /// iCub) after the steps at each path point.
     pub point_axis_z: Vec<f64>,
-    /// The family at each path point (sign of `point_axis_z`; `None` if exactly 0).
+    /// The family at each path point (the arm's classifier; for the iCub the sign of
+    /// `point_axis_z`; `None` on the boundary).
     pub family: Vec<Option<Family>>,
     /// ||FK(q) - path point|| at each path point (m).
     pub position_error_m: Vec<f64>,
@@ -307,7 +328,8 @@ pub struct SolverCheck {
     pub position_error_m: f64,
     /// Angle between the reached and the family's exact target orientation (rad).
     pub orientation_error_rad: f64,
-    /// Root-frame z of the reached point axis.
+    /// The reached point axis' component along the arm's up direction (root-frame z for the
+    /// iCub).
     pub point_axis_z: f64,
     /// Position within D2's tolerance and the point axis on the family's side: the pose D2
     /// would have kept.
@@ -344,18 +366,26 @@ pub struct PathSupport {
 }
 
 /// Counts D2's samples near each path point and solves each point for each family with the
-/// generator of D2 (`robot_data`: its position-first solver, iKin's constraints, its start
+/// generator of D2 (`robot_data`: its position-first solver, the arm's constraints, its start
 /// posture, its psi and tolerance). In parallel, deterministic.
 ///
 /// # Errors
-/// [`ExperimentError::Config`] for an invalid `cfg`, a kinematics error of the solver.
+/// [`ExperimentError::Config`] for an invalid `cfg`, [`ExperimentError::Posture`] for a D2
+/// start posture of the wrong length, the errors of [`crate::robot_data::check_arm`], a
+/// kinematics error of the solver.
 pub fn path_support(
     cfg: &Fig9RightConfig,
     robot_data: &RobotDataConfig,
-    chain: &Chain,
+    arm: &ArmDescription,
     train: &[RobotSample],
 ) -> Result<PathSupport, ExperimentError> {
-    cfg.validate("fig9_right")?;
+    cfg.validate_for("fig9_right", arm)?;
+    let up = up_of(arm)?;
+    ExperimentError::check_dof(
+        arm,
+        "robot_data.start_posture_rad",
+        &robot_data.start_posture_rad,
+    )?;
     let d = cfg.grasp_axis();
     let path = cfg.path();
     let cos_max = cfg.data_axis_angle_rad.cos();
@@ -371,13 +401,15 @@ pub fn path_support(
     };
     let data_upper: Vec<usize> = path.iter().map(|&p| count(p, Family::Upper)).collect();
     let data_lower: Vec<usize> = path.iter().map(|&p| count(p, Family::Lower)).collect();
-    let solver = robot_data.solver_config();
+    let solver = robot_data.solver_config(arm);
+    let chain = arm.chain();
+    let point_axis = arm.hand().point_axis;
     let checks: Vec<Result<[SolverCheck; 2], ExperimentError>> = path
         .par_iter()
         .map(|&p| {
             let check = |family: Family| -> Result<SolverCheck, ExperimentError> {
                 let psi = family.psi_rad().signum() * robot_data.psi_rad;
-                let rotation = icub::grasp_orientation_with_psi(d, psi)?;
+                let rotation = arm.grasp_orientation(d, psi)?;
                 let target = IkTarget {
                     position: p,
                     orientation: Orientation::Full(rotation),
@@ -386,11 +418,15 @@ pub fn path_support(
                     icub_kinematics::solve(chain, &target, &robot_data.start_posture_rad, &solver)?;
                 let pose = chain.forward(&sol.q)?;
                 let reached = sol.position_error_m <= robot_data.position_tolerance_m
-                    && icub::family_of(&pose.matrix3) == Some(family);
+                    && arm
+                        .families()
+                        .classify(&pose, &sol.q)
+                        .and_then(paper_family)
+                        == Some(family);
                 Ok(SolverCheck {
                     position_error_m: sol.position_error_m,
                     orientation_error_rad: sol.orientation_error_rad,
-                    point_axis_z: (pose.matrix3 * icub::POINT_AXIS).z,
+                    point_axis_z: (pose.matrix3 * point_axis).dot(up),
                     reached,
                     exact: reached
                         && sol.orientation_error_rad <= cfg.exact_orientation_tolerance_rad,
@@ -444,7 +480,7 @@ pub struct Fig9RightResult {
     /// The fixed grasp axis (root frame, unit).
     pub grasp_axis_root: [f64; 3],
     /// The posture before settling (rad).
-    pub start_posture_rad: [f64; 7],
+    pub start_posture_rad: Vec<f64>,
     /// The family after settling at path point 0.
     pub settled_family: Option<Family>,
     /// The family at each path step going forward (first repeat), steps 0 to 100.
@@ -481,10 +517,12 @@ pub struct Fig9RightResult {
 fn sweep(
     cfg: &Fig9RightConfig,
     trial: &mut state_prediction::Trial<'_>,
-    chain: &Chain,
-    q: &mut [f64; 7],
+    arm: &ArmDescription,
+    up: DVec3,
+    q: &mut [f64],
     steps: Vec<usize>,
 ) -> Result<Sweep, ExperimentError> {
+    let hand = arm.hand();
     let n = steps.len();
     let d = cfg.grasp_axis();
     let mut s = Sweep {
@@ -501,13 +539,15 @@ fn sweep(
         for _ in 0..cfg.steps_per_point {
             trial.step(q);
         }
-        let pose = chain.forward(q)?;
-        s.point_axis_z.push((pose.matrix3 * icub::POINT_AXIS).z);
-        s.family.push(icub::family_of(&pose.matrix3));
+        let pose = arm.chain().forward(q)?;
+        s.point_axis_z
+            .push((pose.matrix3 * hand.point_axis).dot(up));
+        s.family
+            .push(arm.families().classify(&pose, q).and_then(paper_family));
         s.position_error_m
             .push(pose.translation.distance(cfg.path_point(k)));
         s.grasp_axis_error_rad
-            .push((pose.matrix3 * icub::GRASP_AXIS).angle_between(d));
+            .push((pose.matrix3 * hand.grasp_axis).angle_between(d));
     }
     s.switch_step = switch_step(&steps, &s.family);
     s.family_changes = family_changes(&s.family);
@@ -515,43 +555,51 @@ fn sweep(
     Ok(s)
 }
 
-/// Runs Fig. 9 right on an IK ELM (parameters e, 6; state q, 7): settles at path point 0 from
-/// the start posture, then `repeats` forward-and-back sweeps, and copies the both-families
-/// ranges of `support` (from [`path_support`] with the same `cfg`) for the figure.
+/// Runs Fig. 9 right on an IK ELM of `arm` (parameters e, 6; state q, one per joint): settles
+/// at path point 0 from the start posture, then `repeats` forward-and-back sweeps, and copies
+/// the both-families ranges of `support` (from [`path_support`] with the same `cfg`) for the
+/// figure.
 ///
 /// # Errors
-/// [`ExperimentError::Config`] for an invalid `cfg`; [`ExperimentError::Generation`] for a net
-/// of the wrong shape; a kinematics error if the net's posture becomes non-finite.
+/// [`ExperimentError::Config`] for an invalid `cfg`; [`ExperimentError::Posture`] for a start
+/// posture of the wrong length; [`ExperimentError::Generation`] for a net of the wrong shape;
+/// the errors of [`crate::robot_data::check_arm`]; a kinematics error if the net's posture
+/// becomes non-finite.
 pub fn run(
     cfg: &Fig9RightConfig,
     net: &DynamicElm,
-    chain: &Chain,
+    arm: &ArmDescription,
     train: &[RobotSample],
     support: &PathSupport,
 ) -> Result<Fig9RightResult, ExperimentError> {
-    cfg.validate("fig9_right")?;
-    if net.n_params() != 6 || net.n_state() != 7 {
+    cfg.validate_for("fig9_right", arm)?;
+    let up = up_of(arm)?;
+    if net.n_params() != 6 || net.n_state() != arm.dof() {
         return Err(ExperimentError::Generation {
             what: "Fig. 9 right".into(),
             reason: format!(
-                "needs an IK ELM with 6 parameters and 7 states, got {} and {}",
+                "needs an IK ELM with 6 parameters and {} states, got {} and {}",
+                arm.dof(),
                 net.n_params(),
                 net.n_state()
             ),
         });
     }
-    let start_posture_rad = start_posture(cfg, train)?;
-    let mut q = start_posture_rad;
+    let start_posture_rad = start_posture(cfg, arm, train)?;
+    let mut q = start_posture_rad.clone();
     let mut trial = net.trial(&cfg.params(0));
     for _ in 0..cfg.settle_steps {
         trial.step(&mut q);
     }
-    let settled_family = icub::family_of(&chain.forward(&q)?.matrix3);
+    let settled_family = arm
+        .families()
+        .classify(&arm.chain().forward(&q)?, &q)
+        .and_then(paper_family);
     let n = cfg.n_path_steps;
     let mut sweeps: Vec<(Sweep, Sweep)> = Vec::with_capacity(cfg.repeats);
     for _ in 0..cfg.repeats {
-        let fwd = sweep(cfg, &mut trial, chain, &mut q, (0..=n).collect())?;
-        let bwd = sweep(cfg, &mut trial, chain, &mut q, (0..=n).rev().collect())?;
+        let fwd = sweep(cfg, &mut trial, arm, up, &mut q, (0..=n).collect())?;
+        let bwd = sweep(cfg, &mut trial, arm, up, &mut q, (0..=n).rev().collect())?;
         sweeps.push((fwd, bwd));
     }
     let repeats: Vec<RepeatSwitches> = sweeps

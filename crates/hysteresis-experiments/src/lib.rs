@@ -5,8 +5,9 @@
 //! (`elm-core`, `state-prediction`) meet:
 //!
 //! - [`dataset`] and [`robot_data`]: D1 (tool configurations and valid grasps) and D2 (hand
-//!   configurations and the iCub joint angles reaching them), deterministic per seed, as CSV
-//!   with a JSON sidecar;
+//!   configurations and the joint angles of an arm description reaching them; the paper's arm
+//!   is the iCub left arm, [`config::ExperimentConfig::paper_arm`]), deterministic per seed, as
+//!   CSV with a JSON sidecar;
 //! - [`placement`]: the nominal stick pose in the robot's root frame;
 //! - [`model`]: training the tool ELM and the IK ELM by state prediction, and the map between
 //!   them (Eq. 7-8);

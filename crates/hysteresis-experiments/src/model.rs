@@ -3,7 +3,8 @@
 //!
 //! - Tool ELM: parameters p = (s, θ) (6), state e = (position, grasp axis) (6) in the nominal
 //!   tool frame; the grasp axis (state components 3..6) is renormalised after every step.
-//! - IK ELM: parameters e in the root frame (6), state q (7 joint angles).
+//! - IK ELM: parameters e in the root frame (6), state q (the arm's joint angles, 7 for the
+//!   iCub left arm).
 //! - Between them: the nominal stick pose ([`tool_use::Placement`]) maps the tool ELM's state to the IK
 //!   ELM's parameters.
 
@@ -86,10 +87,12 @@ pub fn train_tool_net_weights(
         .collect()
 }
 
-/// Trains the IK ELM on D2 with network seed `seed` (standard sequences plus `families`).
+/// Trains the IK ELM on D2 with network seed `seed` (standard sequences plus `families`); its
+/// state has as many components as the samples have joint angles.
 ///
 /// # Errors
-/// The state-prediction errors (config, non-finite data, a singular system).
+/// [`ExperimentError::Generation`] if the samples' joint vectors differ in length; the
+/// state-prediction errors (config, non-finite data, a singular system).
 pub fn train_ik_net(
     cfg: &SpConfig,
     families: &[GaussianFamily],
@@ -97,7 +100,17 @@ pub fn train_ik_net(
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
     let e = matrix(data.iter().map(RobotSample::e));
-    let q = matrix(data.iter().map(|s| s.q));
+    let dof = data.first().map_or(0, |s| s.q.len());
+    if let Some((i, s)) = data.iter().enumerate().find(|(_, s)| s.q.len() != dof) {
+        return Err(ExperimentError::Generation {
+            what: "the IK ELM's training matrix".into(),
+            reason: format!(
+                "sample {i} has {} joint angles, sample 0 has {dof}",
+                s.q.len()
+            ),
+        });
+    }
+    let q = Mat::from_fn(data.len(), dof, |i, j| data[i].q[j]);
     let mut rng = rng_for(seed, IK_NET_STREAM);
     Ok(train_families(
         cfg,

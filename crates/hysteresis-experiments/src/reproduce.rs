@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use icub_kinematics::icub::{self, Family};
+use icub_kinematics::icub::Family;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use state_prediction::DynamicElm;
@@ -135,8 +135,10 @@ pub struct ToolUseRun {
     pub rest_posture: Vec<f64>,
     /// The family names (index order of `family`).
     pub families: Vec<String>,
-    /// How the grasp data's draws went.
+    /// How the draws of D1 (the tool ELM's grasp data) went.
     pub data: GraspDataStats,
+    /// How the draws of D2 (the IK ELM's data, on the stick with the widened zone) went.
+    pub d2_data: GraspDataStats,
     /// The saved coupled models, relative to the output folder.
     pub models: Vec<String>,
 }
@@ -204,7 +206,8 @@ pub struct Results {
     pub datasets: DatasetStats,
     /// All seeds used.
     pub seeds: Seeds,
-    /// Wall time of each phase (s), in order.
+    /// Wall time of each phase (s): the paper's phases in order, then the tool-use phases (which
+    /// run beside them on their own thread), then the total.
     pub timing_s: Vec<(String, f64)>,
     /// Every hyperparameter used.
     pub config: ExperimentConfig,
@@ -308,7 +311,7 @@ struct Datasets {
 fn datasets(
     cfg: &ExperimentConfig,
     opts: &ReproduceOptions,
-    chain: &icub_kinematics::Chain,
+    arm: &tool_use::ArmDescription,
 ) -> Result<Datasets, ExperimentError> {
     let tool = dataset::generate_tool_dataset(&cfg.tool_data);
     emit_dataset(
@@ -326,9 +329,8 @@ fn datasets(
     )?;
     let rd = &cfg.robot_data;
     let (train, train_stats) =
-        robot_data::generate_robot_dataset(rd, chain, rd.n_train, rd.seed_train)?;
-    let (test, test_stats) =
-        robot_data::generate_robot_dataset(rd, chain, rd.n_test, rd.seed_test)?;
+        robot_data::generate_robot_dataset(rd, arm, rd.n_train, rd.seed_train)?;
+    let (test, test_stats) = robot_data::generate_robot_dataset(rd, arm, rd.n_test, rd.seed_test)?;
     for (name, set, seed, stats) in [
         ("robot_train", &train, rd.seed_train, &train_stats),
         ("robot_test", &test, rd.seed_test, &test_stats),
@@ -336,7 +338,7 @@ fn datasets(
         emit_dataset(
             opts,
             name,
-            &robot_data::robot_csv(set),
+            &robot_data::robot_csv(arm, set)?,
             &sidecar(
                 name,
                 "robot_data::generate_robot_dataset",
@@ -349,8 +351,8 @@ fn datasets(
     }
     let dir = &opts.fixtures_dir;
     let tool = dataset::read_tool_csv(&dir.join("tool_train.csv"))?;
-    let train = robot_data::read_robot_csv(&dir.join("robot_train.csv"))?;
-    let test = robot_data::read_robot_csv(&dir.join("robot_test.csv"))?;
+    let train = robot_data::read_robot_csv(&dir.join("robot_train.csv"), arm)?;
+    let test = robot_data::read_robot_csv(&dir.join("robot_test.csv"), arm)?;
     Ok(Datasets {
         tool,
         train,
@@ -489,6 +491,14 @@ fn run_variants(
         .collect())
 }
 
+/// The index into `summaries` of the variant `name`.
+fn named_variant(summaries: &[VariantSummary], name: &str) -> Result<usize, ExperimentError> {
+    summaries
+        .iter()
+        .position(|s| s.name == name)
+        .ok_or_else(|| ExperimentError::config("hysteresis.choice", format!("no variant `{name}`")))
+}
+
 /// The index into `summaries` of the reported variant, and why.
 fn choose(
     choice: &VariantChoice,
@@ -497,12 +507,7 @@ fn choose(
     let by_rule = fig9::select_variant(summaries);
     match choice {
         VariantChoice::Named(name) => {
-            let i = summaries
-                .iter()
-                .position(|s| &s.name == name)
-                .ok_or_else(|| {
-                    ExperimentError::config("hysteresis.choice", format!("no variant `{name}`"))
-                })?;
+            let i = named_variant(summaries, name)?;
             let rule = by_rule.map_or("no variant".to_owned(), |j| {
                 format!("`{}`", summaries[j].name)
             });
@@ -528,6 +533,68 @@ fn choose(
     }
 }
 
+/// What the tool-use thread returns: every seed's trials and arm sweep, the saved model files
+/// (relative to the output folder) and the phase times.
+type ToolUseSeeds = (Vec<embodied::EmbodiedSeed>, Vec<String>, Vec<(String, f64)>);
+
+/// Tool use on the arm for every network seed: trains the coupled model, saves it as
+/// `models/coupled_seed<N>.json` under `out_dir`, runs the grasp trials and Fig. 9 left on the
+/// arm.
+fn tool_use_seeds(
+    cfg: &embodied::EmbodiedConfig,
+    data: &embodied::EmbodiedData,
+    seeds: &[u64],
+    out_dir: &std::path::Path,
+) -> Result<ToolUseSeeds, ExperimentError> {
+    let mut timing = Vec::new();
+    let mut timed = |name: String, t: Instant| timing.push((name, t.elapsed().as_secs_f64()));
+    let mut out = Vec::new();
+    let mut models = Vec::new();
+    for &seed in seeds {
+        let t = Instant::now();
+        let coupled = embodied::train(cfg, data, seed)?;
+        timed(format!("seed {seed}: tool use: train the coupled model"), t);
+        let model_name = format!("models/coupled_seed{seed}.json");
+        coupled.save(&data.arm, &out_dir.join(&model_name))?;
+        models.push(model_name);
+        let t = Instant::now();
+        out.push(embodied::run_seed(cfg, data, &coupled, seed)?);
+        timed(
+            format!(
+                "seed {seed}: tool use: grasp trials (2 x {}) and Fig. 9 left on the arm",
+                cfg.trials.n_trials
+            ),
+            t,
+        );
+    }
+    Ok((out, models, timing))
+}
+
+/// The reported variant when no comparison ran (`hysteresis.compare_seeds = 0`): the one the
+/// config names (validation makes the choice a name then).
+fn choose_uncompared(
+    choice: &VariantChoice,
+    summaries: &[VariantSummary],
+) -> Result<(usize, String), ExperimentError> {
+    let VariantChoice::Named(name) = choice else {
+        return Err(ExperimentError::config(
+            "hysteresis.choice",
+            "the rule needs compared seeds (hysteresis.compare_seeds >= 1)",
+        ));
+    };
+    Ok((
+        named_variant(summaries, name)?,
+        format!(
+            "name in the config, without a comparison in this run (the rule chose it over the \
+             variants on 3 seeds: `cargo xtask reproduce --config {COMPARE_CONFIG}` runs that \
+             comparison again)"
+        ),
+    ))
+}
+
+/// The config file, relative to the repository, that runs the Fig. 9 left variant comparison.
+pub const COMPARE_CONFIG: &str = "fixtures/configs/fig9_variants.json";
+
 /// Runs the whole reproduction.
 ///
 /// # Errors
@@ -537,6 +604,7 @@ pub fn run(
     observer: &mut dyn FnMut(Event<'_>),
 ) -> Result<Summary, ExperimentError> {
     let total = Instant::now();
+    let arm = ExperimentConfig::paper_arm()?;
     let cfg = match &opts.config_path {
         Some(path) => ExperimentConfig::from_file(path)?,
         None => {
@@ -550,7 +618,6 @@ pub fn run(
         observer,
         timing: &mut timing,
     };
-    let chain = icub::left_arm_v2()?;
     let stick: Stick = cfg.tool_data.stick;
     let Datasets {
         tool,
@@ -558,13 +625,13 @@ pub fn run(
         test,
         stats: dataset_stats,
     } = clock.phase("datasets (generate, write or check, read back)", || {
-        datasets(&cfg, opts, &chain)
+        datasets(&cfg, opts, &arm)
     })?;
-    let start = table1::start_postures(&cfg.table1, &train);
+    let start = table1::start_postures(&cfg.table1, &arm, &train)?;
     let fig8 = fig8::run(&cfg.fig8, &train);
     let support = clock.phase(
         "Fig. 9 right: where the families exist along the path",
-        || fig9_right::path_support(&cfg.fig9_right, &cfg.robot_data, &chain, &train),
+        || fig9_right::path_support(&cfg.fig9_right, &cfg.robot_data, &arm, &train),
     )?;
     let embodied_data = clock.phase(
         &format!(
@@ -573,6 +640,18 @@ pub fn run(
         ),
         || embodied::generate_data(&cfg.tool_use),
     )?;
+    // Tool use on the arm is independent of the paper's nets: it runs on its own thread beside
+    // them, both sharing the rayon pool, so that one pipeline's sequential stretches (sweeps,
+    // file writes) leave the cores to the other. Every result is the same bits either way.
+    let tool_use_thread = {
+        let (cfg, data, seeds) = (
+            cfg.tool_use.clone(),
+            embodied_data.clone(),
+            cfg.network_seeds.clone(),
+        );
+        let out_dir = opts.out_dir.clone();
+        std::thread::spawn(move || tool_use_seeds(&cfg, &data, &seeds, &out_dir))
+    };
     let mut tool_figures = None;
     let hyst = &cfg.hysteresis;
     let half_width = stick.morphology.indifference_half_width_m;
@@ -611,16 +690,18 @@ pub fn run(
         let table1 = clock.phase(
             &format!("seed {seed}: Table 1 ({} runs)", train.len() + test.len()),
             || {
-                let a = table1::run_samples(&cfg.table1, &ik_net, &chain, &start, &train)?;
-                let b = table1::run_samples(&cfg.table1, &ik_net, &chain, &start, &test)?;
+                let a = table1::run_samples(&cfg.table1, &ik_net, &arm, &start, &train)?;
+                let b = table1::run_samples(&cfg.table1, &ik_net, &arm, &start, &test)?;
                 Ok(table1_result(&a, &b))
             },
         )?;
         let fig9_right = clock.phase(&format!("seed {seed}: Fig. 9 right"), || {
-            fig9_right::run(&cfg.fig9_right, &ik_net, &chain, &train, &support)
+            fig9_right::run(&cfg.fig9_right, &ik_net, &arm, &train, &support)
         })?;
-        if i < n_compare {
+        if i < n_compare || n_compare == 0 {
             paper_local_runs.push(VariantRun::new(seed, fig7.clone(), &fig9_left_paper_local));
+        }
+        if i < n_compare {
             let runs = clock.phase(
                 &format!(
                     "seed {seed}: Fig. 9 left variants ({}: train, Fig. 7, sweeps)",
@@ -662,7 +743,11 @@ pub fn run(
             half_width,
         ));
     }
-    let (chosen, choice_reason) = choose(&hyst.choice, &summaries)?;
+    let (chosen, choice_reason) = if n_compare == 0 {
+        choose_uncompared(&hyst.choice, &summaries)?
+    } else {
+        choose(&hyst.choice, &summaries)?
+    };
     // The chosen variant on every seed: reuse the compared seeds' runs, train the rest.
     let chosen_variant = (chosen > 0).then(|| &hyst.variants[chosen - 1]);
     let mut chosen_runs: Vec<VariantOutcome> = match chosen_variant {
@@ -674,11 +759,11 @@ pub fn run(
             start: table1::IkStart::TrainingMean,
             ..cfg.table1.clone()
         },
+        &arm,
         &train,
-    )
+    )?
     .upper;
     let mut seeds_out = Vec::new();
-    let mut model_files = Vec::new();
     for (i, (seed, fig7, table1, fig9_left_paper_local, fig9_right, nets)) in
         per_seed.into_iter().enumerate()
     {
@@ -706,40 +791,73 @@ pub fn run(
                     &ik_net,
                     &start_q,
                     &cfg.placement,
-                    &chain,
+                    &arm,
                     hyst.coupled_follow_tolerance_m,
                 )
             })?;
         if i >= chosen_runs.len() {
             chosen_runs.push(outcome.clone());
         }
-        let coupled = clock.phase(
-            &format!("seed {seed}: tool use: train the coupled model"),
-            || embodied::train(&cfg.tool_use, &embodied_data, seed),
-        )?;
-        let model_name = format!("models/coupled_seed{seed}.json");
-        coupled.save(&embodied_data.arm, &opts.out_dir.join(&model_name))?;
-        model_files.push(model_name);
-        let tool_use = clock.phase(
-            &format!(
-                "seed {seed}: tool use: grasp trials (2 x {}) and Fig. 9 left on the arm",
-                cfg.tool_use.trials.n_trials
-            ),
-            || embodied::run_seed(&cfg.tool_use, &embodied_data, &coupled, seed),
-        )?;
-        seeds_out.push(SeedResult {
+        seeds_out.push((
             seed,
             fig7,
             table1,
             fig9_left_paper_local,
-            fig9_left: outcome.fig9,
-            fig7_hysteresis: outcome.fig7,
+            outcome,
             fig9_left_coupled,
             fig9_right,
-            tool_use,
-        });
+        ));
     }
-    let per_seed = seeds_out;
+    let (tool_use_out, model_files, tool_use_timing) = tool_use_thread
+        .join()
+        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+    for (phase, seconds) in tool_use_timing {
+        (clock.observer)(Event::Done {
+            phase: &phase,
+            seconds,
+        });
+        clock.timing.push((phase, seconds));
+    }
+    let per_seed: Vec<SeedResult> = seeds_out
+        .into_iter()
+        .zip(tool_use_out)
+        .map(
+            |(
+                (seed, fig7, table1, fig9_left_paper_local, outcome, fig9_left_coupled, fig9_right),
+                tool_use,
+            )| {
+                SeedResult {
+                    seed,
+                    fig7,
+                    table1,
+                    fig9_left_paper_local,
+                    fig9_left: outcome.fig9,
+                    fig7_hysteresis: outcome.fig7,
+                    fig9_left_coupled,
+                    fig9_right,
+                    tool_use,
+                }
+            },
+        )
+        .collect();
+    if n_compare == 0 {
+        // No comparison ran: the table holds the Fig. 7 net and the chosen variant, both on
+        // every seed.
+        if let Some(v) = chosen_variant {
+            let runs = cfg
+                .network_seeds
+                .iter()
+                .zip(&chosen_runs)
+                .map(|(&seed, o)| VariantRun::new(seed, o.fig7.clone(), &o.fig9))
+                .collect();
+            summaries[chosen] = VariantSummary::new(&v.name, &v.description, runs, half_width);
+        }
+        summaries.retain(|v| !v.runs.is_empty());
+    }
+    let chosen_name = match chosen_variant {
+        Some(v) => v.name.clone(),
+        None => PAPER_LOCAL.to_owned(),
+    };
     let (fig5, fig6) = tool_figures.expect("the first seed runs Fig. 5 and 6");
     let rows = comparison(&per_seed);
     timing.push(("total".to_owned(), total.elapsed().as_secs_f64()));
@@ -753,7 +871,7 @@ pub fn run(
         fig7: per_seed[0].fig7.clone(),
         fig9_left: per_seed[0].fig9_left.clone(),
         fig9_left_coupled: per_seed[0].fig9_left_coupled.clone(),
-        fig9_chosen: summaries[chosen].name.clone(),
+        fig9_chosen: chosen_name,
         fig9_choice_reason: choice_reason,
         fig9_variants: summaries,
         table1: per_seed[0].table1.clone(),
@@ -848,7 +966,8 @@ fn tool_use_run(data: &embodied::EmbodiedData, models: Vec<String>) -> ToolUseRu
             .iter()
             .map(|s| (*s).to_owned())
             .collect(),
-        data: data.stats.clone(),
+        data: data.d1_stats.clone(),
+        d2_data: data.d2_stats.clone(),
         models,
     }
 }
@@ -1006,7 +1125,11 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
             );
         }
     }
-    let _ = writeln!(md, "\n## Timing\n");
+    let _ = writeln!(
+        md,
+        "\n## Timing\n\nWall time per phase. The tool-use phases run on their own thread beside the \
+         paper's (both share the cores), so the phases add up to more than the total.\n"
+    );
     for (phase, s) in &results.timing_s {
         let _ = writeln!(md, "- {phase}: {s:.2} s");
     }
@@ -1232,8 +1355,9 @@ fn tool_use_report(md: &mut String, results: &Results) {
          embodied stick: arm `{}` ({} joints, `{}` to `{}`), a {:.3} m stick centred at ({:.3}, \
          {:.3}, {:.3}) m along ({:.3}, {:.3}, {:.3}) (root frame), both thumb directions within \
          +-{:.4} m of its centre and, beyond, the thumb pointing {} (`{:?}`); tool poses within \
-         +-{:.3} m and +-{:.0} deg. Grasp data: {} samples kept of {} draws ({} reached in another \
-         family than drawn), by family {:?} ({}). Every number below comes from the ground-truth FK \
+         +-{:.3} m and +-{:.0} deg. Grasp data: D1 {} samples kept of {} draws ({} reached in \
+         another family than drawn), by family {:?} ({}); D2 (the zone of indifference widened by \
+         {:.3} m each side) {} of {} draws ({} in another family), by family {:?}. Every number below comes from the ground-truth FK \
          of the joint angles the coupled model returns. Success: within {:.0} cm and {:.0} deg of \
          the stick; the oracle is the cartesian solver asked for the same final grasp from the \
          same start (reached: within {:.0} mm and {:.0} deg).\n",
@@ -1261,6 +1385,11 @@ fn tool_use_report(md: &mut String, results: &Results) {
         t.data.other_family,
         t.data.kept_by_family,
         t.families.join(" / "),
+        c.d2_margin_m,
+        t.d2_data.kept_by_family.iter().sum::<usize>(),
+        t.d2_data.draws,
+        t.d2_data.other_family,
+        t.d2_data.kept_by_family,
         100.0 * c.trials.success_position_m,
         c.trials.success_axis_rad.to_degrees(),
         1000.0 * c.trials.oracle.position_tolerance_m,
@@ -1282,7 +1411,7 @@ fn tool_use_report(md: &mut String, results: &Results) {
                 "| {} | {} | {} | {:.0}% | {:.1}% | {:.0}% | {:.2} / {:.2} | {:.2} | {:.2} | {:.0}% | {:.0}% | {:.0} | {:.2} |",
                 s.seed,
                 g.start,
-                v.trials,
+                v.n_trials,
                 100.0 * v.oracle_reach_rate,
                 100.0 * v.success_rate,
                 100.0 * v.success_rate_all,

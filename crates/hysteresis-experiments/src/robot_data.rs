@@ -1,15 +1,20 @@
-//! D2 (paper Sect. 4.2): hand configurations e = (p, d) in the root frame and the iCub left-arm
-//! joint angles q that reach them, produced by the cartesian solver as ground truth.
+//! D2 (paper Sect. 4.2): hand configurations e = (p, d) in the root frame and the joint angles q
+//! of an arm ([`ArmDescription`]; the paper's is the iCub left arm,
+//! [`ArmDescription::icub_left_v2`]) that reach them, produced by the cartesian solver as ground
+//! truth.
 //!
 //! Each sample draws a target: a family (upper or lower, 1/2 each), a hand position uniform in a
 //! box in front of the left shoulder and a grasp axis uniform in a cone around plus or minus the
-//! nominal stick axis. The target orientation is built from the grasp axis and the family
-//! (`icub_kinematics::icub::grasp_orientation`); the solver holds the position as its primary
-//! task and minimises the orientation error in the null space, within iKin's joint limits and
-//! linear constraints, as the iCub's own solver does. What is recorded is the pose actually
-//! reached, e = FK(q): its position and grasp axis. A draw is kept only if the position is
-//! within `position_tolerance_m` of the target and the reached point axis tilts the family's way;
-//! otherwise it is drawn again. So where each family survives is set by the arm's morphology
+//! nominal stick axis. The target orientation is built from the grasp axis and the family's
+//! point-axis tilt ([`ArmDescription::grasp_orientation`]); the solver holds the position as its
+//! primary task and minimises the orientation error in the null space, within the arm's joint
+//! limits and linear constraints (iKin's for the iCub), as the iCub's own solver does. What is
+//! recorded is the pose actually reached, e = FK(q): its position and grasp axis. A draw is kept
+//! only if the position is within `position_tolerance_m` of the target and the arm's family
+//! classifier puts the reached posture in the target's family; otherwise it is drawn again.
+//!
+//! The arm needs two solution families and a body frame ([`check_arm`]); its family 0 is the
+//! paper's upper family (targets tilted by +psi), family 1 the lower ([`paper_family`]). So where each family survives is set by the arm's morphology
 //! (Sect. 5.2), and the acceptance statistics say where.
 //!
 //! Sample `i` uses its own ChaCha8 stream (`seed`, stream `i`), so the dataset is the same on any
@@ -19,34 +24,95 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use glam::DVec3;
-use icub_kinematics::icub::{self, Family};
-use icub_kinematics::{Chain, IkTarget, Orientation, Priority, SolverConfig};
+use icub_kinematics::icub::Family;
+use icub_kinematics::{IkTarget, Orientation, Priority, SolverConfig};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use tool_use::ArmDescription;
 
 use crate::ExperimentError;
 use crate::dataset::check_unit;
 use crate::io::{CsvTable, format_csv, read_text};
 
-/// Column names of `robot_train.csv` and `robot_test.csv`.
-pub const ROBOT_HEADER: [&str; 14] = [
-    "px", "py", "pz", "dx", "dy", "dz", "q1", "q2", "q3", "q4", "q5", "q6", "q7", "family",
-];
+/// Column names of `robot_train.csv` and `robot_test.csv` for an arm of `dof` joints: `px`,
+/// `py`, `pz`, `dx`, `dy`, `dz`, `q1` to `q{dof}`, `family`.
+///
+/// ```
+/// let h = hysteresis_experiments::robot_data::robot_header(7);
+/// assert_eq!(h.join(","), "px,py,pz,dx,dy,dz,q1,q2,q3,q4,q5,q6,q7,family");
+/// ```
+pub fn robot_header(dof: usize) -> Vec<String> {
+    ["px", "py", "pz", "dx", "dy", "dz"]
+        .into_iter()
+        .map(str::to_owned)
+        .chain((1..=dof).map(|j| format!("q{j}")))
+        .chain(std::iter::once("family".to_owned()))
+        .collect()
+}
+
+/// The paper's family of the arm's family index `index`: 0 is [`Family::Upper`], 1 is
+/// [`Family::Lower`] (the iCub preset's classifier names them so: point axis up, down), other
+/// indices none. The paper's pipeline keeps the paper's names in its files and results.
+pub fn paper_family(index: usize) -> Option<Family> {
+    match index {
+        0 => Some(Family::Upper),
+        1 => Some(Family::Lower),
+        _ => None,
+    }
+}
+
+/// The up direction of the arm's body frame, after checking that the arm fits the paper's
+/// pipeline.
+pub(crate) fn up_of(arm: &ArmDescription) -> Result<DVec3, ExperimentError> {
+    check_arm(arm)?;
+    Ok(arm.body_frame().expect("checked by check_arm").up)
+}
+
+/// Checks that `arm` fits the paper's pipeline (D2, Table 1, Fig. 9 right): two solution
+/// families (upper and lower, [`paper_family`]) and a body frame (the targets' point-axis tilt
+/// and the recorded point-axis heights are read along its up direction).
+///
+/// # Errors
+/// [`ExperimentError::ToolUse`] with a [`tool_use::ToolUseError::Arm`] naming what is missing.
+pub fn check_arm(arm: &ArmDescription) -> Result<(), ExperimentError> {
+    let n = arm.families().n_families();
+    if n != 2 {
+        return Err(tool_use::ToolUseError::arm(
+            "families",
+            format!(
+                "the paper's pipeline needs two solution families (upper, lower); arm `{}` has {n}",
+                arm.name()
+            ),
+        )
+        .into());
+    }
+    if arm.body_frame().is_none() {
+        return Err(tool_use::ToolUseError::arm(
+            "body_frame",
+            format!(
+                "the paper's pipeline needs a body frame (up, front); arm `{}` has none",
+                arm.name()
+            ),
+        )
+        .into());
+    }
+    Ok(())
+}
 
 /// One sample of D2.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotSample {
     /// Hand position p^L = FK(q) in the root frame (m).
     pub position: DVec3,
-    /// Unit grasp axis d^L = FK(q) * hand y in the root frame.
+    /// Unit grasp axis d^L = FK(q) * the hand's grasp axis, in the root frame.
     pub axis: DVec3,
-    /// Joint angles (rad), chain order (shoulder pitch, roll, yaw, elbow, wrist
-    /// pronosupination, pitch, yaw).
-    pub q: [f64; 7],
-    /// The solution family whose target produced the sample (and whose sign the reached point
-    /// axis has).
+    /// Joint angles (rad), chain order (for the iCub: shoulder pitch, roll, yaw, elbow, wrist
+    /// pronosupination, pitch, yaw); one per joint of the arm.
+    pub q: Vec<f64>,
+    /// The solution family whose target produced the sample (and in which the arm's family
+    /// classifier puts the reached posture).
     pub family: Family,
 }
 
@@ -86,11 +152,12 @@ pub struct RobotDataConfig {
     pub position_tolerance_m: f64,
     /// Draws per sample before generation gives up with an error.
     pub max_draws_per_sample: usize,
-    /// The solver's start posture (rad) (also its null-space rest posture).
-    pub start_posture_rad: [f64; 7],
+    /// The solver's start posture (rad), one angle per joint of the arm (also its null-space
+    /// rest posture).
+    pub start_posture_rad: Vec<f64>,
     /// Gain of the null-space pull toward the start posture (0 disables it).
     pub rest_gain: f64,
-    /// The cartesian solver (position-first; iKin's constraints are added by the generator).
+    /// The cartesian solver (position-first; the arm's constraints are added by the generator).
     pub solver: SolverConfig,
 }
 
@@ -112,7 +179,7 @@ impl RobotDataConfig {
             max_draws_per_sample: 10_000,
             // A relaxed arm in front of the body: shoulder pitch -30, roll 30, yaw 0, elbow 50,
             // wrist neutral.
-            start_posture_rad: [deg(-30.0), deg(30.0), 0.0, deg(50.0), 0.0, 0.0, 0.0],
+            start_posture_rad: vec![deg(-30.0), deg(30.0), 0.0, deg(50.0), 0.0, 0.0, 0.0],
             rest_gain: 0.0,
             solver: SolverConfig {
                 priority: Priority::PositionFirst,
@@ -122,12 +189,18 @@ impl RobotDataConfig {
         }
     }
 
-    /// Checks the values.
+    /// Checks the values that do not depend on the arm (see [`RobotDataConfig::validate_for`]).
     ///
     /// # Errors
     /// [`ExperimentError::Config`] naming the field.
     pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
         let field = |f: &str| format!("{prefix}.{f}");
+        if self.start_posture_rad.iter().any(|v| !v.is_finite()) {
+            return Err(ExperimentError::config(
+                field("start_posture_rad"),
+                "must be finite",
+            ));
+        }
         if self.n_train == 0 {
             return Err(ExperimentError::config(
                 field("n_train"),
@@ -184,15 +257,31 @@ impl RobotDataConfig {
                 "must lie in [0, 1]",
             ));
         }
-        self.solver_config()
-            .validate(7)
-            .map_err(|e| ExperimentError::config(field("solver"), e.to_string()))
+        Ok(())
     }
 
-    /// The solver config actually used: this one's, plus iKin's constraints and the rest posture.
-    pub fn solver_config(&self) -> SolverConfig {
-        let mut cfg = self.solver.clone();
-        cfg.constraints = Some(icub::left_arm_v2_constraints());
+    /// [`RobotDataConfig::validate`], then the values against `arm`: the start posture's
+    /// length and the solver config with the arm's constraints.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field, [`ExperimentError::Posture`] for a start
+    /// posture of the wrong length.
+    pub fn validate_for(&self, prefix: &str, arm: &ArmDescription) -> Result<(), ExperimentError> {
+        self.validate(prefix)?;
+        ExperimentError::check_dof(
+            arm,
+            format!("{prefix}.start_posture_rad"),
+            &self.start_posture_rad,
+        )?;
+        self.solver_config(arm)
+            .validate(arm.dof())
+            .map_err(|e| ExperimentError::config(format!("{prefix}.solver"), e.to_string()))
+    }
+
+    /// The solver config actually used: this one's, plus the arm's constraints (none if it has
+    /// none) and the rest posture.
+    pub fn solver_config(&self, arm: &ArmDescription) -> SolverConfig {
+        let mut cfg = arm.solver_config(&self.solver);
         if self.rest_gain > 0.0 {
             cfg = cfg.with_rest_posture(self.start_posture_rad.to_vec(), self.rest_gain);
         }
@@ -261,7 +350,8 @@ fn sample_cone<R: Rng + ?Sized>(c: DVec3, half_angle: f64, rng: &mut R) -> DVec3
 fn one_draw<R: Rng + ?Sized>(
     cfg: &RobotDataConfig,
     solver: &SolverConfig,
-    chain: &Chain,
+    arm: &ArmDescription,
+    up: DVec3,
     rng: &mut R,
 ) -> Result<Draw, ExperimentError> {
     let family = if rng.random_bool(0.5) {
@@ -281,31 +371,34 @@ fn one_draw<R: Rng + ?Sized>(
         Family::Upper => cfg.psi_rad,
         Family::Lower => -cfg.psi_rad,
     };
-    let rotation = icub::grasp_orientation_with_psi(d, psi)
+    let rotation = arm
+        .grasp_orientation(d, psi)
         .map_err(|e| ExperimentError::config("robot_data.stick_axis_root", e.to_string()))?;
     let target = IkTarget {
         position: target_pos,
         orientation: Orientation::Full(rotation),
     };
+    let chain = arm.chain();
     let sol = icub_kinematics::solve(chain, &target, &cfg.start_posture_rad, solver)?;
     let reached = sol.position_error_m <= cfg.position_tolerance_m;
     let pose = chain.forward(&sol.q)?;
-    let reached_axis = (pose.matrix3 * icub::GRASP_AXIS).normalize();
+    let hand = arm.hand();
+    let reached_axis = (pose.matrix3 * hand.grasp_axis).normalize();
     let axis_deviation = reached_axis.angle_between(d);
-    let point_tilt = (pose.matrix3 * icub::POINT_AXIS)
-        .z
+    let point_tilt = (pose.matrix3 * hand.point_axis)
+        .dot(up)
         .clamp(-1.0, 1.0)
         .asin()
         .abs();
-    let sample = (reached && icub::family_of(&pose.matrix3) == Some(family)).then(|| {
-        let mut q = [0.0; 7];
-        q.copy_from_slice(&sol.q);
-        RobotSample {
-            position: pose.translation,
-            axis: reached_axis,
-            q,
-            family,
-        }
+    let reached_family = arm
+        .families()
+        .classify(&pose, &sol.q)
+        .and_then(paper_family);
+    let sample = (reached && reached_family == Some(family)).then_some(RobotSample {
+        position: pose.translation,
+        axis: reached_axis,
+        q: sol.q,
+        family,
     });
     Ok(Draw {
         family,
@@ -317,18 +410,22 @@ fn one_draw<R: Rng + ?Sized>(
     })
 }
 
-/// Generates `n` samples with generator seed `seed` (sample `i` on stream `i`), in parallel.
+/// Generates `n` samples of `arm` with generator seed `seed` (sample `i` on stream `i`), in
+/// parallel.
 ///
 /// # Errors
-/// [`ExperimentError::Generation`] if a sample needs more than `max_draws_per_sample` draws, or
-/// a kinematics error of the solver.
+/// [`ExperimentError::Posture`] for a start posture of the wrong length, the errors of
+/// [`check_arm`], [`ExperimentError::Generation`] if a
+/// sample needs more than `max_draws_per_sample` draws, or a kinematics error of the solver.
 pub fn generate_robot_dataset(
     cfg: &RobotDataConfig,
-    chain: &Chain,
+    arm: &ArmDescription,
     n: usize,
     seed: u64,
 ) -> Result<(Vec<RobotSample>, RobotDataStats), ExperimentError> {
-    let solver = cfg.solver_config();
+    let up = up_of(arm)?;
+    ExperimentError::check_dof(arm, "robot_data.start_posture_rad", &cfg.start_posture_rad)?;
+    let solver = cfg.solver_config(arm);
     let per_sample: Vec<Result<(RobotSample, Vec<Draw>), ExperimentError>> = (0..n)
         .into_par_iter()
         .map(|i| {
@@ -336,7 +433,7 @@ pub fn generate_robot_dataset(
             rng.set_stream(i as u64);
             let mut draws = Vec::new();
             for _ in 0..cfg.max_draws_per_sample {
-                let mut draw = one_draw(cfg, &solver, chain, &mut rng)?;
+                let mut draw = one_draw(cfg, &solver, arm, up, &mut rng)?;
                 if let Some(sample) = draw.sample.take() {
                     draws.push(draw);
                     return Ok((sample, draws));
@@ -418,38 +515,52 @@ pub fn family_name(family: Family) -> &'static str {
     }
 }
 
-/// Formats D2 as CSV.
-pub fn robot_csv(samples: &[RobotSample]) -> String {
-    let rows: Vec<[f64; 13]> = samples
-        .iter()
-        .map(|s| {
-            let mut r = [0.0; 13];
-            r[..6].copy_from_slice(&s.e());
-            r[6..].copy_from_slice(&s.q);
-            r
-        })
-        .collect();
-    format_csv(
-        &ROBOT_HEADER,
+/// Formats D2 of `arm` as CSV ([`robot_header`] of the arm's joint count).
+///
+/// # Errors
+/// [`ExperimentError::Posture`] for a sample whose joint vector does not fit the arm.
+pub fn robot_csv(arm: &ArmDescription, samples: &[RobotSample]) -> Result<String, ExperimentError> {
+    let dof = arm.dof();
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(samples.len());
+    for (i, s) in samples.iter().enumerate() {
+        ExperimentError::check_dof(arm, format!("robot sample {i}"), &s.q)?;
+        let mut r = Vec::with_capacity(6 + dof);
+        r.extend_from_slice(&s.e());
+        r.extend_from_slice(&s.q);
+        rows.push(r);
+    }
+    let header = robot_header(dof);
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    Ok(format_csv(
+        &header,
         rows.iter()
             .zip(samples)
             .map(|(r, s)| (&r[..], Some(family_name(s.family)))),
-    )
+    ))
 }
 
-/// Parses D2 from CSV text (`path` names the source in errors).
+/// Parses D2 of `arm` from CSV text (`path` names the source in errors).
 ///
 /// # Errors
-/// [`ExperimentError::Dataset`] naming the line of a wrong header, a non-finite number, a
-/// non-unit grasp axis or an unknown family.
-pub fn parse_robot_csv(path: &Path, text: &str) -> Result<Vec<RobotSample>, ExperimentError> {
-    let table = CsvTable::parse(path, text, &ROBOT_HEADER)?;
+/// [`ExperimentError::Dataset`] naming the line of a wrong header (one `q` column per joint of
+/// the arm), a non-finite number, a non-unit grasp axis or an unknown family.
+pub fn parse_robot_csv(
+    path: &Path,
+    text: &str,
+    arm: &ArmDescription,
+) -> Result<Vec<RobotSample>, ExperimentError> {
+    let dof = arm.dof();
+    let header = robot_header(dof);
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let table = CsvTable::parse(path, text, &header)?;
     (0..table.rows.len())
         .map(|i| {
-            let v: [f64; 13] = table.numbers(i, 0..13)?;
+            let v = (0..6 + dof)
+                .map(|c| table.number(i, c))
+                .collect::<Result<Vec<f64>, _>>()?;
             let axis = DVec3::new(v[3], v[4], v[5]);
             check_unit(&table, i, axis.length())?;
-            let family = match table.rows[i].1[13].as_str() {
+            let family = match table.rows[i].1[6 + dof].as_str() {
                 "upper" => Family::Upper,
                 "lower" => Family::Lower,
                 other => {
@@ -460,22 +571,23 @@ pub fn parse_robot_csv(path: &Path, text: &str) -> Result<Vec<RobotSample>, Expe
                     });
                 }
             };
-            let mut q = [0.0; 7];
-            q.copy_from_slice(&v[6..]);
             Ok(RobotSample {
                 position: DVec3::new(v[0], v[1], v[2]),
                 axis,
-                q,
+                q: v[6..].to_vec(),
                 family,
             })
         })
         .collect()
 }
 
-/// Reads D2 from a file.
+/// Reads D2 of `arm` from a file.
 ///
 /// # Errors
 /// As [`parse_robot_csv`], plus [`ExperimentError::Io`].
-pub fn read_robot_csv(path: &Path) -> Result<Vec<RobotSample>, ExperimentError> {
-    parse_robot_csv(path, &read_text(path)?)
+pub fn read_robot_csv(
+    path: &Path,
+    arm: &ArmDescription,
+) -> Result<Vec<RobotSample>, ExperimentError> {
+    parse_robot_csv(path, &read_text(path)?, arm)
 }

@@ -3,7 +3,6 @@
 //! protocol (Fig. 7 for the tool ELM, Table 1 for the IK ELM) for each sweep seed.
 
 use elm_core::BipConfig;
-use icub_kinematics::Chain;
 use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, PerturbationSpace, SpConfig, Variance, WideMixture};
 use stick_tool::Stick;
@@ -194,8 +193,8 @@ pub struct SweepData<'a> {
     pub train: &'a [RobotSample],
     /// The test set.
     pub test: &'a [RobotSample],
-    /// The arm.
-    pub chain: &'a Chain,
+    /// The arm D2 belongs to (the paper's: [`ExperimentConfig::paper_arm`]).
+    pub arm: &'a tool_use::ArmDescription,
 }
 
 fn score_point(
@@ -225,9 +224,9 @@ fn score_point(
         }
         Net::Ik => {
             let net = model::train_ik_net(&point.config, &point.families, data.train, seed)?;
-            let start = table1::start_postures(&base.table1, data.train);
-            let a = table1::run_samples(&base.table1, &net, data.chain, &start, data.train)?;
-            let b = table1::run_samples(&base.table1, &net, data.chain, &start, data.test)?;
+            let start = table1::start_postures(&base.table1, data.arm, data.train)?;
+            let a = table1::run_samples(&base.table1, &net, data.arm, &start, data.train)?;
+            let b = table1::run_samples(&base.table1, &net, data.arm, &start, data.test)?;
             let t = table1_result(&a, &b);
             vec![
                 (

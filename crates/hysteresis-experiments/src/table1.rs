@@ -2,18 +2,19 @@
 //!
 //! For every sample e = (p, d) the IK ELM runs (Eq. 2) with e as its parameters from a fixed
 //! start posture until its state changes by less than `tolerance` in a step (or `max_steps`).
-//! The reached joint angles go through the ground-truth FK: the position error is the distance
-//! between FK(q) and p, the orientation error the angle between FK(q)'s grasp axis and d.
-//! Errors are split by the sample's solution family.
+//! The reached joint angles go through the ground-truth FK of the arm ([`ArmDescription`]): the
+//! position error is the distance between FK(q) and p, the orientation error the angle between
+//! FK(q)'s grasp axis (the arm's hand axes) and d. Errors are split by the sample's solution
+//! family; the reached family is the arm's classifier's ([`crate::robot_data::paper_family`]).
 
-use icub_kinematics::Chain;
-use icub_kinematics::icub::{self, Family};
+use icub_kinematics::icub::Family;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use state_prediction::DynamicElm;
+use tool_use::ArmDescription;
 
 use crate::ExperimentError;
-use crate::robot_data::RobotSample;
+use crate::robot_data::{RobotSample, paper_family};
 use crate::stats::MeanStd;
 
 /// Where each IK ELM run starts.
@@ -26,8 +27,8 @@ pub enum IkStart {
     /// The mean joint vector of the training samples of the sample's own family: the start
     /// selects the solution branch, as the current posture does on the robot.
     FamilyMean,
-    /// A given posture (rad).
-    Posture([f64; 7]),
+    /// A given posture (rad), one angle per joint of the arm.
+    Posture(Vec<f64>),
 }
 
 /// The protocol of Table 1.
@@ -80,6 +81,18 @@ impl Table1Config {
         }
         Ok(())
     }
+
+    /// [`Table1Config::validate`], then a given start posture's length against `arm`.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field, [`ExperimentError::Posture`].
+    pub fn validate_for(&self, prefix: &str, arm: &ArmDescription) -> Result<(), ExperimentError> {
+        self.validate(prefix)?;
+        if let IkStart::Posture(q) = &self.start {
+            ExperimentError::check_dof(arm, format!("{prefix}.start"), q)?;
+        }
+        Ok(())
+    }
 }
 
 /// One IK ELM run on one sample.
@@ -91,7 +104,8 @@ pub struct IkRun {
     pub position_error_m: f64,
     /// Angle between FK(q)'s grasp axis and d (rad).
     pub orientation_error_rad: f64,
-    /// The family of the reached posture (sign of its point axis z).
+    /// The family of the reached posture (the arm's classifier; for the iCub the sign of its
+    /// point axis z).
     pub reached_family: Option<Family>,
     /// Steps taken.
     pub steps: usize,
@@ -100,17 +114,17 @@ pub struct IkRun {
 }
 
 /// The start posture of each family's runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StartPostures {
     /// For samples of the upper family (rad).
-    pub upper: [f64; 7],
+    pub upper: Vec<f64>,
     /// For samples of the lower family (rad).
-    pub lower: [f64; 7],
+    pub lower: Vec<f64>,
 }
 
 impl StartPostures {
     /// The start of a sample of `family`.
-    pub fn of(&self, family: Family) -> &[f64; 7] {
+    pub fn of(&self, family: Family) -> &[f64] {
         match family {
             Family::Upper => &self.upper,
             Family::Lower => &self.lower,
@@ -118,59 +132,97 @@ impl StartPostures {
     }
 }
 
-fn mean_posture<'a>(samples: impl Iterator<Item = &'a RobotSample>) -> [f64; 7] {
-    let mut q = [0.0; 7];
+/// The mean joint vector of `samples` (zeros for none), each checked against `arm`.
+pub(crate) fn mean_posture<'a>(
+    arm: &ArmDescription,
+    samples: impl Iterator<Item = &'a RobotSample>,
+) -> Result<Vec<f64>, ExperimentError> {
+    let mut q = vec![0.0; arm.dof()];
     let mut n = 0usize;
     for s in samples {
+        ExperimentError::check_dof(arm, "a D2 sample's joint angles", &s.q)?;
         for (m, v) in q.iter_mut().zip(&s.q) {
             *m += v;
         }
         n += 1;
     }
-    q.map(|v| v / n.max(1) as f64)
+    Ok(q.into_iter().map(|v| v / n.max(1) as f64).collect())
 }
 
-/// The start postures of a protocol for a training set.
-pub fn start_postures(cfg: &Table1Config, train: &[RobotSample]) -> StartPostures {
-    match &cfg.start {
-        IkStart::Posture(q) => StartPostures {
-            upper: *q,
-            lower: *q,
-        },
-        IkStart::TrainingMean => {
-            let q = mean_posture(train.iter());
-            StartPostures { upper: q, lower: q }
-        }
-        IkStart::FamilyMean => StartPostures {
-            upper: mean_posture(train.iter().filter(|s| s.family == Family::Upper)),
-            lower: mean_posture(train.iter().filter(|s| s.family == Family::Lower)),
-        },
-    }
-}
-
-/// Runs the IK ELM on every sample (in parallel, deterministic).
+/// The start postures of a protocol for a training set of `arm`.
 ///
 /// # Errors
-/// A kinematics error if a run ends with non-finite joint angles.
+/// [`ExperimentError::Posture`] for a given posture or a training sample whose length is not
+/// the arm's joint count.
+pub fn start_postures(
+    cfg: &Table1Config,
+    arm: &ArmDescription,
+    train: &[RobotSample],
+) -> Result<StartPostures, ExperimentError> {
+    Ok(match &cfg.start {
+        IkStart::Posture(q) => {
+            ExperimentError::check_dof(arm, "table1.start", q)?;
+            StartPostures {
+                upper: q.clone(),
+                lower: q.clone(),
+            }
+        }
+        IkStart::TrainingMean => {
+            let q = mean_posture(arm, train.iter())?;
+            StartPostures {
+                upper: q.clone(),
+                lower: q,
+            }
+        }
+        IkStart::FamilyMean => StartPostures {
+            upper: mean_posture(arm, train.iter().filter(|s| s.family == Family::Upper))?,
+            lower: mean_posture(arm, train.iter().filter(|s| s.family == Family::Lower))?,
+        },
+    })
+}
+
+/// Runs the IK ELM on every sample (in parallel, deterministic), judged through the FK of
+/// `arm`.
+///
+/// # Errors
+/// [`ExperimentError::Posture`] for start postures of the wrong length,
+/// [`ExperimentError::Generation`] for a net that is not an IK ELM of the arm (6 parameters,
+/// one state per joint), the errors of [`crate::robot_data::check_arm`], a kinematics error if
+/// a run ends with non-finite joint angles.
 pub fn run_samples(
     cfg: &Table1Config,
     net: &DynamicElm,
-    chain: &Chain,
+    arm: &ArmDescription,
     start: &StartPostures,
     samples: &[RobotSample],
 ) -> Result<Vec<IkRun>, ExperimentError> {
+    crate::robot_data::check_arm(arm)?;
+    ExperimentError::check_dof(arm, "table1 start posture (upper)", &start.upper)?;
+    ExperimentError::check_dof(arm, "table1 start posture (lower)", &start.lower)?;
+    if net.n_params() != 6 || net.n_state() != arm.dof() {
+        return Err(ExperimentError::Generation {
+            what: "Table 1".into(),
+            reason: format!(
+                "needs an IK ELM with 6 parameters and {} states, got {} and {}",
+                arm.dof(),
+                net.n_params(),
+                net.n_state()
+            ),
+        });
+    }
+    let grasp_axis = arm.hand().grasp_axis;
     samples
         .par_iter()
         .map(|s| {
-            let mut q = *start.of(s.family);
+            let mut q = start.of(s.family).to_vec();
             let report = net.run(&s.e(), &mut q, cfg.max_steps, cfg.tolerance_rad);
-            let pose = chain.forward(&q)?;
-            let axis = pose.matrix3 * icub::GRASP_AXIS;
+            let pose = arm.chain().forward(&q)?;
+            let axis = pose.matrix3 * grasp_axis;
             Ok(IkRun {
                 family: s.family,
                 position_error_m: pose.translation.distance(s.position),
                 orientation_error_rad: axis.angle_between(s.axis),
-                reached_family: icub::family_of(&pose.matrix3),
+                reached_family: arm.families().classify(&pose, &q).and_then(paper_family),
                 steps: report.steps,
                 converged: report.converged,
             })

@@ -521,36 +521,13 @@ impl Family {
 /// # Errors
 /// [`KinematicsError::InvalidTarget`] if `grasp_axis` is zero, not finite or vertical (v is
 /// then undefined), or lies in the root x-z plane (h is then along y and "away from the body"
-/// is undefined).
+/// is undefined). The geometry is [`crate::tilted_grasp_frame`] with the iCub's up (+z) and
+/// front (-x).
 pub fn grasp_orientation_with_psi(
     grasp_axis: DVec3,
     psi_rad: f64,
 ) -> Result<DMat3, KinematicsError> {
-    let invalid = |message: String| KinematicsError::InvalidTarget { message };
-    if !grasp_axis.is_finite() || !psi_rad.is_finite() {
-        return Err(invalid(format!(
-            "grasp axis {grasp_axis} or psi {psi_rad} not finite"
-        )));
-    }
-    let d = grasp_axis
-        .try_normalize()
-        .ok_or_else(|| invalid("grasp axis is zero".to_owned()))?;
-    let vertical = DVec3::Z - d * d.z;
-    if vertical.length() < 1e-9 {
-        return Err(invalid(format!("grasp axis {d} is vertical")));
-    }
-    let v = vertical.normalize();
-    let mut h = d.cross(v);
-    if h.x.abs() < 1e-12 {
-        return Err(invalid(format!(
-            "grasp axis {d}: the horizontal normal has no x component, so 'away from the body' is undefined"
-        )));
-    }
-    if h.x > 0.0 {
-        h = -h;
-    }
-    let a = h * psi_rad.cos() + v * psi_rad.sin();
-    Ok(DMat3::from_cols(a, d, a.cross(d)))
+    crate::tilted_grasp_frame(grasp_axis, psi_rad, DVec3::Z, DVec3::NEG_X)
 }
 
 /// [`grasp_orientation_with_psi`] with the family's psi.

@@ -47,6 +47,7 @@
 mod chain;
 mod constraints;
 mod error;
+mod hand_frame;
 pub mod icub;
 mod simd;
 mod solver;
@@ -56,6 +57,7 @@ mod urdf_text;
 pub use chain::{Chain, JointKind, JointLimits};
 pub use constraints::{LinearConstraint, LinearConstraints};
 pub use error::KinematicsError;
+pub use hand_frame::tilted_grasp_frame;
 pub use solver::{IkSolution, IkTarget, Orientation, Priority, RestPosture, SolverConfig, solve};
 
 use glam::DAffine3;

@@ -1,5 +1,5 @@
-//! `coupled_step/icub_left_torso`: one step of Eq. 7-8 (tool ELM 6 -> 6 and IK ELM 6 -> 10,
-//! R = 1000 each, the reproduction's sizes) on the iCub left arm with the torso released.
+//! `coupled_step/icub_left_torso`: one step of Eq. 7-8 (tool ELM 6 -> 6 with R = 700 and IK ELM
+//! 6 -> 10 with R = 800, the reproduction's sizes) on the iCub left arm with the torso released.
 //! `coupled_grasp/icub_left_torso`: one whole `CoupledModel::grasp` call from the rest posture
 //! (until both nets converge; the benchmarked one does, checked before timing). `grasp_data/icub_left_torso_100`: 100 grasp
 //! samples drawn and solved by the ground-truth solver. The nets are trained on 300 samples
@@ -53,15 +53,16 @@ fn model(s: &Setup) -> CoupledModel {
     cfg.n_samples = 300;
     let (samples, _) = generate(&s.arm, &s.stick, &s.placement, &cfg).unwrap();
     let mut tool_sp = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
-    tool_sp.elm = tool_sp.elm.with_input_weight_scale(0.2);
-    let ik_sp = SpConfig::paper().with_dt(1.0);
+    tool_sp.elm = tool_sp.elm.with_input_weight_scale(0.2).with_n_hidden(700);
+    let mut ik_sp = SpConfig::paper().with_dt(1.0);
+    ik_sp.elm = ik_sp.elm.with_n_hidden(800);
     // Approach sequences from the rest posture, as the reproduction trains them: without them a
     // run from rest leaves the data and the states run off (and time non-finite arithmetic).
     let (rest, _) = s.arm.grasp_of(s.arm.rest_posture()).unwrap();
     let rest_e = s.placement.grasp_to_tool(&rest);
     let approach = |start: Vec<f64>, variance: f64, unit: bool| ApproachFamily {
         starts: vec![start],
-        n_sequences: 3,
+        n_sequences: 2,
         n_steps: 10,
         weight: 0.1,
         variance: Variance::Isotropic(variance),

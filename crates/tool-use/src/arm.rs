@@ -1,8 +1,9 @@
-//! An arm description: the kinematic chain, its extra joint constraints, the hand's axes and a
-//! classifier of the inverse kinematics' solution families. Another arm is a new value of
+//! An arm description: the kinematic chain, its extra joint constraints, the hand's axes, the
+//! body's up and front directions and a classifier of the inverse kinematics' solution
+//! families. Another arm is a new value of
 //! [`ArmDescription`], not a code change.
 
-use glam::{DAffine3, DVec3};
+use glam::{DAffine3, DMat3, DVec3};
 use icub_kinematics::{Chain, JointLimits, LinearConstraints, SolverConfig, icub};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -20,6 +21,27 @@ pub struct HandAxes {
     pub grasp_axis: DVec3,
     /// The point axis (tip frame): the finger direction, orthogonal to the grasp axis.
     pub point_axis: DVec3,
+}
+
+/// Two directions of the body in the root frame, for hand orientations that are described
+/// relative to the body (a point axis tilted up or down, facing away from the body).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyFrame {
+    /// Up (against gravity).
+    pub up: DVec3,
+    /// Away from the body, orthogonal to `up` (in front of the robot).
+    pub front: DVec3,
+}
+
+impl BodyFrame {
+    /// The iCub's root frame: z up, x pointing backward, so the front is -x.
+    pub fn icub() -> Self {
+        Self {
+            up: DVec3::Z,
+            front: DVec3::NEG_X,
+        }
+    }
 }
 
 /// How a posture is assigned to one of the inverse kinematics' solution families (the upper
@@ -168,6 +190,7 @@ pub struct ArmDescription {
     chain: Chain,
     constraints: Option<LinearConstraints>,
     hand: HandAxes,
+    body: Option<BodyFrame>,
     families: FamilyClassifier,
     rest_posture: Vec<f64>,
     family_postures: Vec<Vec<f64>>,
@@ -215,6 +238,7 @@ impl ArmDescription {
                 grasp_axis,
                 point_axis,
             },
+            body: None,
             families: FamilyClassifier::Single { name: "any".into() },
             rest_posture: Vec::new(),
             family_postures: Vec::new(),
@@ -286,9 +310,27 @@ impl ArmDescription {
         Ok(self)
     }
 
+    /// This arm with a body frame (needed by [`ArmDescription::grasp_orientation`]); the
+    /// directions are normalised.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Arm`] for zero, non-finite or non-orthogonal directions.
+    pub fn with_body_frame(mut self, body: BodyFrame) -> Result<Self, ToolUseError> {
+        let up = unit("body.up", body.up)?;
+        let front = unit("body.front", body.front)?;
+        if up.dot(front).abs() > 1e-6 {
+            return Err(ToolUseError::arm(
+                "body.front",
+                format!("must be orthogonal to up (dot {})", up.dot(front)),
+            ));
+        }
+        self.body = Some(BodyFrame { up, front });
+        Ok(self)
+    }
+
     /// The iCub left arm, hardware version 2 (iKin's `iCubArm("left_v2")`, torso blocked): the
     /// `icub_kinematics::icub` chain and constraints, hand x as the point axis and hand y as the
-    /// grasp axis, the upper/lower families by the point axis' tilt, rest posture
+    /// grasp axis, the iCub's body frame ([`BodyFrame::icub`]), the upper/lower families by the point axis' tilt, rest posture
     /// (-30, 30, 0, 50, 0, 0, 0) deg ([`ICUB_REST_POSTURE_DEG`]), family postures
     /// [`ICUB_UPPER_POSTURE_DEG`] and [`ICUB_LOWER_POSTURE_DEG`] (near the means of the paper-reading
     /// D2's families, checked to classify as their family).
@@ -306,6 +348,7 @@ impl ArmDescription {
             },
             deg(ICUB_REST_POSTURE_DEG),
         )?
+        .with_body_frame(BodyFrame::icub())?
         .with_constraints(icub::left_arm_v2_constraints())?
         .with_families(
             FamilyClassifier::icub(),
@@ -315,7 +358,7 @@ impl ArmDescription {
 
     /// The iCub left arm v2 with the torso released (iKin's 10-joint arm chain: torso pitch,
     /// roll, yaw, then the 7 arm joints; `icub_kinematics::icub::left_arm_v2_torso`), with the
-    /// same hand axes and families as [`ArmDescription::icub_left_v2`] and the torso at 0 in
+    /// same hand axes, body frame and families as [`ArmDescription::icub_left_v2`] and the torso at 0 in
     /// the rest and family postures.
     ///
     /// # Errors
@@ -336,6 +379,7 @@ impl ArmDescription {
             },
             with_torso(ICUB_REST_POSTURE_DEG),
         )?
+        .with_body_frame(BodyFrame::icub())?
         .with_constraints(icub::left_arm_v2_torso_constraints())?
         .with_families(
             FamilyClassifier::icub(),
@@ -403,6 +447,52 @@ impl ArmDescription {
     /// The hand's axes (unit, tip frame).
     pub fn hand(&self) -> HandAxes {
         self.hand
+    }
+
+    /// The body frame, if set.
+    pub fn body_frame(&self) -> Option<BodyFrame> {
+        self.body
+    }
+
+    /// The hand orientation (tip-frame vectors to root-frame vectors) that puts the grasp axis
+    /// along `grasp_axis` (root frame, normalised here) and tilts the point axis by `psi_rad`
+    /// out of the horizontal: with v = up projected onto the plane normal to d (normalised) and
+    /// h the unit vector normal to d and v on the front side, the point axis goes to
+    /// a = cos(psi) h + sin(psi) v. Positive psi tilts the point axis up. This is
+    /// [`icub_kinematics::tilted_grasp_frame`] with the arm's body frame, mapped onto the hand's
+    /// tip axes: for the iCub presets (point and grasp axes the tip x and y axes) the same bits
+    /// as `icub_kinematics::icub::grasp_orientation_with_psi`.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Arm`] (`body_frame`) if the arm has no body frame;
+    /// [`ToolUseError::Input`] if `grasp_axis` is zero, not finite or vertical (v is then
+    /// undefined), if `psi_rad` is not finite, or if h is orthogonal to the front (the front
+    /// side is then undefined).
+    pub fn grasp_orientation(
+        &self,
+        grasp_axis: DVec3,
+        psi_rad: f64,
+    ) -> Result<DMat3, ToolUseError> {
+        let body = self.body.ok_or_else(|| {
+            ToolUseError::arm(
+                "body_frame",
+                format!(
+                    "arm `{}` has no body frame (ArmDescription::with_body_frame)",
+                    self.name
+                ),
+            )
+        })?;
+        let root = icub_kinematics::tilted_grasp_frame(grasp_axis, psi_rad, body.up, body.front)
+            .map_err(|e| ToolUseError::input("grasp orientation", e.to_string()))?;
+        // Root images of (point axis, grasp axis, point x grasp), times the inverse of the same
+        // frame in the tip; skipped where the tip frame is the identity (exactly, no rounding).
+        let (p, g) = (self.hand.point_axis, self.hand.grasp_axis);
+        let tip = DMat3::from_cols(p, g, p.cross(g));
+        Ok(if tip == DMat3::IDENTITY {
+            root
+        } else {
+            root * tip.transpose()
+        })
     }
 
     /// The family classifier.

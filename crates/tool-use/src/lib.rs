@@ -4,8 +4,8 @@
 //! parametrised by that state, converges to joint angles q that put the hand there.
 //!
 //! The crate knows arms only as [`ArmDescription`] values (a URDF chain, optional linear joint
-//! constraints, the hand's grasp and point axes, a classifier of the solution families, rest and
-//! typical postures) and tools only through the [`stick_tool::Tool`] trait, so another arm or
+//! constraints, the hand's grasp and point axes, an optional body frame, a classifier of the
+//! solution families, rest and typical postures) and tools only through the [`stick_tool::Tool`] trait, so another arm or
 //! another tool is a new value, not a code change:
 //!
 //! - [`CoupledModel::grasp`]: a tool pose p and the robot's current posture q0 in, the grasp,
@@ -65,7 +65,7 @@ pub mod graspability;
 pub mod placement;
 pub mod trials;
 
-pub use arm::{ArmDescription, FamilyClassifier, HandAxes};
+pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
 pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};
 pub use error::ToolUseError;
 pub use placement::Placement;

@@ -308,7 +308,7 @@ pub fn run_grasp_trials<T: Tool + Sync>(
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspTrialSummary {
     /// Trials run.
-    pub trials: usize,
+    pub n_trials: usize,
     /// Trials whose final grasp the oracle could not reach.
     pub oracle_unreachable: usize,
     /// Share of trials the oracle reached.
@@ -380,7 +380,7 @@ impl GraspTrialSummary {
         let pos: Vec<f64> = trials.iter().map(|t| t.position_cm).collect();
         let axis: Vec<f64> = trials.iter().map(|t| t.axis_deg).collect();
         Self {
-            trials: trials.len(),
+            n_trials: trials.len(),
             oracle_unreachable: trials.len() - reachable.len(),
             oracle_reach_rate: reachable.len() as f64 / n,
             success_rate: if reachable.is_empty() {

@@ -167,7 +167,13 @@ fn hysteresis_config_errors_name_the_field() {
         err(&|c| c.hysteresis.choice = VariantChoice::Named("nope".into()))
             .contains("hysteresis.choice")
     );
-    assert!(err(&|c| c.hysteresis.compare_seeds = 0).contains("hysteresis.compare_seeds"));
+    assert!(
+        err(&|c| {
+            c.hysteresis.choice = VariantChoice::Rule;
+            c.hysteresis.compare_seeds = 0;
+        })
+        .contains("hysteresis.compare_seeds")
+    );
     assert!(err(&|c| c.hysteresis.fig9_left.repeats = 0).contains("hysteresis.fig9_left.repeats"));
     assert!(
         err(&|c| c.hysteresis.variants[1].tool_net.n_steps = 1)
@@ -191,10 +197,10 @@ fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk(
     let mut sp = ExperimentConfig::paper().tool_net;
     sp.elm = sp.elm.with_n_hidden(60);
     let tool = model::train_tool_net(&sp, &[], &data, 3).unwrap();
-    let chain = icub_kinematics::icub::left_arm_v2().unwrap();
+    let arm = ExperimentConfig::paper_arm().unwrap();
     let robot_cfg = hysteresis_experiments::robot_data::RobotDataConfig::paper();
     let (train, _) =
-        hysteresis_experiments::robot_data::generate_robot_dataset(&robot_cfg, &chain, 40, 5)
+        hysteresis_experiments::robot_data::generate_robot_dataset(&robot_cfg, &arm, 40, 5)
             .unwrap();
     let mut ik_sp = ExperimentConfig::paper().ik_net;
     ik_sp.elm = ik_sp.elm.with_n_hidden(60);
@@ -206,8 +212,8 @@ fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk(
         repeats: 1,
         ..Fig9LeftConfig::paper()
     };
-    let q0 = train[0].q;
-    let c = fig9::run_coupled(&cfg, &tool, &ik, &q0, &Placement::paper(), &chain, 0.02).unwrap();
+    let q0 = train[0].q.clone();
+    let c = fig9::run_coupled(&cfg, &tool, &ik, &q0, &Placement::paper(), &arm, 0.02).unwrap();
     // The coupling runs one way: the tool ELM's sweep is the uncoupled one, bit for bit.
     let alone = fig9::run(&cfg, &tool).unwrap();
     assert_eq!(c.tool_d1_forward, alone.d1_forward);
@@ -230,7 +236,21 @@ fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk(
             .map(|(a, b)| [*a, *b])
     );
     // Nets of the wrong shape are an error, not a panic.
-    assert!(fig9::run_coupled(&cfg, &ik, &tool, &q0, &Placement::paper(), &chain, 0.02).is_err());
+    assert!(fig9::run_coupled(&cfg, &ik, &tool, &q0, &Placement::paper(), &arm, 0.02).is_err());
+    // So is a start posture that is not one angle per joint.
+    let err =
+        fig9::run_coupled(&cfg, &tool, &ik, &q0[..6], &Placement::paper(), &arm, 0.02).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            hysteresis_experiments::ExperimentError::Posture {
+                expected: 7,
+                found: 6,
+                ..
+            }
+        ),
+        "{err}"
+    );
 }
 
 #[test]

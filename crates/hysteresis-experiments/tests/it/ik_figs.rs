@@ -17,7 +17,11 @@ use crate::scratch_dir;
 fn d2() -> Vec<RobotSample> {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/datasets/robot_train.csv");
-    robot_data::read_robot_csv(&path).unwrap()
+    robot_data::read_robot_csv(&path, &arm()).unwrap()
+}
+
+fn arm() -> tool_use::ArmDescription {
+    ExperimentConfig::paper_arm().unwrap()
 }
 
 #[test]
@@ -87,10 +91,10 @@ fn switch_steps_and_ranges_are_read_from_synthetic_sequences() {
 fn fig8_bins_count_every_sample_once() {
     let mut data = d2();
     // Two samples beyond the bins: they go to the end bins.
-    let mut low = data[0];
+    let mut low = data[0].clone();
     low.position.z = -1.0;
     low.family = Family::Upper;
-    let mut high = data[0];
+    let mut high = data[0].clone();
     high.position.z = 2.0;
     high.family = Family::Lower;
     data.extend([low, high]);
@@ -208,7 +212,7 @@ fn fig9_right_config_errors_name_the_field() {
         ),
         (
             Fig9RightConfig {
-                start: PathStart::Posture([f64::NAN; 7]),
+                start: PathStart::Posture(vec![f64::NAN; 7]),
                 ..Fig9RightConfig::paper()
             },
             "start",
@@ -221,10 +225,33 @@ fn fig9_right_config_errors_name_the_field() {
             "waypoints_m",
         ),
     ];
+    let arm = arm();
     for (cfg, field) in cases {
-        let msg = cfg.validate("fig9_right").unwrap_err().to_string();
+        let msg = cfg
+            .validate_for("fig9_right", &arm)
+            .unwrap_err()
+            .to_string();
         assert!(msg.contains(&format!("fig9_right.{field}")), "{msg}");
     }
+    // The arm-free checks alone accept a vertical grasp axis (only the arm's up says so) and
+    // the arm's checks reject a start of another length.
+    let vertical = Fig9RightConfig {
+        grasp_axis_root: DVec3::Z,
+        ..Fig9RightConfig::paper()
+    };
+    vertical.validate("fig9_right").unwrap();
+    let short = Fig9RightConfig {
+        start: PathStart::Posture(vec![0.0; 6]),
+        ..Fig9RightConfig::paper()
+    };
+    assert!(matches!(
+        short.validate_for("fig9_right", &arm).unwrap_err(),
+        ExperimentError::Posture {
+            expected: 7,
+            found: 6,
+            ..
+        }
+    ));
 }
 
 /// A small IK ELM (R = 200) on 300 samples of D2.
@@ -247,10 +274,10 @@ fn small_protocol() -> Fig9RightConfig {
 fn fig9_right_runs_deterministically_and_its_families_are_the_fk_point_axis() {
     let train: Vec<RobotSample> = d2().into_iter().take(300).collect();
     let net = small_ik_net(&train);
+    let arm = arm();
     let chain = icub::left_arm_v2().unwrap();
     let cfg = small_protocol();
-    let support =
-        fig9_right::path_support(&cfg, &RobotDataConfig::paper(), &chain, &train).unwrap();
+    let support = fig9_right::path_support(&cfg, &RobotDataConfig::paper(), &arm, &train).unwrap();
     assert_eq!(support.data_upper.len(), 101);
     assert_eq!(support.solver_lower.len(), 101);
     // The support's ranges follow from its counts.
@@ -274,10 +301,10 @@ fn fig9_right_runs_deterministically_and_its_families_are_the_fk_point_axis() {
         "the path's top is reachable from above"
     );
 
-    let r = fig9_right::run(&cfg, &net, &chain, &train, &support).unwrap();
+    let r = fig9_right::run(&cfg, &net, &arm, &train, &support).unwrap();
     assert_eq!(
         r,
-        fig9_right::run(&cfg, &net, &chain, &train, &support).unwrap()
+        fig9_right::run(&cfg, &net, &arm, &train, &support).unwrap()
     );
     assert_eq!(r.forward.steps, (0..=100).collect::<Vec<_>>());
     assert_eq!(r.backward.steps, (0..=100).rev().collect::<Vec<_>>());
@@ -312,7 +339,7 @@ fn fig9_right_runs_deterministically_and_its_families_are_the_fk_point_axis() {
 
     // The protocol by hand: the lower family's mean posture, settle, then the forward sweep
     // with the posture carried over; every recorded number is FK of that posture.
-    let mut q = fig9_right::start_posture(&cfg, &train).unwrap();
+    let mut q = fig9_right::start_posture(&cfg, &arm, &train).unwrap();
     assert_eq!(q, r.start_posture_rad);
     let mut trial = net.trial(&cfg.params(0));
     for _ in 0..cfg.settle_steps {
@@ -348,7 +375,7 @@ fn fig9_right_runs_deterministically_and_its_families_are_the_fk_point_axis() {
     // somewhere: the carried state is what the protocol measures.
     let fresh: Vec<f64> = (0..=100)
         .map(|k| {
-            let mut q = r.start_posture_rad;
+            let mut q = r.start_posture_rad.clone();
             net.trial(&cfg.params(k))
                 .run(&mut q, cfg.steps_per_point, 0.0);
             (chain.forward(&q).unwrap().matrix3 * icub::POINT_AXIS).z
@@ -403,15 +430,14 @@ fn fig9_right_rejects_a_net_of_the_wrong_shape() {
     let mut sp = SpConfig::paper().with_dt(1.0);
     sp.elm = sp.elm.with_n_hidden(30);
     let tool_net = model::train_tool_net(&sp, &[], &data, 1).unwrap();
-    let chain = icub::left_arm_v2().unwrap();
+    let arm = arm();
     let train: Vec<RobotSample> = d2().into_iter().take(20).collect();
     let cfg = Fig9RightConfig {
         n_path_steps: 4,
         ..Fig9RightConfig::paper()
     };
-    let support =
-        fig9_right::path_support(&cfg, &RobotDataConfig::paper(), &chain, &train).unwrap();
-    let err = fig9_right::run(&cfg, &tool_net, &chain, &train, &support).unwrap_err();
+    let support = fig9_right::path_support(&cfg, &RobotDataConfig::paper(), &arm, &train).unwrap();
+    let err = fig9_right::run(&cfg, &tool_net, &arm, &train, &support).unwrap_err();
     assert!(matches!(err, ExperimentError::Generation { .. }), "{err}");
     assert!(err.to_string().contains("7 states"), "{err}");
 }

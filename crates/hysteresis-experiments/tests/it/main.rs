@@ -1,10 +1,12 @@
 //! API tests of `hysteresis-experiments`: datasets, files, configs, protocols on small inputs.
 
+mod embodied;
 mod fig56;
 mod fig9_variants;
 mod graspability;
 mod ik_figs;
 mod plots_arm;
+mod stats;
 
 use std::path::{Path, PathBuf};
 
@@ -97,6 +99,7 @@ fn missing_dataset_file_names_the_path() {
 
 #[test]
 fn robot_dataset_records_the_reached_pose_and_is_thread_count_independent() {
+    let arm = ExperimentConfig::paper_arm().unwrap();
     let chain = icub::left_arm_v2().unwrap();
     let cfg = RobotDataConfig::paper();
     let run = |threads| {
@@ -104,7 +107,7 @@ fn robot_dataset_records_the_reached_pose_and_is_thread_count_independent() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| robot_data::generate_robot_dataset(&cfg, &chain, 12, 99).unwrap())
+            .install(|| robot_data::generate_robot_dataset(&cfg, &arm, 12, 99).unwrap())
     };
     let (a, stats_a) = run(1);
     let (b, stats_b) = run(2);
@@ -133,30 +136,94 @@ fn robot_dataset_records_the_reached_pose_and_is_thread_count_independent() {
     let kept: usize = stats_a.families.values().map(|f| f.accepted).sum();
     assert_eq!(kept, 12);
     // CSV round trip.
-    let csv = robot_data::robot_csv(&a);
+    let csv = robot_data::robot_csv(&arm, &a).unwrap();
+    assert!(csv.starts_with("px,py,pz,dx,dy,dz,q1,q2,q3,q4,q5,q6,q7,family\n"));
     assert_eq!(
-        robot_data::parse_robot_csv(Path::new("m.csv"), &csv).unwrap(),
+        robot_data::parse_robot_csv(Path::new("m.csv"), &csv, &arm).unwrap(),
         a
+    );
+    // A file of another arm's width is named as a header error.
+    let torso = tool_use::ArmDescription::icub_left_v2_torso().unwrap();
+    let err = robot_data::parse_robot_csv(Path::new("m.csv"), &csv, &torso).unwrap_err();
+    assert!(
+        matches!(err, ExperimentError::Dataset { line: 1, .. }),
+        "{err}"
     );
     // An unknown family is named.
     let bad = csv
         .replacen("upper", "sideways", 1)
         .replacen("lower", "sideways", 1);
-    let err = robot_data::parse_robot_csv(Path::new("m.csv"), &bad).unwrap_err();
+    let err = robot_data::parse_robot_csv(Path::new("m.csv"), &bad, &arm).unwrap_err();
     assert!(err.to_string().contains("sideways"), "{err}");
 }
 
 #[test]
 fn unreachable_box_is_a_generation_error_not_a_hang() {
-    let chain = icub::left_arm_v2().unwrap();
+    let arm = ExperimentConfig::paper_arm().unwrap();
     let cfg = RobotDataConfig {
         box_min_m: [2.0, 2.0, 2.0],
         box_max_m: [2.1, 2.1, 2.1],
         max_draws_per_sample: 3,
         ..RobotDataConfig::paper()
     };
-    let err = robot_data::generate_robot_dataset(&cfg, &chain, 2, 1).unwrap_err();
+    let err = robot_data::generate_robot_dataset(&cfg, &arm, 2, 1).unwrap_err();
     assert!(matches!(err, ExperimentError::Generation { .. }), "{err}");
+}
+
+#[test]
+fn a_posture_of_the_wrong_length_is_a_typed_error_for_d2_and_table_1() {
+    use hysteresis_experiments::table1::{self, IkStart, StartPostures, Table1Config};
+    let arm = ExperimentConfig::paper_arm().unwrap();
+    let is_6_of_7 = |err: &ExperimentError| {
+        matches!(
+            err,
+            ExperimentError::Posture {
+                expected: 7,
+                found: 6,
+                ..
+            }
+        )
+    };
+    // D2: a 6-angle solver start for the 7-joint arm.
+    let mut cfg = RobotDataConfig::paper();
+    cfg.start_posture_rad.pop();
+    let err = robot_data::generate_robot_dataset(&cfg, &arm, 2, 1).unwrap_err();
+    assert!(is_6_of_7(&err), "{err}");
+    assert!(
+        err.to_string().contains("robot_data.start_posture_rad"),
+        "{err}"
+    );
+    assert!(is_6_of_7(
+        &cfg.validate_for("robot_data", &arm).unwrap_err()
+    ));
+    let mut exp = ExperimentConfig::paper();
+    exp.robot_data = cfg;
+    assert!(is_6_of_7(&exp.validate().unwrap_err()));
+
+    // Table 1: a given 6-angle start, in the config and as start postures.
+    let (train, _) =
+        robot_data::generate_robot_dataset(&RobotDataConfig::paper(), &arm, 4, 7).unwrap();
+    let t1 = Table1Config {
+        start: IkStart::Posture(vec![0.0; 6]),
+        ..Table1Config::paper()
+    };
+    t1.validate("table1").unwrap();
+    assert!(is_6_of_7(&t1.validate_for("table1", &arm).unwrap_err()));
+    let err = table1::start_postures(&t1, &arm, &train).unwrap_err();
+    assert!(is_6_of_7(&err), "{err}");
+    let mut sp = ExperimentConfig::paper().ik_net;
+    sp.elm = sp.elm.with_n_hidden(20);
+    let net = hysteresis_experiments::model::train_ik_net(&sp, &[], &train, 1).unwrap();
+    let starts = StartPostures {
+        upper: vec![0.0; 6],
+        lower: vec![0.0; 7],
+    };
+    let err = table1::run_samples(&Table1Config::paper(), &net, &arm, &starts, &train).unwrap_err();
+    assert!(is_6_of_7(&err), "{err}");
+    // The right length runs.
+    let starts = table1::start_postures(&Table1Config::paper(), &arm, &train).unwrap();
+    let runs = table1::run_samples(&Table1Config::paper(), &net, &arm, &starts, &train).unwrap();
+    assert_eq!(runs.len(), train.len());
 }
 
 #[test]

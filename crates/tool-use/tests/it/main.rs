@@ -361,3 +361,68 @@ fn the_icub_presets_hold_together() {
         }
     }
 }
+
+#[test]
+fn grasp_orientation_generalises_the_icub_construction_bit_for_bit() {
+    use icub_kinematics::icub;
+    let arm = ArmDescription::icub_left_v2().unwrap();
+    assert_eq!(arm.body_frame(), Some(tool_use::BodyFrame::icub()));
+    let mut rng = tool_use::coupled::rng_for(3, 0);
+    use tool_use::rand::RngExt;
+    for _ in 0..200 {
+        let d = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        let psi = rng.random_range(-1.5..1.5);
+        let ours = arm.grasp_orientation(d, psi).unwrap();
+        let theirs = icub::grasp_orientation_with_psi(d, psi).unwrap();
+        assert_eq!(ours.to_cols_array(), theirs.to_cols_array());
+    }
+    for bad in [DVec3::ZERO, DVec3::Z, DVec3::new(1.0, 0.0, 1.0)] {
+        assert!(matches!(
+            arm.grasp_orientation(bad, 0.3),
+            Err(ToolUseError::Input { .. })
+        ));
+        assert!(icub::grasp_orientation_with_psi(bad, 0.3).is_err());
+    }
+}
+
+#[test]
+fn grasp_orientation_follows_the_hand_axes_and_needs_a_body_frame() {
+    // A hand whose grasp axis is the tip z and whose point axis is the tip -x.
+    let hand = HandAxes {
+        grasp_axis: DVec3::Z,
+        point_axis: DVec3::NEG_X,
+    };
+    let arm = ArmDescription::new("a", chain(), hand, vec![0.0, 0.3, 1.2, 0.6, 0.0]).unwrap();
+    let err = arm.grasp_orientation(DVec3::Y, 0.2).unwrap_err();
+    assert!(
+        matches!(err, ToolUseError::Arm { ref field, .. } if field == "body_frame"),
+        "{err}"
+    );
+    // Up is +z, the front is +x.
+    let body = tool_use::BodyFrame {
+        up: DVec3::Z,
+        front: DVec3::X,
+    };
+    let arm = arm.with_body_frame(body).unwrap();
+    let psi = 0.4;
+    let d = DVec3::new(0.2, 1.0, 0.1).normalize();
+    let r = arm.grasp_orientation(d, psi).unwrap();
+    assert!((r * hand.grasp_axis).distance(d) < 1e-12);
+    let a = r * hand.point_axis;
+    assert!(a.dot(d).abs() < 1e-12);
+    assert!(a.x > 0.0, "the point axis faces the front: {a}");
+    assert!((a.z.asin() - psi).abs() < 0.2, "tilted up: {a}");
+    // A proper rotation.
+    assert!((r.determinant() - 1.0).abs() < 1e-12);
+    assert!((r * r.transpose()).abs_diff_eq(glam::DMat3::IDENTITY, 1e-12));
+    // Non-orthogonal body directions are rejected.
+    let skew = tool_use::BodyFrame {
+        up: DVec3::Z,
+        front: DVec3::new(1.0, 0.0, 1.0),
+    };
+    assert!(arm.with_body_frame(skew).is_err());
+}
