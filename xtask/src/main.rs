@@ -3,9 +3,9 @@
 //!
 //! - `reproduce`: regenerate the datasets, train, evaluate every figure and table of the paper,
 //!   print them side by side with the published numbers, write `target/reproduce/`.
-//! - `gen-urdf`: write `fixtures/icub/icub_left_arm_v2.urdf` (torso blocked, 7 joints) and
-//!   `fixtures/icub/icub_left_arm_v2_torso.urdf` (torso released, 10 joints) from the DH table in
-//!   `icub-kinematics`.
+//! - `gen-urdf`: write `fixtures/icub/icub_{left,right}_arm_v2.urdf` (torso blocked, 7 joints)
+//!   and `fixtures/icub/icub_{left,right}_arm_v2_torso.urdf` (torso released, 10 joints) from the
+//!   DH tables in `icub-kinematics`.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -57,10 +57,10 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
-    /// Write the iCub left-arm URDF fixtures (torso blocked and torso released) from the DH
-    /// table held in icub-kinematics.
+    /// Write the iCub left- and right-arm URDF fixtures (torso blocked and torso released) from
+    /// the DH tables held in icub-kinematics.
     GenUrdf {
-        /// Fail if either committed fixture differs from the generated text (write nothing).
+        /// Fail if any committed fixture differs from the generated text (write nothing).
         #[arg(long)]
         check: bool,
     },
@@ -145,11 +145,14 @@ fn main() -> Result<()> {
 /// Writes (or with `check` compares) every iCub fixture generated from the DH table; with
 /// `check`, fails naming each stale fixture.
 fn gen_urdf(root: &Path, check: bool) -> Result<()> {
-    use icub_kinematics::icub::{Torso, left_arm_v2_urdf_with};
+    use icub_kinematics::icub::{Side, Torso, arm_v2_urdf};
     let mut stale = Vec::new();
-    for torso in [Torso::Blocked, Torso::Free] {
-        let path = root.join(torso.fixture_path());
-        let text = left_arm_v2_urdf_with(torso);
+    let fixtures = Side::BOTH
+        .into_iter()
+        .flat_map(|side| [(side, Torso::Blocked), (side, Torso::Free)]);
+    for (side, torso) in fixtures {
+        let path = root.join(side.fixture_path(torso));
+        let text = arm_v2_urdf(side, torso);
         if check {
             let old = std::fs::read_to_string(&path)
                 .with_context(|| format!("reading {}", path.display()))?;

@@ -1,12 +1,16 @@
-//! The iCub preset: iKin's left arm, hardware version 2 (`iCubArm("left_v2")`), with the torso
-//! blocked at zero ([`left_arm_v2`], 7 joints) or released ([`left_arm_v2_torso`], 10 joints:
-//! torso pitch, roll, yaw first), as URDF fixtures plus link names, constraints, hand axes and
-//! the two solution families of Sect. 4.2. iCub is a preset, not a code path: everything here is
-//! data fed to the generic [`Chain`] and [`crate::solve`].
+//! The iCub preset: iKin's arms, hardware version 2 (`iCubArm("left_v2")` and
+//! `iCubArm("right_v2")`), with the torso blocked at zero (7 joints: [`left_arm_v2`],
+//! [`right_arm_v2`]) or released (10 joints, torso pitch, roll, yaw first: [`left_arm_v2_torso`],
+//! [`right_arm_v2_torso`]), as URDF fixtures plus link names, constraints, hand axes and the two
+//! solution families of Sect. 4.2. iCub is a preset, not a code path: everything here is data fed
+//! to the generic [`Chain`] and [`crate::solve`].
 //!
 //! Frames (see `docs/frames.md`): the root frame has x backward, y to the robot's right, z up;
-//! the hand frame is iKin's end-effector frame (`l_hand_dh_frame`), with
-//! [`POINT_AXIS`] = hand x, [`GRASP_AXIS`] = hand y and [`PALM_NORMAL`] = hand z.
+//! the hand frame is iKin's end-effector frame (`l_hand_dh_frame`, `r_hand_dh_frame`), with
+//! [`POINT_AXIS`] = hand x, [`GRASP_AXIS`] = hand y and [`PALM_NORMAL`] = hand z on both hands.
+//! The right arm is the left arm mirrored in the root x-z plane: the fingers are +x and the
+//! thumb +y on both hands, and the palm faces +z on the left hand, -z on the right
+//! ([`Side::palm_normal`]).
 
 use std::fmt::Write as _;
 
@@ -16,8 +20,10 @@ use crate::{Chain, KinematicsError, LinearConstraints, SolverConfig};
 
 /// The base link of the preset.
 pub const BASE_LINK: &str = "root_link";
-/// The tip link of the preset: iKin's hand frame.
+/// The tip link of the left-arm preset: iKin's left hand frame.
 pub const TIP_LINK: &str = "l_hand_dh_frame";
+/// The tip link of the right-arm preset: iKin's right hand frame.
+pub const RIGHT_TIP_LINK: &str = "r_hand_dh_frame";
 /// Path of the fixture relative to the workspace root (written by `cargo xtask gen-urdf`).
 pub const LEFT_ARM_V2_FIXTURE_PATH: &str = "fixtures/icub/icub_left_arm_v2.urdf";
 /// The fixture's text, embedded at compile time; equal to [`left_arm_v2_urdf`] (tested).
@@ -53,13 +59,136 @@ pub const LEFT_ARM_TORSO_JOINTS: [&str; 10] = {
 /// Number of torso joints at the head of [`LEFT_ARM_V2_DH`] (pitch, roll, yaw).
 pub const TORSO_DOF: usize = 3;
 
+/// Path of the right-arm fixture (torso blocked) relative to the workspace root (written by
+/// `cargo xtask gen-urdf`).
+pub const RIGHT_ARM_V2_FIXTURE_PATH: &str = "fixtures/icub/icub_right_arm_v2.urdf";
+/// The right-arm fixture's text, embedded at compile time; equal to
+/// [`arm_v2_urdf`]`(Side::Right, Torso::Blocked)` (tested).
+pub const RIGHT_ARM_V2_URDF: &str = include_str!("../../../fixtures/icub/icub_right_arm_v2.urdf");
+/// Path of the torso-released right-arm fixture relative to the workspace root.
+pub const RIGHT_ARM_V2_TORSO_FIXTURE_PATH: &str = "fixtures/icub/icub_right_arm_v2_torso.urdf";
+/// The torso-released right-arm fixture's text, embedded at compile time.
+pub const RIGHT_ARM_V2_TORSO_URDF: &str =
+    include_str!("../../../fixtures/icub/icub_right_arm_v2_torso.urdf");
+/// The 7 movable joints of the right arm in chain order (names as in the official iCub URDFs).
+pub const RIGHT_ARM_JOINTS: [&str; 7] = [
+    "r_shoulder_pitch",
+    "r_shoulder_roll",
+    "r_shoulder_yaw",
+    "r_elbow",
+    "r_wrist_prosup",
+    "r_wrist_pitch",
+    "r_wrist_yaw",
+];
+/// The 10 movable joints of the torso-released right chain: the torso, then
+/// [`RIGHT_ARM_JOINTS`].
+pub const RIGHT_ARM_TORSO_JOINTS: [&str; 10] = {
+    let mut names = [""; 10];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = RIGHT_ARM_V2_DH[i].joint;
+        i += 1;
+    }
+    names
+};
+
+/// Which of the iCub's two arms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// The left arm, `iCubArm("left_v2")`, the paper's arm.
+    Left,
+    /// The right arm, `iCubArm("right_v2")`.
+    Right,
+}
+
+impl Side {
+    /// Both sides, left first.
+    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
+
+    /// The DH table of this arm (torso rows first).
+    #[must_use]
+    pub fn dh(self) -> &'static [DhRow; 10] {
+        match self {
+            Self::Left => &LEFT_ARM_V2_DH,
+            Self::Right => &RIGHT_ARM_V2_DH,
+        }
+    }
+
+    /// The hand frame's link: `l_hand_dh_frame` or `r_hand_dh_frame`.
+    #[must_use]
+    pub fn tip_link(self) -> &'static str {
+        match self {
+            Self::Left => TIP_LINK,
+            Self::Right => RIGHT_TIP_LINK,
+        }
+    }
+
+    /// The movable joints of the chain with the torso blocked or released.
+    #[must_use]
+    pub fn joints(self, torso: Torso) -> &'static [&'static str] {
+        match (self, torso) {
+            (Self::Left, Torso::Blocked) => &LEFT_ARM_JOINTS,
+            (Self::Left, Torso::Free) => &LEFT_ARM_TORSO_JOINTS,
+            (Self::Right, Torso::Blocked) => &RIGHT_ARM_JOINTS,
+            (Self::Right, Torso::Free) => &RIGHT_ARM_TORSO_JOINTS,
+        }
+    }
+
+    /// The fixture's path relative to the workspace root.
+    #[must_use]
+    pub fn fixture_path(self, torso: Torso) -> &'static str {
+        match (self, torso) {
+            (Self::Left, Torso::Blocked) => LEFT_ARM_V2_FIXTURE_PATH,
+            (Self::Left, Torso::Free) => LEFT_ARM_V2_TORSO_FIXTURE_PATH,
+            (Self::Right, Torso::Blocked) => RIGHT_ARM_V2_FIXTURE_PATH,
+            (Self::Right, Torso::Free) => RIGHT_ARM_V2_TORSO_FIXTURE_PATH,
+        }
+    }
+
+    /// The embedded fixture text.
+    #[must_use]
+    pub fn embedded_urdf(self, torso: Torso) -> &'static str {
+        match (self, torso) {
+            (Self::Left, Torso::Blocked) => LEFT_ARM_V2_URDF,
+            (Self::Left, Torso::Free) => LEFT_ARM_V2_TORSO_URDF,
+            (Self::Right, Torso::Blocked) => RIGHT_ARM_V2_URDF,
+            (Self::Right, Torso::Free) => RIGHT_ARM_V2_TORSO_URDF,
+        }
+    }
+
+    /// The direction out of the palm in the hand frame: +[`PALM_NORMAL`] on the left hand,
+    /// -[`PALM_NORMAL`] on the right. The right arm is the left arm mirrored in the root x-z
+    /// plane (y -> -y): with the same arm angles and the torso roll and yaw negated, the right
+    /// hand's x and y axes are the mirrored left ones and its z axis the negated mirrored one
+    /// (tested). So the fingers are +x and the thumb +y ([`GRASP_AXIS`]) on both hands, and the
+    /// palm faces opposite ways along hand z.
+    #[must_use]
+    pub fn palm_normal(self) -> DVec3 {
+        match self {
+            Self::Left => PALM_NORMAL,
+            Self::Right => -PALM_NORMAL,
+        }
+    }
+
+    /// `"left"` or `"right"`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Left => "left",
+            Self::Right => "right",
+        }
+    }
+}
+
 /// Point axis (finger direction) in the hand frame: hand x, along the last DH link a_9 from the
 /// wrist to the palm.
 pub const POINT_AXIS: DVec3 = DVec3::X;
-/// Grasp axis d (across the palm, the axis a stick lies along in a power grasp) in the hand
-/// frame: hand y.
+/// Grasp axis d (across the palm, the axis a stick lies along in a power grasp; its sign is
+/// the thumb's direction) in the hand frame: hand y, on both hands.
 pub const GRASP_AXIS: DVec3 = DVec3::Y;
-/// Palm normal in the hand frame: hand z, the wrist-yaw axis.
+/// Palm normal in the hand frame: hand z, the wrist-yaw axis (out of the left palm; the right
+/// palm faces -z, [`Side::palm_normal`]).
 pub const PALM_NORMAL: DVec3 = DVec3::Z;
 
 /// One row of a standard DH table, `H = Rz(q + offset) Tz(d) Tx(a) Rx(alpha)`, with iKin's
@@ -207,6 +336,123 @@ pub const LEFT_ARM_V2_DH: [DhRow; 10] = [
     ),
 ];
 
+/// iKin's `iCubArm("right_v2")` DH table (`robotology/icub-main`, `iKinFwd.cpp`, the
+/// `arm=="right"`, version 2 branch of `iCubArm::allocate`): the same torso pitch and roll as
+/// [`LEFT_ARM_V2_DH`], the torso yaw row mirrored, then the 7 right-arm joints. The joint
+/// limits equal the left arm's. The single copy of these numbers in the code.
+pub const RIGHT_ARM_V2_DH: [DhRow; 10] = [
+    dh(
+        "torso_pitch",
+        "torso_1",
+        0.032,
+        0.0,
+        90.0,
+        0.0,
+        -22.0,
+        84.0,
+        false,
+    ),
+    dh(
+        "torso_roll",
+        "torso_2",
+        0.0,
+        -0.0055,
+        90.0,
+        -90.0,
+        -39.0,
+        39.0,
+        false,
+    ),
+    dh(
+        "torso_yaw",
+        "chest",
+        -0.0233647,
+        -0.1433,
+        90.0,
+        -105.0,
+        -59.0,
+        59.0,
+        false,
+    ),
+    dh(
+        "r_shoulder_pitch",
+        "r_shoulder_1",
+        0.0,
+        -0.10774,
+        90.0,
+        -90.0,
+        -95.5,
+        5.0,
+        true,
+    ),
+    dh(
+        "r_shoulder_roll",
+        "r_shoulder_2",
+        0.0,
+        0.0,
+        -90.0,
+        -90.0,
+        0.0,
+        160.8,
+        true,
+    ),
+    dh(
+        "r_shoulder_yaw",
+        "r_upper_arm",
+        -0.015,
+        -0.15228,
+        -90.0,
+        -105.0,
+        -37.0,
+        100.0,
+        true,
+    ),
+    dh(
+        "r_elbow",
+        "r_elbow_1",
+        0.015,
+        0.0,
+        90.0,
+        0.0,
+        5.5,
+        106.0,
+        true,
+    ),
+    dh(
+        "r_wrist_prosup",
+        "r_forearm",
+        0.0,
+        -0.1413,
+        90.0,
+        -90.0,
+        -50.0,
+        50.0,
+        true,
+    ),
+    dh(
+        "r_wrist_pitch",
+        "r_wrist_1",
+        0.0,
+        0.0,
+        90.0,
+        90.0,
+        -65.0,
+        10.0,
+        true,
+    ),
+    dh(
+        "r_wrist_yaw",
+        "r_hand",
+        0.0625,
+        0.02598,
+        0.0,
+        180.0,
+        -25.0,
+        25.0,
+        true,
+    ),
+];
+
 #[allow(clippy::too_many_arguments)]
 const fn dh(
     joint: &'static str,
@@ -276,24 +522,6 @@ impl Torso {
             Self::Free => LEFT_ARM_TORSO_JOINTS.len(),
         }
     }
-
-    /// The fixture's path relative to the workspace root.
-    #[must_use]
-    pub fn fixture_path(self) -> &'static str {
-        match self {
-            Self::Blocked => LEFT_ARM_V2_FIXTURE_PATH,
-            Self::Free => LEFT_ARM_V2_TORSO_FIXTURE_PATH,
-        }
-    }
-
-    /// The embedded fixture text.
-    #[must_use]
-    pub fn embedded_urdf(self) -> &'static str {
-        match self {
-            Self::Blocked => LEFT_ARM_V2_URDF,
-            Self::Free => LEFT_ARM_V2_TORSO_URDF,
-        }
-    }
 }
 
 /// The URDF text of the left arm v2 with the torso blocked, generated from [`LEFT_ARM_V2_DH`]:
@@ -313,48 +541,65 @@ pub fn left_arm_v2_torso_urdf() -> String {
 }
 
 /// The URDF text of the left arm v2, generated from [`LEFT_ARM_V2_DH`], with the torso blocked
-/// or released.
+/// or released: [`arm_v2_urdf`] for [`Side::Left`].
+#[must_use]
+pub fn left_arm_v2_urdf_with(torso: Torso) -> String {
+    arm_v2_urdf(Side::Left, torso)
+}
+
+/// The URDF text of one arm v2, generated from its DH table ([`Side::dh`]), with the torso
+/// blocked or released: the content of [`Side::fixture_path`] byte for byte
+/// (`cargo xtask gen-urdf` writes every fixture).
 ///
 /// Each DH row becomes a joint whose origin is the *previous* row's fixed part
 /// `Rz(offset) Tz(d) Tx(a) Rx(alpha)` (URDF xyz = (a cos offset, a sin offset, d),
 /// rpy = (alpha, 0, offset)) and whose axis is z, so the URDF joint angle is iKin's q; the first
-/// origin is `H0` (rpy = (pi/2, -pi/2, 0)) and the last row's fixed part becomes the fixed joint
-/// to `l_hand_dh_frame`. With [`Torso::Blocked`] the torso joints are `fixed` (blocked at 0);
-/// with [`Torso::Free`] they are `revolute` with iKin's limits like the arm joints. No inertia or
-/// geometry.
+/// origin is `H0` (rpy = (pi/2, -pi/2, 0), the same for both arms) and the last row's fixed part
+/// becomes the fixed joint to the hand frame ([`Side::tip_link`]). With [`Torso::Blocked`] the
+/// torso joints are `fixed` (blocked at 0); with [`Torso::Free`] they are `revolute` with
+/// iKin's limits like the arm joints. No inertia or geometry.
 #[must_use]
-pub fn left_arm_v2_urdf_with(torso: Torso) -> String {
-    let (robot, torso_note, generator) = match torso {
-        Torso::Blocked => ("icub_left_arm_v2", "torso blocked at 0", "left_arm_v2_urdf"),
+pub fn arm_v2_urdf(side: Side, torso: Torso) -> String {
+    let side_name = side.name();
+    let (robot, torso_note) = match torso {
+        Torso::Blocked => (format!("icub_{side_name}_arm_v2"), "torso blocked at 0"),
         Torso::Free => (
-            "icub_left_arm_v2_torso",
+            format!("icub_{side_name}_arm_v2_torso"),
             "torso pitch, roll, yaw released",
-            "left_arm_v2_torso_urdf",
         ),
     };
+    let torso_arg = match torso {
+        Torso::Blocked => "Blocked",
+        Torso::Free => "Free",
+    };
+    let side_arg = match side {
+        Side::Left => "Left",
+        Side::Right => "Right",
+    };
+    let tip = side.tip_link();
     let mut out = String::new();
     let w = &mut out;
     // Writing to a String cannot fail.
     let _ = writeln!(w, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
         w,
-        "<!-- iCub left arm, hardware v2: iKin's iCubArm(\"left_v2\") DH model, {torso_note}."
+        "<!-- iCub {side_name} arm, hardware v2: iKin's iCubArm(\"{side_name}_v2\") DH model, {torso_note}."
     );
     let _ = writeln!(
         w,
-        "     Generated by icub_kinematics::icub::{generator}(); do not edit, run `cargo xtask gen-urdf`. -->"
+        "     Generated by icub_kinematics::icub::arm_v2_urdf(Side::{side_arg}, Torso::{torso_arg}); do not edit, run `cargo xtask gen-urdf`. -->"
     );
     let _ = writeln!(w, "<robot name=\"{robot}\">");
     let _ = writeln!(w, "  <link name=\"{BASE_LINK}\"/>");
-    for row in &LEFT_ARM_V2_DH {
+    for row in side.dh() {
         let _ = writeln!(w, "  <link name=\"{}\"/>", row.child_link);
     }
-    let _ = writeln!(w, "  <link name=\"{TIP_LINK}\"/>");
+    let _ = writeln!(w, "  <link name=\"{tip}\"/>");
     let mut parent = BASE_LINK;
     // Origin of the next joint: H0 first, then each row's fixed part.
     let mut origin_xyz = [0.0, 0.0, 0.0];
     let mut origin_rpy = rpy_of(&LEFT_ARM_V2_H0);
-    for row in &LEFT_ARM_V2_DH {
+    for row in side.dh() {
         let movable = row.movable || torso == Torso::Free;
         let kind = if movable { "revolute" } else { "fixed" };
         let _ = writeln!(w, "  <joint name=\"{}\" type=\"{kind}\">", row.joint);
@@ -381,10 +626,7 @@ pub fn left_arm_v2_urdf_with(torso: Torso) -> String {
         origin_rpy = [row.alpha_deg.to_radians(), 0.0, offset];
         parent = row.child_link;
     }
-    let _ = writeln!(
-        w,
-        "  <joint name=\"{TIP_LINK}_fixed_joint\" type=\"fixed\">"
-    );
+    let _ = writeln!(w, "  <joint name=\"{tip}_fixed_joint\" type=\"fixed\">");
     let _ = writeln!(
         w,
         "    <origin xyz=\"{}\" rpy=\"{}\"/>",
@@ -392,10 +634,36 @@ pub fn left_arm_v2_urdf_with(torso: Torso) -> String {
         triple(origin_rpy)
     );
     let _ = writeln!(w, "    <parent link=\"{parent}\"/>");
-    let _ = writeln!(w, "    <child link=\"{TIP_LINK}\"/>");
+    let _ = writeln!(w, "    <child link=\"{tip}\"/>");
     let _ = writeln!(w, "  </joint>");
     let _ = writeln!(w, "</robot>");
     out
+}
+
+/// One arm v2 chain from `root_link` to its hand frame, loaded from the embedded fixture:
+/// 7 joints with the torso blocked, 10 with it released ([`Side::joints`]).
+///
+/// # Errors
+/// None in practice (the fixtures are tested); the `Result` is the loader's.
+pub fn arm_v2(side: Side, torso: Torso) -> Result<Chain, KinematicsError> {
+    Chain::from_urdf_str(side.embedded_urdf(torso), BASE_LINK, side.tip_link())
+}
+
+/// The right arm v2 chain from `root_link` to `r_hand_dh_frame`, torso blocked: 7 joints,
+/// [`RIGHT_ARM_JOINTS`].
+///
+/// # Errors
+/// None in practice (the fixture is tested); the `Result` is the loader's.
+pub fn right_arm_v2() -> Result<Chain, KinematicsError> {
+    arm_v2(Side::Right, Torso::Blocked)
+}
+
+/// The right arm v2 chain with the torso released: 10 joints, [`RIGHT_ARM_TORSO_JOINTS`].
+///
+/// # Errors
+/// None in practice (the fixture is tested); the `Result` is the loader's.
+pub fn right_arm_v2_torso() -> Result<Chain, KinematicsError> {
+    arm_v2(Side::Right, Torso::Free)
 }
 
 /// The left arm v2 chain from `root_link` to `l_hand_dh_frame`, loaded from the embedded
@@ -477,11 +745,43 @@ fn with_leading_zero_columns(constraints: LinearConstraints, n: usize) -> Linear
         })
 }
 
+/// iKin's linear joint constraints of the right arm: the rows of [`left_arm_v2_constraints`]
+/// unchanged. `iCubShoulderConstr` (`robotology/icub-main`, `src/libraries/iKin/src/iKinIpOpt.cpp`)
+/// builds its rows from the joint indices of the chain alone and never reads the arm's type, and
+/// the right arm's DH table keeps the left's joint senses and limits (each joint's range is the
+/// same interval), so the same cable-length, torso-clearance, abduction and
+/// elbow/pronosupination rows apply to (sp, sr, sy, el, wps, wp, wy) of either arm.
+#[must_use]
+pub fn right_arm_v2_constraints() -> LinearConstraints {
+    left_arm_v2_constraints()
+}
+
+/// The constraints of one arm with the torso blocked (7 columns) or released (10 columns, the
+/// torso columns zero).
+#[must_use]
+pub fn arm_v2_constraints(side: Side, torso: Torso) -> LinearConstraints {
+    let arm = match side {
+        Side::Left => left_arm_v2_constraints(),
+        Side::Right => right_arm_v2_constraints(),
+    };
+    match torso {
+        Torso::Blocked => arm,
+        Torso::Free => with_leading_zero_columns(arm, TORSO_DOF),
+    }
+}
+
 /// [`SolverConfig::default`] plus [`left_arm_v2_constraints`]: how the real iCub solver keeps
 /// the arm.
 #[must_use]
 pub fn left_arm_v2_solver_config() -> SolverConfig {
     SolverConfig::default().with_constraints(left_arm_v2_constraints())
+}
+
+/// [`SolverConfig::default`] plus [`arm_v2_constraints`] for one arm, torso blocked or
+/// released.
+#[must_use]
+pub fn arm_v2_solver_config(side: Side, torso: Torso) -> SolverConfig {
+    SolverConfig::default().with_constraints(arm_v2_constraints(side, torso))
 }
 
 /// [`SolverConfig::default`] plus [`left_arm_v2_torso_constraints`], for the 10-joint chain

@@ -328,64 +328,67 @@ impl ArmDescription {
         Ok(self)
     }
 
-    /// The iCub left arm, hardware version 2 (iKin's `iCubArm("left_v2")`, torso blocked): the
-    /// `icub_kinematics::icub` chain and constraints, hand x as the point axis and hand y as the
-    /// grasp axis, the iCub's body frame ([`BodyFrame::icub`]), the upper/lower families by the point axis' tilt, rest posture
-    /// (-30, 30, 0, 50, 0, 0, 0) deg ([`ICUB_REST_POSTURE_DEG`]), family postures
-    /// [`ICUB_UPPER_POSTURE_DEG`] and [`ICUB_LOWER_POSTURE_DEG`] (near the means of the paper-reading
-    /// D2's families, checked to classify as their family).
+    /// The iCub left arm, hardware version 2 (iKin's `iCubArm("left_v2")`, torso blocked):
+    /// [`ArmDescription::icub_v2`] for the left side.
     ///
     /// # Errors
     /// None in practice (the preset is tested); the `Result` is the loader's.
     pub fn icub_left_v2() -> Result<Self, ToolUseError> {
-        let deg = |v: [f64; 7]| v.iter().map(|x| x.to_radians()).collect::<Vec<_>>();
-        Self::new(
-            "icub-left",
-            icub::left_arm_v2()?,
-            HandAxes {
-                grasp_axis: icub::GRASP_AXIS,
-                point_axis: icub::POINT_AXIS,
-            },
-            deg(ICUB_REST_POSTURE_DEG),
-        )?
-        .with_body_frame(BodyFrame::icub())?
-        .with_constraints(icub::left_arm_v2_constraints())?
-        .with_families(
-            FamilyClassifier::icub(),
-            vec![deg(ICUB_UPPER_POSTURE_DEG), deg(ICUB_LOWER_POSTURE_DEG)],
-        )
+        Self::icub_v2(icub::Side::Left, icub::Torso::Blocked)
     }
 
     /// The iCub left arm v2 with the torso released (iKin's 10-joint arm chain: torso pitch,
-    /// roll, yaw, then the 7 arm joints; `icub_kinematics::icub::left_arm_v2_torso`), with the
-    /// same hand axes, body frame and families as [`ArmDescription::icub_left_v2`] and the torso at 0 in
-    /// the rest and family postures.
+    /// roll, yaw, then the 7 arm joints): [`ArmDescription::icub_v2`].
     ///
     /// # Errors
     /// None in practice (the preset is tested); the `Result` is the loader's.
     pub fn icub_left_v2_torso() -> Result<Self, ToolUseError> {
-        let with_torso = |v: [f64; 7]| {
-            [0.0; icub::TORSO_DOF]
-                .into_iter()
+        Self::icub_v2(icub::Side::Left, icub::Torso::Free)
+    }
+
+    /// One iCub arm, hardware version 2 (iKin's `iCubArm("left_v2")` or `("right_v2")`), with
+    /// the torso blocked (7 joints) or released (10 joints, torso first): the
+    /// `icub_kinematics::icub` chain and constraints, hand x as the point axis and hand y as the
+    /// grasp axis (the thumb's side on both hands), the iCub's body frame
+    /// ([`BodyFrame::icub`]), the upper/lower families by the point axis' tilt, rest posture
+    /// (-30, 30, 0, 50, 0, 0, 0) deg ([`ICUB_REST_POSTURE_DEG`]), family postures
+    /// [`ICUB_UPPER_POSTURE_DEG`] and [`ICUB_LOWER_POSTURE_DEG`] (near the means of the
+    /// paper-reading D2's families, checked to classify as their family), the torso at 0.
+    /// The right arm mirrors the left, so the same arm angles are the mirrored postures.
+    /// Names: `icub-left`, `icub-left-torso`, `icub-right`, `icub-right-torso`.
+    ///
+    /// # Errors
+    /// None in practice (the presets are tested); the `Result` is the loader's.
+    pub fn icub_v2(side: icub::Side, torso: icub::Torso) -> Result<Self, ToolUseError> {
+        let torso_zeros = match torso {
+            icub::Torso::Blocked => 0,
+            icub::Torso::Free => icub::TORSO_DOF,
+        };
+        let posture = |v: [f64; 7]| {
+            std::iter::repeat_n(0.0, torso_zeros)
                 .chain(v.iter().map(|x| x.to_radians()))
                 .collect::<Vec<_>>()
         };
+        let name = match torso {
+            icub::Torso::Blocked => format!("icub-{}", side.name()),
+            icub::Torso::Free => format!("icub-{}-torso", side.name()),
+        };
         Self::new(
-            "icub-left-torso",
-            icub::left_arm_v2_torso()?,
+            name,
+            icub::arm_v2(side, torso)?,
             HandAxes {
                 grasp_axis: icub::GRASP_AXIS,
                 point_axis: icub::POINT_AXIS,
             },
-            with_torso(ICUB_REST_POSTURE_DEG),
+            posture(ICUB_REST_POSTURE_DEG),
         )?
         .with_body_frame(BodyFrame::icub())?
-        .with_constraints(icub::left_arm_v2_torso_constraints())?
+        .with_constraints(icub::arm_v2_constraints(side, torso))?
         .with_families(
             FamilyClassifier::icub(),
             vec![
-                with_torso(ICUB_UPPER_POSTURE_DEG),
-                with_torso(ICUB_LOWER_POSTURE_DEG),
+                posture(ICUB_UPPER_POSTURE_DEG),
+                posture(ICUB_LOWER_POSTURE_DEG),
             ],
         )
     }

@@ -4,7 +4,9 @@
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-use crate::fixture_path;
+use icub_kinematics::icub::{self, Side, Torso};
+
+use crate::{fixture_path, workspace_root};
 
 fn example(name: &str) -> std::path::PathBuf {
     // target/<profile>/deps/it-<hash> -> target/<profile>/examples/<name>
@@ -20,12 +22,18 @@ fn example(name: &str) -> std::path::PathBuf {
     path
 }
 
-/// Runs an example with the iCub fixture, feeding `input`; returns (success, stdout, stderr).
+/// Runs an example with the iCub left-arm fixture, feeding `input`; returns (success, stdout,
+/// stderr).
 fn run(name: &str, extra: &[&str], input: &str) -> (bool, String, String) {
-    let fixture = fixture_path();
+    run_on(Side::Left, name, extra, input)
+}
+
+/// Runs an example with one arm's 7-joint fixture.
+fn run_on(side: Side, name: &str, extra: &[&str], input: &str) -> (bool, String, String) {
+    let fixture = workspace_root().join(side.fixture_path(Torso::Blocked));
     let mut child = Command::new(example(name))
         .args(["--urdf", fixture.to_str().unwrap(), "--base", "root_link"])
-        .args(["--tip", "l_hand_dh_frame"])
+        .args(["--tip", side.tip_link()])
         .args(extra)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -108,6 +116,50 @@ fn ik_prints_one_solution_per_line() {
     let unreachable: serde_json::Value = serde_json::from_str(lines[2]).unwrap();
     assert_eq!(unreachable["converged"], false, "best effort, flagged");
     assert!(unreachable["iterations"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn fk_and_ik_run_unchanged_on_the_right_arm() {
+    let (ok, stdout, _) = run_on(Side::Right, "fk", &["--joints"], "");
+    assert!(ok);
+    let joints: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let names: Vec<&str> = joints["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, icub::RIGHT_ARM_JOINTS);
+
+    let chain = icub::right_arm_v2().unwrap();
+    let q = [-0.5, 0.6, 0.3, 0.9, 0.1, -0.2, 0.1];
+    let goal = chain.forward(&q).unwrap();
+    let (ok, stdout, stderr) = run_on(
+        Side::Right,
+        "fk",
+        &[],
+        &format!("{}\n", serde_json::to_string(&q).unwrap()),
+    );
+    assert!(ok, "{stderr}");
+    let pose: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    for i in 0..3 {
+        let got = pose["position"][i].as_f64().unwrap();
+        assert!((got - goal.translation[i]).abs() < 1e-15);
+    }
+    // The grasp-axis target of the left arm's test, mirrored to the right side.
+    let p = goal.translation;
+    let input = format!(
+        "{}\n",
+        serde_json::json!({"position": [p.x, p.y, p.z], "axis": goal.matrix3.y_axis.to_array(),
+            "tip_axis": [0, 1, 0], "seed": [-0.5, 0.5, 0, 0.9, 0, 0, 0]}),
+    );
+    let (ok, stdout, stderr) = run_on(Side::Right, "ik", &[], &input);
+    assert!(ok, "{stderr}");
+    let solution: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(solution["converged"], true, "{stdout}");
+    let q_found: Vec<f64> = serde_json::from_value(solution["q"].clone()).unwrap();
+    let reached = chain.forward(&q_found).unwrap();
+    assert!((reached.translation - p).length() < 1e-5);
 }
 
 #[test]

@@ -1,29 +1,33 @@
 //! The iCub preset: fixture, DH model, hand axes, families, constraints.
 
 use glam::{DMat3, DVec3};
-use icub_kinematics::icub::{self, Family};
+use icub_kinematics::icub::{self, Family, Side, Torso};
 
-use crate::{fixture_path, random_q, rng};
+use crate::{fixture_path, random_q, rng, workspace_root};
 
 #[test]
-fn fixture_equals_generator_byte_for_byte() {
-    let generated = icub::left_arm_v2_urdf();
-    let path = fixture_path();
-    if std::env::var_os("UPDATE_EXPECT").is_some() {
-        std::fs::write(&path, &generated).unwrap();
+fn every_fixture_equals_its_generator_byte_for_byte() {
+    for side in Side::BOTH {
+        for torso in [Torso::Blocked, Torso::Free] {
+            let generated = icub::arm_v2_urdf(side, torso);
+            let path = workspace_root().join(side.fixture_path(torso));
+            if std::env::var_os("UPDATE_EXPECT").is_some() {
+                std::fs::write(&path, &generated).unwrap();
+            }
+            let committed = std::fs::read_to_string(&path).unwrap();
+            assert_eq!(
+                committed,
+                generated,
+                "{} is stale: run `cargo xtask gen-urdf`",
+                path.display()
+            );
+            assert_eq!(
+                side.embedded_urdf(torso),
+                generated,
+                "embedded copy is stale"
+            );
+        }
     }
-    let committed = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(
-        committed,
-        generated,
-        "{} is stale: run `cargo xtask gen-urdf` (or UPDATE_EXPECT=1 cargo test)",
-        path.display()
-    );
-    assert_eq!(
-        icub::LEFT_ARM_V2_URDF,
-        generated,
-        "embedded copy is stale: rebuild"
-    );
 }
 
 #[test]

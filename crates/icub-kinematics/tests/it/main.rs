@@ -5,6 +5,7 @@ mod fk;
 mod icub_preset;
 mod ik;
 mod loader;
+mod right_arm;
 mod torso;
 
 use glam::{DAffine3, DMat3, DVec3};

@@ -8,31 +8,10 @@ use crate::fk::dh_forward_with_torso;
 use crate::{max_abs_diff, random_q, rng, torso_fixture_path};
 
 #[test]
-fn torso_fixture_equals_generator_byte_for_byte() {
+fn torso_urdf_releases_the_three_torso_joints() {
     let generated = icub::left_arm_v2_torso_urdf();
     assert_eq!(generated, icub::left_arm_v2_urdf_with(Torso::Free));
-    let path = torso_fixture_path();
-    if std::env::var_os("UPDATE_EXPECT").is_some() {
-        std::fs::write(&path, &generated).unwrap();
-    }
-    let committed = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(
-        committed,
-        generated,
-        "{} is stale: run `cargo xtask gen-urdf` (or UPDATE_EXPECT=1 cargo test)",
-        path.display()
-    );
-    assert_eq!(
-        icub::LEFT_ARM_V2_TORSO_URDF,
-        generated,
-        "embedded copy is stale: rebuild"
-    );
-    assert_eq!(Torso::Free.embedded_urdf(), icub::LEFT_ARM_V2_TORSO_URDF);
-    assert_eq!(Torso::Blocked.embedded_urdf(), icub::LEFT_ARM_V2_URDF);
-    assert_eq!(
-        icub::left_arm_v2_urdf_with(Torso::Blocked),
-        icub::left_arm_v2_urdf()
-    );
+    // Byte equality with the committed fixtures: `icub_preset::every_fixture_equals_its_generator`.
     // Ten revolute joints; the only fixed one is the hand frame's.
     assert_eq!(generated.matches("type=\"revolute\"").count(), 10);
     assert_eq!(generated.matches("type=\"fixed\"").count(), 1);

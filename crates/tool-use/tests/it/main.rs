@@ -346,10 +346,15 @@ fn arm_descriptions_that_do_not_match_their_chain_are_rejected() {
 
 #[test]
 fn the_icub_presets_hold_together() {
-    for arm in [
-        ArmDescription::icub_left_v2().unwrap(),
-        ArmDescription::icub_left_v2_torso().unwrap(),
-    ] {
+    use icub_kinematics::icub::{Side, Torso};
+    let mut names = Vec::new();
+    for (side, torso) in Side::BOTH
+        .into_iter()
+        .flat_map(|side| [(side, Torso::Blocked), (side, Torso::Free)])
+    {
+        let arm = ArmDescription::icub_v2(side, torso).unwrap();
+        assert_eq!(arm.dof(), side.joints(torso).len());
+        names.push(arm.name().to_owned());
         assert!(arm.contains(arm.rest_posture()));
         for f in 0..2 {
             assert_eq!(arm.family_of(arm.family_posture(f)).unwrap(), Some(f));
@@ -360,6 +365,21 @@ fn the_icub_presets_hold_together() {
             assert!(arm.contains(&q));
         }
     }
+    assert_eq!(
+        names,
+        [
+            "icub-left",
+            "icub-left-torso",
+            "icub-right",
+            "icub-right-torso"
+        ]
+    );
+    let (left, general) = (
+        ArmDescription::icub_left_v2().unwrap(),
+        ArmDescription::icub_v2(Side::Left, Torso::Blocked).unwrap(),
+    );
+    assert_eq!(left.name(), general.name());
+    assert_eq!(left.rest_posture(), general.rest_posture());
 }
 
 #[test]
