@@ -50,17 +50,7 @@ fn arm_of(path: &PathBuf) -> Result<ArmDescription, String> {
     }
     let head: Head = serde_json::from_str(&text)
         .map_err(|e| format!("{}: not a coupled model: {e}", path.display()))?;
-    match head.arm.as_str() {
-        "icub-left" => ArmDescription::icub_left_v2(),
-        "icub-left-torso" => ArmDescription::icub_left_v2_torso(),
-        other => {
-            return Err(format!(
-                "{}: the arm `{other}` is not one this command knows (icub-left, icub-left-torso)",
-                path.display()
-            ));
-        }
-    }
-    .map_err(|e| e.to_string())
+    ArmDescription::preset(&head.arm).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn run(args: Args) -> Result<(), String> {

@@ -1,6 +1,6 @@
 //! Where an arm can grasp a stick, on JSON lines.
 //!
-//! `cargo run --release -p tool-use --example graspability -- [--arm icub-left]` reads one
+//! `cargo run --release -p tool-use --example graspability -- [--arm icub-left|icub-right|..]` reads one
 //! stick line per line, `{"centre":[x,y,z],"axis":[x,y,z]}` (root frame, m), and prints
 //! `{"centre":..,"axis":..,"plus_span_m":[a,b]|null,"minus_span_m":..,"both_span_m":..,
 //! "t_m":[..],"plus":[bool..],"minus":[bool..]}`: for coordinates t along the axis (from -0.35
@@ -37,8 +37,8 @@ struct Reply {
 #[derive(clap::Parser)]
 #[command(name = "graspability")]
 struct Args {
-    /// The arm: `icub-left` (iKin's left arm v2, torso blocked) or `icub-left-torso` (torso
-    /// released, 10 joints).
+    /// The arm: `icub-left` or `icub-right` (iKin's arms v2, torso blocked), `icub-left-torso`
+    /// or `icub-right-torso` (torso released, 10 joints).
     #[arg(long, default_value = "icub-left")]
     arm: String,
     /// Scan t from -T to T along the line (m).
@@ -53,15 +53,7 @@ struct Args {
 }
 
 fn run(args: Args) -> Result<(), String> {
-    let arm = match args.arm.as_str() {
-        "icub-left" => ArmDescription::icub_left_v2().map_err(|e| e.to_string())?,
-        "icub-left-torso" => ArmDescription::icub_left_v2_torso().map_err(|e| e.to_string())?,
-        other => {
-            return Err(format!(
-                "unknown arm `{other}` (known: icub-left, icub-left-torso)"
-            ));
-        }
-    };
+    let arm = ArmDescription::preset(&args.arm).map_err(|e| e.to_string())?;
     let mut cfg = GraspabilityConfig::standard();
     cfg.t_min_m = -args.t_max;
     cfg.t_max_m = args.t_max;

@@ -346,6 +346,35 @@ impl ArmDescription {
         Self::icub_v2(icub::Side::Left, icub::Torso::Free)
     }
 
+    /// The names [`ArmDescription::preset`] knows.
+    pub const PRESETS: [&'static str; 4] =
+        ["icub-left", "icub-left-torso", "icub-right", "icub-right-torso"];
+
+    /// A preset by its name ([`ArmDescription::PRESETS`], the names [`ArmDescription::name`]
+    /// gives): `icub-left`, `icub-left-torso`, `icub-right` or `icub-right-torso`.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Arm`] for an unknown name, listing the known ones.
+    pub fn preset(name: &str) -> Result<Self, ToolUseError> {
+        use icub::{Side, Torso};
+        let (side, torso) = match name {
+            "icub-left" => (Side::Left, Torso::Blocked),
+            "icub-left-torso" => (Side::Left, Torso::Free),
+            "icub-right" => (Side::Right, Torso::Blocked),
+            "icub-right-torso" => (Side::Right, Torso::Free),
+            other => {
+                return Err(ToolUseError::arm(
+                    "name",
+                    format!(
+                        "unknown arm `{other}` (known: {})",
+                        Self::PRESETS.join(", ")
+                    ),
+                ));
+            }
+        };
+        Self::icub_v2(side, torso)
+    }
+
     /// One iCub arm, hardware version 2 (iKin's `iCubArm("left_v2")` or `("right_v2")`), with
     /// the torso blocked (7 joints) or released (10 joints, torso first): the
     /// `icub_kinematics::icub` chain and constraints, hand x as the point axis and hand y as the
