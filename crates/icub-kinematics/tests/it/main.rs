@@ -5,6 +5,7 @@ mod fk;
 mod icub_preset;
 mod ik;
 mod loader;
+mod official;
 mod torso;
 
 use glam::{DAffine3, DMat3, DVec3};
