@@ -5,6 +5,7 @@ mod fk;
 mod icub_preset;
 mod ik;
 mod loader;
+mod official;
 mod right_arm;
 mod torso;
 
