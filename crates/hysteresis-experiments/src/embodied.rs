@@ -78,6 +78,30 @@ pub struct ApproachConfig {
 }
 
 impl ApproachConfig {
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] for `field` unless K >= 2 and the weight and variances are
+    /// finite and non-negative.
+    pub fn validate(&self, field: &str) -> Result<(), ExperimentError> {
+        if self.n_steps < 2
+            || [
+                self.weight,
+                self.position_variance,
+                self.axis_variance,
+                self.posture_variance,
+            ]
+            .iter()
+            .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(ExperimentError::config(
+                field,
+                "needs n_steps >= 2 and finite, non-negative weight and variances",
+            ));
+        }
+        Ok(())
+    }
+
     /// The measured setting (docs/REPRODUCTION.md, "Tool use on the arm").
     pub fn standard() -> Self {
         Self {
@@ -265,22 +289,7 @@ impl EmbodiedConfig {
             sp.validate()
                 .map_err(|e| ExperimentError::config(f(name), e.to_string()))?;
         }
-        let a = &self.approach;
-        if a.n_steps < 2
-            || [
-                a.weight,
-                a.position_variance,
-                a.axis_variance,
-                a.posture_variance,
-            ]
-            .iter()
-            .any(|v| !(v.is_finite() && *v >= 0.0))
-        {
-            return Err(ExperimentError::config(
-                f("approach"),
-                "needs n_steps >= 2 and finite, non-negative weight and variances",
-            ));
-        }
+        self.approach.validate(&f("approach"))?;
         if let Some(m) = &self.morphology_family {
             m.validate(6, 6)
                 .map_err(|e| ExperimentError::config(f("morphology_family"), e.to_string()))?;

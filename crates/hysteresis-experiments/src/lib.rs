@@ -43,6 +43,7 @@
 //! # Features
 //! None.
 
+pub mod bimanual;
 pub mod config;
 pub mod dataset;
 pub mod embodied;

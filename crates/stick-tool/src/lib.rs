@@ -13,6 +13,9 @@
 //! right end toward the left end (d = -x), and in the *range of indifference* in between both
 //! directions are valid.
 //!
+//! [`BimanualStick`] is a stick held with both hands: a zone per hand and the thumb of each
+//! pointing away from the other hand; each hand's view ([`HandOnStick`]) is a [`Tool`].
+//!
 //! Deliberately ignored: robots, joint angles, neural networks, the robot's root frame. Pairing
 //! a grasp with an arm happens where tool and robot meet (`hysteresis-experiments`).
 //!
@@ -40,9 +43,11 @@
 //! # Features
 //! None. Every type that a config or a result record holds is `serde`-serialisable.
 
+mod bimanual;
 mod config;
 mod stick;
 
+pub use bimanual::{BimanualStick, Hand, HandOnStick};
 pub use config::{ToolConfig, ToolConfigRange};
 pub use stick::{Allowed, EndThumbs, GraspMorphology, Solution, Stick};
 

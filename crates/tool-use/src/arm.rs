@@ -347,8 +347,12 @@ impl ArmDescription {
     }
 
     /// The names [`ArmDescription::preset`] knows.
-    pub const PRESETS: [&'static str; 4] =
-        ["icub-left", "icub-left-torso", "icub-right", "icub-right-torso"];
+    pub const PRESETS: [&'static str; 4] = [
+        "icub-left",
+        "icub-left-torso",
+        "icub-right",
+        "icub-right-torso",
+    ];
 
     /// A preset by its name ([`ArmDescription::PRESETS`], the names [`ArmDescription::name`]
     /// gives): `icub-left`, `icub-left-torso`, `icub-right` or `icub-right-torso`.

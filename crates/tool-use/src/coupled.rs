@@ -212,6 +212,21 @@ pub fn tool_to_root_map(placement: Placement) -> impl Fn(&[f64], &mut [f64]) {
     }
 }
 
+/// Writes a model file atomically (a temporary file in the same directory, then a rename),
+/// creating the directory.
+pub(crate) fn write_model(path: &Path, text: &str) -> Result<(), ToolUseError> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| ToolUseError::ModelFile {
+            path: path.to_path_buf(),
+            reason: format!("cannot create {}: {e}", dir.display()),
+        })?;
+    }
+    elm_core::io::write_atomic(path, text.as_bytes()).map_err(|e| ToolUseError::ModelFile {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
 /// The on-disk form of a [`CoupledModel`] (JSON, versioned).
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -445,16 +460,7 @@ impl CoupledModel {
     /// [`ToolUseError::ModelFile`] for i/o or serialisation failures.
     pub fn save(&self, arm: &ArmDescription, path: &Path) -> Result<(), ToolUseError> {
         let text = self.to_json(arm.name(), path)?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| ToolUseError::ModelFile {
-                path: path.to_path_buf(),
-                reason: format!("cannot create {}: {e}", dir.display()),
-            })?;
-        }
-        elm_core::io::write_atomic(path, text.as_bytes()).map_err(|e| ToolUseError::ModelFile {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })
+        write_model(path, &text)
     }
 
     /// Reads a model and checks it against `arm`.

@@ -164,9 +164,11 @@ pub struct GraspDataStats {
     pub acceptance_rate: f64,
 }
 
-struct Draw {
-    reached: bool,
-    sample: Option<GraspSample>,
+/// One draw's outcome: whether the solver reached the grasp, and the sample if it was also in
+/// the drawn family.
+pub(crate) struct Draw {
+    pub(crate) reached: bool,
+    pub(crate) sample: Option<GraspSample>,
 }
 
 fn one_draw<T: Tool>(
@@ -180,6 +182,29 @@ fn one_draw<T: Tool>(
     let tool_pose = cfg.tool_range.sample(rng);
     let grasp = tool.sample_grasp(&tool_pose, rng);
     let family = rng.random_range(0..solvers.len());
+    solve_draw(
+        arm,
+        placement,
+        cfg,
+        &solvers[family],
+        tool_pose,
+        grasp,
+        family,
+    )
+}
+
+/// Solves for one drawn grasp (nominal tool frame) in the drawn family from the family's
+/// typical posture; a sample only if the solver reaches it within the tolerances in that
+/// family.
+pub(crate) fn solve_draw(
+    arm: &ArmDescription,
+    placement: &Placement,
+    cfg: &GraspDataConfig,
+    solver: &SolverConfig,
+    tool_pose: ToolConfig,
+    grasp: Grasp,
+    family: usize,
+) -> Result<Draw, ToolUseError> {
     let root = placement.grasp_to_root(&grasp);
     let target = IkTarget {
         position: root.position,
@@ -188,12 +213,7 @@ fn one_draw<T: Tool>(
             target: root.axis,
         },
     };
-    let sol = icub_kinematics::solve(
-        arm.chain(),
-        &target,
-        arm.family_posture(family),
-        &solvers[family],
-    )?;
+    let sol = icub_kinematics::solve(arm.chain(), &target, arm.family_posture(family), solver)?;
     let reached = sol.position_error_m <= cfg.position_tolerance_m
         && sol.orientation_error_rad <= cfg.axis_tolerance_rad;
     if !reached {
@@ -214,6 +234,25 @@ fn one_draw<T: Tool>(
     Ok(Draw { reached, sample })
 }
 
+/// The solver of each family: weighted, the arm's constraints, pulled toward the family's
+/// typical posture with `cfg.rest_gain`.
+pub(crate) fn family_solvers(arm: &ArmDescription, cfg: &GraspDataConfig) -> Vec<SolverConfig> {
+    let base = SolverConfig {
+        priority: Priority::Weighted,
+        ..arm.solver_config(&cfg.solver)
+    };
+    (0..arm.families().n_families())
+        .map(|f| {
+            if cfg.rest_gain > 0.0 {
+                base.clone()
+                    .with_rest_posture(arm.family_posture(f).to_vec(), cfg.rest_gain)
+            } else {
+                base.clone()
+            }
+        })
+        .collect()
+}
+
 /// Generates the grasp data (in parallel; sample `i` on stream `i` of `cfg.seed`).
 ///
 /// # Errors
@@ -228,20 +267,7 @@ pub fn generate<T: Tool + Sync>(
 ) -> Result<(Vec<GraspSample>, GraspDataStats), ToolUseError> {
     cfg.validate("grasp_data", arm.dof())?;
     placement.validate("placement")?;
-    let base = SolverConfig {
-        priority: Priority::Weighted,
-        ..arm.solver_config(&cfg.solver)
-    };
-    let solvers: Vec<SolverConfig> = (0..arm.families().n_families())
-        .map(|f| {
-            if cfg.rest_gain > 0.0 {
-                base.clone()
-                    .with_rest_posture(arm.family_posture(f).to_vec(), cfg.rest_gain)
-            } else {
-                base.clone()
-            }
-        })
-        .collect();
+    let solvers = family_solvers(arm, cfg);
     let per_sample: Vec<Result<(GraspSample, usize, usize, usize), ToolUseError>> = (0..cfg
         .n_samples)
         .into_par_iter()

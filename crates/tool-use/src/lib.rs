@@ -15,7 +15,9 @@
 //!   ground-truth cartesian solver in the drawn solution family (D1 and D2 in one pass);
 //! - [`trials::run_grasp_trials`]: the model judged only through the FK of the joint angles it
 //!   returns, beside an oracle (the solver asked for the same final grasp);
-//! - [`graspability::scan_line`]: where an arm can hold a placed stick, per thumb direction.
+//! - [`graspability::scan_line`]: where an arm can hold a placed stick, per thumb direction;
+//! - [`bimanual`]: both hands on one tool, a bimanual tool ELM (e in R^12) and one IK ELM per
+//!   arm ([`bimanual::BimanualModel::grasp`]), its data and its trials.
 //!
 //! Deliberately ignored: the paper's protocols (they live in `hysteresis-experiments`),
 //! dynamics and contact (a grasp is a hand pose), plotting.
@@ -58,6 +60,7 @@
 //! `rand_chacha`, `icub_kinematics`, `state_prediction`, `stick_tool`).
 
 pub mod arm;
+pub mod bimanual;
 pub mod coupled;
 pub mod data;
 mod error;

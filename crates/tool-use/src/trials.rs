@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stick_tool::{Tool, ToolConfig, ToolConfigRange};
 
-use crate::{ArmDescription, CoupledModel, ToolUseError};
+use crate::{ArmDescription, CoupledModel, GraspOutcome, Placement, ToolUseError};
 
 /// The oracle: the cartesian solver, asked for the coupled model's final grasp.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -179,14 +179,14 @@ pub struct GraspTrial {
 
 fn judge<T: Tool>(
     arm: &ArmDescription,
-    model: &CoupledModel,
+    placement: &Placement,
     tool: &T,
     p: &ToolConfig,
     q: &[f64],
 ) -> Result<HandOnTool, ToolUseError> {
     let (g, pose) = arm.grasp_of(q)?;
     let g = stick_tool::Grasp::new(g.position, g.axis.normalize());
-    let in_tool = model.placement.grasp_to_tool(&g);
+    let in_tool = placement.grasp_to_tool(&g);
     Ok(HandOnTool {
         position: g.position.to_array(),
         axis: g.axis.to_array(),
@@ -218,10 +218,7 @@ pub fn run_grasp_trials<T: Tool + Sync>(
             arm.check_input(&format!("starts[{i}]"), q)?;
         }
     }
-    let oracle_solver = SolverConfig {
-        priority: Priority::Weighted,
-        ..arm.solver_config(&cfg.oracle.solver)
-    };
+    let oracle_solver = oracle_solver(arm, cfg);
     (0..cfg.n_trials)
         .into_par_iter()
         .map(|i| {
@@ -233,75 +230,109 @@ pub fn run_grasp_trials<T: Tool + Sync>(
                 StartPostures::OneOf(qs) => qs[rng.random_range(0..qs.len())].clone(),
             };
             let out = model.grasp_config(arm, &p, &q0)?;
-            let outline = tool
-                .outline(&p)
-                .into_iter()
-                .map(|v| model.placement.point_to_root(v).to_array())
-                .collect();
-            let q_ok = out.q.iter().all(|v| v.is_finite());
-            let hand = if q_ok {
-                judge(arm, model, tool, &p, &out.q)?
-            } else {
-                HandOnTool {
-                    position: [f64::NAN; 3],
-                    axis: [f64::NAN; 3],
-                    position_cm: f64::INFINITY,
-                    axis_deg: 90.0,
-                    thumb_allowed: false,
-                    family: None,
-                }
-            };
-            let target_pos = out.grasp_root.position;
-            let target_axis = out.grasp_root.axis.normalize_or_zero();
-            let oracle_q = if target_pos.is_finite() && target_axis != DVec3::ZERO {
-                let target = IkTarget {
-                    position: target_pos,
-                    orientation: Orientation::Axis {
-                        tip_axis: arm.hand().grasp_axis,
-                        target: target_axis,
-                    },
-                };
-                let sol = icub_kinematics::solve(arm.chain(), &target, &q0, &oracle_solver)?;
-                let reached = sol.position_error_m <= cfg.oracle.position_tolerance_m
-                    && sol.orientation_error_rad <= cfg.oracle.axis_tolerance_rad;
-                Some((reached, sol.q))
-            } else {
-                None
-            };
-            let oracle = match oracle_q {
-                Some((reached, q)) => OracleReach {
-                    reached,
-                    hand: judge(arm, model, tool, &p, &q)?,
-                    q,
-                },
-                None => OracleReach {
-                    reached: false,
-                    hand: judge(arm, model, tool, &p, &q0)?,
-                    q: q0.clone(),
-                },
-            };
-            let success = hand.position_cm <= 100.0 * cfg.success_position_m
-                && hand.axis_deg <= cfg.success_axis_rad.to_degrees();
-            let mut target = [0.0; 6];
-            target[..3].copy_from_slice(&target_pos.to_array());
-            target[3..].copy_from_slice(&target_axis.to_array());
-            Ok(GraspTrial {
-                tool_pose: p.to_array(),
+            judge_outcome(
+                arm,
+                &model.placement,
+                tool,
+                cfg,
+                &oracle_solver,
+                &p,
                 q0,
-                q: out.q,
-                stick: outline,
-                position_cm: hand.position_cm,
-                axis_deg: hand.axis_deg,
-                hand,
-                success,
-                target,
-                steps: out.steps,
-                converged: out.converged,
-                diverged: out.diverged,
-                oracle,
-            })
+                out,
+            )
         })
         .collect()
+}
+
+/// The oracle's solver for `arm`: weighted, the arm's constraints.
+pub(crate) fn oracle_solver(arm: &ArmDescription, cfg: &GraspTrialConfig) -> SolverConfig {
+    SolverConfig {
+        priority: Priority::Weighted,
+        ..arm.solver_config(&cfg.oracle.solver)
+    }
+}
+
+/// One hand's trial from the coupled model's outcome: the hand at the returned joint angles
+/// judged through FK against the placed tool, and the oracle asked for the same final grasp
+/// from the same start.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn judge_outcome<T: Tool>(
+    arm: &ArmDescription,
+    placement: &Placement,
+    tool: &T,
+    cfg: &GraspTrialConfig,
+    oracle_solver: &SolverConfig,
+    p: &ToolConfig,
+    q0: Vec<f64>,
+    out: GraspOutcome,
+) -> Result<GraspTrial, ToolUseError> {
+    let outline = tool
+        .outline(p)
+        .into_iter()
+        .map(|v| placement.point_to_root(v).to_array())
+        .collect();
+    let q_ok = out.q.iter().all(|v| v.is_finite());
+    let hand = if q_ok {
+        judge(arm, placement, tool, p, &out.q)?
+    } else {
+        HandOnTool {
+            position: [f64::NAN; 3],
+            axis: [f64::NAN; 3],
+            position_cm: f64::INFINITY,
+            axis_deg: 90.0,
+            thumb_allowed: false,
+            family: None,
+        }
+    };
+    let target_pos = out.grasp_root.position;
+    let target_axis = out.grasp_root.axis.normalize_or_zero();
+    let oracle_q = if target_pos.is_finite() && target_axis != DVec3::ZERO {
+        let target = IkTarget {
+            position: target_pos,
+            orientation: Orientation::Axis {
+                tip_axis: arm.hand().grasp_axis,
+                target: target_axis,
+            },
+        };
+        let sol = icub_kinematics::solve(arm.chain(), &target, &q0, oracle_solver)?;
+        let reached = sol.position_error_m <= cfg.oracle.position_tolerance_m
+            && sol.orientation_error_rad <= cfg.oracle.axis_tolerance_rad;
+        Some((reached, sol.q))
+    } else {
+        None
+    };
+    let oracle = match oracle_q {
+        Some((reached, q)) => OracleReach {
+            reached,
+            hand: judge(arm, placement, tool, p, &q)?,
+            q,
+        },
+        None => OracleReach {
+            reached: false,
+            hand: judge(arm, placement, tool, p, &q0)?,
+            q: q0.clone(),
+        },
+    };
+    let success = hand.position_cm <= 100.0 * cfg.success_position_m
+        && hand.axis_deg <= cfg.success_axis_rad.to_degrees();
+    let mut target = [0.0; 6];
+    target[..3].copy_from_slice(&target_pos.to_array());
+    target[3..].copy_from_slice(&target_axis.to_array());
+    Ok(GraspTrial {
+        tool_pose: p.to_array(),
+        q0,
+        q: out.q,
+        stick: outline,
+        position_cm: hand.position_cm,
+        axis_deg: hand.axis_deg,
+        hand,
+        success,
+        target,
+        steps: out.steps,
+        converged: out.converged,
+        diverged: out.diverged,
+        oracle,
+    })
 }
 
 /// The numbers of a set of trials.

@@ -1,0 +1,279 @@
+//! Both arms on one stick (paper Sect. 3.1, Fig. 3): the bimanual coupled model on the iCub's
+//! two arms v2 with the torso blocked (q in R^14, as the paper's), judged through the
+//! ground-truth FK of each arm.
+//!
+//! The stick lies across the body, along root +y, centred on the sagittal plane, so the right
+//! arm's reach is the mirror image of the left's (`docs/frames.md`, "The right arm"). Its line
+//! was chosen from the left arm's measured graspability (`docs/REPRODUCTION.md`, "Both arms"):
+//! the line with the longest run of points where the left hand holds the stick with its thumb
+//! pointing away from the middle, which the mirror gives the right hand too. Each hand's zone is
+//! that run; the morphology is [`stick_tool::BimanualStick`]'s (each thumb away from the other
+//! hand).
+//!
+//! The data ([`tool_use::bimanual::generate`], once per run): each sample a tool pose and a grasp
+//! per hand, both reached by their arm's solver. Per network seed: the bimanual tool ELM (the
+//! paper's local sequences, approach sequences from both hands' rest grasps), one IK ELM per arm
+//! (local sequences, wide ones with a small row weight, approach sequences from the rest
+//! posture), and the bimanual grasp trials from both rest postures.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use state_prediction::{ApproachFamily, GaussianFamily, SequenceFamily, SpConfig, Variance};
+use stick_tool::{BimanualStick, Hand, ToolConfigRange};
+use tool_use::bimanual::{
+    AXIS_BLOCKS, BimanualArms, BimanualDataStats, BimanualModel, BimanualSample, BimanualSummary,
+    BimanualTrial,
+};
+use tool_use::data::GraspDataConfig;
+use tool_use::trials::{GraspTrialConfig, StartPostures};
+use tool_use::{CoupledConfig, Placement};
+
+use crate::ExperimentError;
+use crate::embodied::ApproachConfig;
+
+/// Everything the bimanual experiment uses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "BimanualConfig::preset", deny_unknown_fields)]
+pub struct BimanualConfig {
+    /// The stick's nominal pose in the root frame.
+    pub placement: Placement,
+    /// The stick, the hands' zones and their minimum separation.
+    pub tool: BimanualStick,
+    /// The tool-pose range of the data and the trials.
+    pub tool_range: ToolConfigRange,
+    /// The grasp data (D1 of the tool ELM, and per hand D2 of its IK ELM).
+    pub data: GraspDataConfig,
+    /// The bimanual tool ELM (S, K, Sigma, dt, R, alpha, ...).
+    pub tool_net: SpConfig,
+    /// Each arm's IK ELM.
+    pub ik_net: SpConfig,
+    /// Wide sequences of the IK ELMs with their own row weight (None: none).
+    pub ik_wide_family: Option<GaussianFamily>,
+    /// Approach sequences of all nets.
+    pub approach: ApproachConfig,
+    /// How the coupled model is iterated.
+    pub coupled: CoupledConfig,
+    /// The bimanual grasp trials (from both rest postures).
+    pub trials: GraspTrialConfig,
+}
+
+/// The preset's stick line: through (-0.35, 0, 0.175) m along root +y, tool z up.
+pub fn preset_placement() -> Placement {
+    Placement::through(DVec3::new(-0.35, 0.0, 0.175), DVec3::Y, DVec3::Z)
+        .expect("the preset's axes are valid")
+}
+
+/// The preset's stick: 0.5 m, the left hand on [-0.225, -0.075] m, the right on
+/// [0.075, 0.225] m (the measured runs), at least 0.10 m apart.
+pub fn preset_tool() -> BimanualStick {
+    BimanualStick {
+        length_m: 0.5,
+        left_zone_m: [-0.225, -0.075],
+        right_zone_m: [0.075, 0.225],
+        min_separation_m: 0.10,
+    }
+}
+
+/// The bimanual tool ELM: the one-hand tool ELM preset ([`tool_use::coupled::tool_net_preset`]:
+/// the paper's S = 7, K = 5, Sigma = 0.001 I, dt = 1, W_in ~ U(-0.2, 0.2)) with both grasp
+/// axes renormalised in every training point, R = 700 (as the embodied one-hand tool ELM).
+pub fn bimanual_tool_net() -> SpConfig {
+    let mut sp = SpConfig::paper().with_dt(1.0);
+    for block in AXIS_BLOCKS {
+        sp = sp.with_unit_block(block);
+    }
+    sp.elm = sp.elm.with_input_weight_scale(0.2).with_n_hidden(700);
+    sp
+}
+
+impl BimanualConfig {
+    /// The measured choice (module docs).
+    pub fn preset() -> Self {
+        // The largest of the candidate ranges at which at least 95% of tool poses leave both
+        // hands a reachable grasp in their zones (`examples/bimanual_range.rs`): +-2.5 cm and
+        // +-10 deg leaves 85%, +-2 cm and +-5 deg 98%.
+        let tool_range = ToolConfigRange {
+            max_translation_m: 0.02,
+            max_angle_rad: 5f64.to_radians(),
+        };
+        Self {
+            placement: preset_placement(),
+            tool: preset_tool(),
+            tool_range,
+            data: GraspDataConfig::standard(tool_range, 31),
+            tool_net: bimanual_tool_net(),
+            ik_net: crate::embodied::embodied_ik_net(),
+            ik_wide_family: Some(GaussianFamily {
+                n_sequences: 3,
+                n_steps: 5,
+                weight: 0.3,
+                variance: Variance::Isotropic(0.3),
+                unit_blocks: Vec::new(),
+            }),
+            approach: ApproachConfig::standard(),
+            coupled: CoupledConfig::standard(),
+            trials: GraspTrialConfig::standard(tool_range, 41),
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        let f = |s: &str| format!("{prefix}.{s}");
+        self.placement.validate(&f("placement"))?;
+        self.tool
+            .validate()
+            .map_err(|e| ExperimentError::config(f("tool"), e.to_string()))?;
+        // Both iCub arms have 7 joints with the torso blocked.
+        let dof = 7;
+        self.data.validate(&f("data"), dof)?;
+        self.trials.validate(&f("trials"), dof)?;
+        self.coupled.validate(&f("coupled"))?;
+        for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
+            sp.validate()
+                .map_err(|e| ExperimentError::config(f(name), e.to_string()))?;
+        }
+        if let Some(w) = &self.ik_wide_family {
+            w.validate(6, dof)
+                .map_err(|e| ExperimentError::config(f("ik_wide_family"), e.to_string()))?;
+        }
+        self.approach.validate(&f("approach"))
+    }
+}
+
+/// The bimanual data of one run.
+#[derive(Clone, Debug)]
+pub struct BimanualData {
+    /// The arms.
+    pub arms: BimanualArms,
+    /// The samples: D1 (p, e in R^12) and per hand D2 (e, q).
+    pub samples: Vec<BimanualSample>,
+    /// How the draws went.
+    pub stats: BimanualDataStats,
+}
+
+/// Generates the data.
+///
+/// # Errors
+/// A bad config, or a stick out of the arms' reach.
+pub fn generate_data(cfg: &BimanualConfig) -> Result<BimanualData, ExperimentError> {
+    cfg.validate("bimanual")?;
+    let arms = BimanualArms::icub_v2()?;
+    let (samples, stats) =
+        tool_use::bimanual::generate(&arms, &cfg.tool, &cfg.placement, &cfg.data)?;
+    Ok(BimanualData {
+        arms,
+        samples,
+        stats,
+    })
+}
+
+/// Trains the bimanual coupled model of network seed `seed`.
+///
+/// # Errors
+/// The training errors.
+pub fn train(
+    cfg: &BimanualConfig,
+    data: &BimanualData,
+    seed: u64,
+) -> Result<BimanualModel, ExperimentError> {
+    let arms = &data.arms;
+    let a = &cfg.approach;
+    let mut rest_e = Vec::with_capacity(12);
+    for hand in Hand::BOTH {
+        let arm = arms.arm(hand);
+        let (rest, _) = arm.grasp_of(arm.rest_posture())?;
+        let g = cfg.placement.grasp_to_tool(&rest);
+        rest_e.extend(stick_tool::Grasp::new(g.position, g.axis.normalize()).to_array());
+    }
+    let hand_variance = [
+        a.position_variance,
+        a.position_variance,
+        a.position_variance,
+        a.axis_variance,
+        a.axis_variance,
+        a.axis_variance,
+    ];
+    let tool_approach = ApproachFamily {
+        starts: vec![rest_e],
+        n_sequences: a.n_sequences,
+        n_steps: a.n_steps,
+        weight: a.weight,
+        variance: Variance::PerComponent([hand_variance, hand_variance].concat()),
+        unit_blocks: AXIS_BLOCKS.to_vec(),
+    };
+    let tool_net =
+        tool_use::bimanual::train_tool_net(&cfg.tool_net, &[&tool_approach], &data.samples, seed)?;
+    let mut ik_nets = Vec::with_capacity(2);
+    for hand in Hand::BOTH {
+        let ik_approach = ApproachFamily {
+            starts: vec![arms.arm(hand).rest_posture().to_vec()],
+            n_sequences: a.n_sequences,
+            n_steps: a.n_steps,
+            weight: a.weight,
+            variance: Variance::Isotropic(a.posture_variance),
+            unit_blocks: vec![],
+        };
+        let mut families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
+        if let Some(w) = &cfg.ik_wide_family {
+            families.push(w);
+        }
+        ik_nets.push(tool_use::bimanual::train_ik_net(
+            &cfg.ik_net,
+            &families,
+            &data.samples,
+            hand,
+            seed,
+        )?);
+    }
+    let right = ik_nets.pop().expect("two nets");
+    let left = ik_nets.pop().expect("two nets");
+    let outline =
+        stick_tool::Tool::outline(&cfg.tool.hand(Hand::Left), &stick_tool::ToolConfig::NOMINAL);
+    Ok(
+        BimanualModel::new(tool_net, [left, right], cfg.placement, cfg.coupled, arms)?
+            .with_tool_outline(outline),
+    )
+}
+
+/// One network seed's bimanual trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BimanualTrials {
+    /// Where the robot started.
+    pub start: String,
+    /// The summary (both hands, each hand, the oracle).
+    #[serde(flatten)]
+    pub summary: BimanualSummary,
+    /// Every trial.
+    pub trials: Vec<BimanualTrial>,
+}
+
+/// Runs the bimanual trials of one trained model from both rest postures.
+///
+/// # Errors
+/// The errors of the trials.
+pub fn run_seed(
+    cfg: &BimanualConfig,
+    data: &BimanualData,
+    model: &BimanualModel,
+    seed: u64,
+) -> Result<BimanualTrials, ExperimentError> {
+    let trials_cfg = GraspTrialConfig {
+        seed: cfg.trials.seed.wrapping_add(seed),
+        ..cfg.trials.clone()
+    };
+    let trials = tool_use::bimanual::run_trials(
+        model,
+        &data.arms,
+        &cfg.tool,
+        &trials_cfg,
+        &StartPostures::Rest,
+    )?;
+    Ok(BimanualTrials {
+        start: "rest postures".to_owned(),
+        summary: BimanualSummary::of(&trials),
+        trials,
+    })
+}
