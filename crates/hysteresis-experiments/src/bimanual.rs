@@ -76,13 +76,26 @@ pub fn preset_tool() -> BimanualStick {
 
 /// The bimanual tool ELM: the one-hand tool ELM preset ([`tool_use::coupled::tool_net_preset`]:
 /// the paper's S = 7, K = 5, Sigma = 0.001 I, dt = 1, W_in ~ U(-0.2, 0.2)) with both grasp
-/// axes renormalised in every training point, R = 700 (as the embodied one-hand tool ELM).
+/// axes renormalised in every training point, R = 500: on this range it reaches the grasps as
+/// R = 700 does (5 seeds: success 100% of the oracle-reachable trials either way, medians
+/// 0.04-0.06 against 0.03-0.05 cm) for less training (`docs/REPRODUCTION.md`, "Both arms").
 pub fn bimanual_tool_net() -> SpConfig {
     let mut sp = SpConfig::paper().with_dt(1.0);
     for block in AXIS_BLOCKS {
         sp = sp.with_unit_block(block);
     }
-    sp.elm = sp.elm.with_input_weight_scale(0.2).with_n_hidden(700);
+    sp.elm = sp.elm.with_input_weight_scale(0.2).with_n_hidden(500);
+    sp
+}
+
+/// Each arm's IK ELM: the embodied IK ELM ([`crate::embodied::embodied_ik_net`]: the paper's 7
+/// local sequences, dt = 1, alpha = 1e-6) with R = 500. The 7-joint arm on a 15 cm zone needs
+/// less than the 10-joint arm on the embodied stick: R = 500 reaches the grasps as R = 800 does
+/// (5 seeds: success 99-100% of the oracle-reachable trials, medians 0.03-0.05 cm either way)
+/// for 40% less training (`docs/REPRODUCTION.md`, "Both arms").
+pub fn bimanual_ik_net() -> SpConfig {
+    let mut sp = crate::embodied::embodied_ik_net();
+    sp.elm = sp.elm.with_n_hidden(500);
     sp
 }
 
@@ -102,7 +115,7 @@ impl BimanualConfig {
             tool_range,
             data: GraspDataConfig::standard(tool_range, 31),
             tool_net: bimanual_tool_net(),
-            ik_net: crate::embodied::embodied_ik_net(),
+            ik_net: bimanual_ik_net(),
             ik_wide_family: Some(GaussianFamily {
                 n_sequences: 3,
                 n_steps: 5,
@@ -276,4 +289,192 @@ pub fn run_seed(
         summary: BimanualSummary::of(&trials),
         trials,
     })
+}
+
+/// Another posture of `arm` for the grasp of `sample`: first one of the other solution family
+/// (the solver from that family's typical posture, 20 restarts); where the arm has none there,
+/// the most different posture of the same family that the solver finds from 30 random starts
+/// (largest joint-space distance). `None` when neither exists. Returns the posture and whether
+/// it is of the other family.
+fn second_solution(
+    cfg: &BimanualConfig,
+    arm: &tool_use::ArmDescription,
+    sample: &tool_use::data::GraspSample,
+    seed: u64,
+) -> Result<Option<(Vec<f64>, bool)>, ExperimentError> {
+    use icub_kinematics::{IkTarget, Orientation, Priority, SolverConfig};
+    let solver = SolverConfig {
+        priority: Priority::Weighted,
+        max_restarts: 20,
+        ..arm.solver_config(&cfg.data.solver)
+    };
+    let target = IkTarget {
+        position: sample.position,
+        orientation: Orientation::Axis {
+            tip_axis: arm.hand().grasp_axis,
+            target: sample.axis,
+        },
+    };
+    let reached = |s: &icub_kinematics::IkSolution| {
+        s.position_error_m <= cfg.data.position_tolerance_m
+            && s.orientation_error_rad <= cfg.data.axis_tolerance_rad
+    };
+    if arm.families().n_families() == 2 {
+        let other = 1 - sample.family;
+        let sol = icub_kinematics::solve(arm.chain(), &target, arm.family_posture(other), &solver)?;
+        if reached(&sol) && arm.family_of(&sol.q)? == Some(other) {
+            return Ok(Some((sol.q, true)));
+        }
+    }
+    let mut rng = tool_use::coupled::rng_for(seed, 7);
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for _ in 0..30 {
+        let start = arm.random_posture(&mut rng, 1000)?;
+        let sol = icub_kinematics::solve(arm.chain(), &target, &start, &solver)?;
+        if !reached(&sol) || arm.family_of(&sol.q)? != Some(sample.family) {
+            continue;
+        }
+        let d = sol
+            .q
+            .iter()
+            .zip(&sample.q)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        if best.as_ref().is_none_or(|(bd, _)| d > *bd) {
+            best = Some((d, sol.q));
+        }
+    }
+    Ok(best.map(|(_, q)| (q, false)))
+}
+
+/// The pictures of both arms on the stick (the paper's Fig. 3, drawn from FK by
+/// [`crate::plots_arm::draw_scenes_of`], arm 0 the left, arm 1 the right): (a) one bimanual
+/// grasp of the data with two joint solutions per arm (the other solution family where the arm
+/// has one for that grasp, else the most different posture of the same family), (b) two
+/// trials from the rest postures that end on different grasps (the pair farthest apart along
+/// the stick).
+///
+/// # Errors
+/// A kinematics error of the solver.
+pub fn scenes(
+    cfg: &BimanualConfig,
+    data: &BimanualData,
+    trials: &BimanualTrials,
+) -> Result<Vec<crate::plots_arm::Scene>, ExperimentError> {
+    use crate::plots_arm::{ArmPose, Scene};
+    let colors = [(214, 39, 40), (31, 119, 180)];
+    let stick_at = |p: &stick_tool::ToolConfig| {
+        let (a, b) = cfg.tool.stick().ends(p);
+        [
+            cfg.placement.point_to_root(a),
+            cfg.placement.point_to_root(b),
+        ]
+    };
+    let mut out = Vec::new();
+    // (a) One grasp, two solutions per arm: the first sample where both arms have one.
+    for (i, s) in data.samples.iter().enumerate().take(50) {
+        let seconds = [
+            second_solution(cfg, &data.arms.left, &s.hands[0], i as u64)?,
+            second_solution(cfg, &data.arms.right, &s.hands[1], i as u64)?,
+        ];
+        let [Some((ql, fl)), Some((qr, fr))] = seconds else {
+            continue;
+        };
+        let names = |arm: &tool_use::ArmDescription, family: usize| {
+            arm.families().names()[family].to_owned()
+        };
+        let mut poses = Vec::new();
+        for (arm_index, (hand_sample, arm)) in s
+            .hands
+            .iter()
+            .zip([&data.arms.left, &data.arms.right])
+            .enumerate()
+        {
+            poses.push(ArmPose {
+                arm: arm_index,
+                q: hand_sample.q.clone(),
+                label: format!(
+                    "{} arm, solution 1 ({})",
+                    Hand::BOTH[arm_index].name(),
+                    names(arm, hand_sample.family)
+                ),
+                color: colors[0],
+            });
+        }
+        for (arm_index, (q, other_family)) in [(ql, fl), (qr, fr)].into_iter().enumerate() {
+            let arm = data.arms.arm(Hand::BOTH[arm_index]);
+            let family = arm
+                .family_of(&q)?
+                .map_or("none".to_owned(), |f| names(arm, f));
+            poses.push(ArmPose {
+                arm: arm_index,
+                q,
+                label: format!(
+                    "{} arm, solution 2 ({family}{})",
+                    Hand::BOTH[arm_index].name(),
+                    if other_family { "" } else { ", same family" }
+                ),
+                color: colors[1],
+            });
+        }
+        out.push(Scene {
+            title: "(a) one bimanual grasp, two joint solutions of each arm".into(),
+            poses,
+            sticks: vec![stick_at(&s.tool_pose)],
+            axis_length_m: 0.05,
+        });
+        break;
+    }
+    // (b) Two different grasps: the successful trials farthest apart in where the hands hold.
+    let ok: Vec<&BimanualTrial> = trials.trials.iter().filter(|t| t.success).collect();
+    let where_held = |t: &BimanualTrial| {
+        [&t.left, &t.right].map(|h| {
+            cfg.placement
+                .grasp_to_tool(&stick_tool::Grasp::new(
+                    DVec3::from(h.hand.position),
+                    DVec3::from(h.hand.axis),
+                ))
+                .position
+        })
+    };
+    let mut pair: Option<(f64, &BimanualTrial, &BimanualTrial)> = None;
+    for (i, a) in ok.iter().enumerate() {
+        for b in &ok[i + 1..] {
+            let (wa, wb) = (where_held(a), where_held(b));
+            let d = wa[0].distance(wb[0]) + wa[1].distance(wb[1]);
+            if pair.as_ref().is_none_or(|(bd, ..)| d > *bd) {
+                pair = Some((d, a, b));
+            }
+        }
+    }
+    if let Some((_, a, b)) = pair {
+        let mut poses = Vec::new();
+        let mut sticks = Vec::new();
+        for (k, t) in [a, b].into_iter().enumerate() {
+            for (arm_index, h) in [&t.left, &t.right].into_iter().enumerate() {
+                poses.push(ArmPose {
+                    arm: arm_index,
+                    q: h.q.clone(),
+                    label: format!(
+                        "grasp {}, {} hand ({:.2} cm)",
+                        k + 1,
+                        Hand::BOTH[arm_index].name(),
+                        h.position_cm
+                    ),
+                    color: colors[k],
+                });
+            }
+            if let [s0, s1] = t.left.stick.as_slice() {
+                sticks.push([DVec3::from(*s0), DVec3::from(*s1)]);
+            }
+        }
+        out.push(Scene {
+            title: "(b) two different grasps, both reached from the rest postures".into(),
+            poses,
+            sticks,
+            axis_length_m: 0.05,
+        });
+    }
+    Ok(out)
 }

@@ -7,6 +7,7 @@ use state_prediction::{GaussianFamily, SpConfig};
 use tool_use::ArmDescription;
 
 use crate::ExperimentError;
+use crate::bimanual::BimanualConfig;
 use crate::dataset::ToolDataConfig;
 use crate::embodied::EmbodiedConfig;
 use crate::fig5::Fig5Config;
@@ -62,6 +63,9 @@ pub struct ExperimentConfig {
     /// Tool use on the arm: the embodied stick, the coupled model's data and nets, the grasp
     /// trials and Fig. 9 left on the arm (not in the paper's protocols; `docs/REPRODUCTION.md`).
     pub tool_use: EmbodiedConfig,
+    /// Both arms on one stick: the bimanual stick, its data and nets, the bimanual grasp trials
+    /// (not in the paper's protocols; `docs/REPRODUCTION.md`, "Both arms").
+    pub bimanual: BimanualConfig,
 }
 
 impl ExperimentConfig {
@@ -90,6 +94,7 @@ impl ExperimentConfig {
             table1: Table1Config::paper(),
             hysteresis: HysteresisConfig::paper(),
             tool_use: EmbodiedConfig::preset(),
+            bimanual: BimanualConfig::preset(),
         }
     }
 
@@ -147,6 +152,7 @@ impl ExperimentConfig {
         self.fig9_right.validate_for("fig9_right", arm)?;
         self.hysteresis.validate("hysteresis")?;
         self.tool_use.validate("tool_use")?;
+        self.bimanual.validate("bimanual")?;
         self.table1.validate_for("table1", arm)
     }
 

@@ -682,11 +682,13 @@ pub fn scenes(
                     ),
                     poses: vec![
                         ArmPose {
+                            arm: 0,
                             q: s.q.clone(),
                             label: names[rare].to_owned(),
                             color: colors[0],
                         },
                         ArmPose {
+                            arm: 0,
                             q: sol.q,
                             label: names[other].to_owned(),
                             color: colors[1],
@@ -721,11 +723,13 @@ pub fn scenes(
                 .into(),
             poses: vec![
                 ArmPose {
+                    arm: 0,
                     q: r.q.clone(),
                     label: format!("thumb to the right end ({:.2} cm)", r.position_cm),
                     color: colors[0],
                 },
                 ArmPose {
+                    arm: 0,
                     q: l.q.clone(),
                     label: format!("thumb to the left end ({:.2} cm)", l.position_cm),
                     color: colors[1],
@@ -749,6 +753,7 @@ pub fn scenes(
             .map(|(i, q)| {
                 let f = i as f64 / (n.max(2) - 1) as f64;
                 ArmPose {
+                    arm: 0,
                     q: q.clone(),
                     label: format!("{:.0}% of the way", 100.0 * f),
                     color: (

@@ -30,6 +30,9 @@ use crate::io::write_atomic;
 /// One posture of the arm in a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmPose {
+    /// Which arm of the drawing (index into [`draw_scenes_of`]'s arms; 0 for
+    /// [`draw_scenes`]).
+    pub arm: usize,
     /// The joint angles (chain order, the arm's `dof` of them; rad).
     pub q: Vec<f64>,
     /// The legend entry.
@@ -358,7 +361,7 @@ fn draw_legend(
 
 /// Checks a scene's numbers and computes its poses' geometry.
 fn prepare<'a>(
-    arm: &ArmDescription,
+    arms: &[&ArmDescription],
     index: usize,
     scene: &'a Scene,
 ) -> Result<Vec<DrawnPose<'a>>, ExperimentError> {
@@ -384,6 +387,12 @@ fn prepare<'a>(
         .iter()
         .enumerate()
         .map(|(i, pose)| {
+            let arm = arms.get(pose.arm).ok_or_else(|| {
+                ExperimentError::config(
+                    format!("{field}.poses[{i}].arm"),
+                    format!("arm {} of {}", pose.arm, arms.len()),
+                )
+            })?;
             let wrap = |e: ExperimentError| {
                 ExperimentError::config(
                     format!("{field}.poses[{i}].q"),
@@ -421,13 +430,26 @@ pub fn draw_scenes(
     scenes: &[Scene],
     path: &Path,
 ) -> Result<(), ExperimentError> {
+    draw_scenes_of(&[arm], scenes, path)
+}
+
+/// [`draw_scenes`] with several arms on one root frame (e.g. both arms of a humanoid): each
+/// pose names its arm ([`ArmPose::arm`]).
+///
+/// # Errors
+/// As [`draw_scenes`], and [`ExperimentError::Config`] for a pose naming no arm.
+pub fn draw_scenes_of(
+    arms: &[&ArmDescription],
+    scenes: &[Scene],
+    path: &Path,
+) -> Result<(), ExperimentError> {
     if scenes.is_empty() {
         return Err(ExperimentError::config("scenes", "need at least one scene"));
     }
     let prepared = scenes
         .iter()
         .enumerate()
-        .map(|(i, s)| prepare(arm, i, s))
+        .map(|(i, s)| prepare(arms, i, s))
         .collect::<Result<Vec<_>, _>>()?;
     let height = ROW_HEIGHT * u32::try_from(scenes.len()).unwrap_or(u32::MAX / ROW_HEIGHT);
     let mut svg = String::new();

@@ -12,6 +12,7 @@ use stick_tool::Stick;
 use tool_use::data::GraspDataStats;
 
 use crate::ExperimentError;
+use crate::bimanual::{self as bimanual_exp, BimanualTrials};
 use crate::config::ExperimentConfig;
 use crate::dataset::{self, Sidecar, ToolSample};
 use crate::embodied::{self, EmbodiedSeed};
@@ -30,6 +31,7 @@ use crate::report::{self, PAPER_FIG7, PAPER_TABLE1, Row};
 use crate::robot_data::{self, RobotDataStats, RobotSample};
 use crate::stats::MeanStd;
 use crate::table1::{self, CellStats};
+use tool_use::bimanual::BimanualDataStats;
 
 /// What to do.
 #[derive(Clone, Debug)]
@@ -116,11 +118,14 @@ pub struct SeedResult {
     /// and `fig9_left_arm` (the coupled model on the embodied stick, judged through FK).
     #[serde(flatten)]
     pub tool_use: EmbodiedSeed,
+    /// Both arms on one stick: the bimanual grasp trials from both rest postures, each trial
+    /// with the same fields per hand (`left`, `right`) as `grasp_trials`.
+    pub bimanual_trials: BimanualTrials,
 }
 
-/// What the tool-use experiment ran on (the per-seed numbers are in [`SeedResult`]).
+/// An arm as `results.json` names it, so its numbers can be checked with another FK.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ToolUseRun {
+pub struct ArmInfo {
     /// The arm description's name.
     pub arm: String,
     /// The chain's base link (the root frame every position is in).
@@ -135,11 +140,53 @@ pub struct ToolUseRun {
     pub rest_posture: Vec<f64>,
     /// The family names (index order of `family`).
     pub families: Vec<String>,
+}
+
+impl ArmInfo {
+    /// The names of `arm`.
+    pub fn of(arm: &tool_use::ArmDescription) -> Self {
+        Self {
+            arm: arm.name().to_owned(),
+            base_link: arm.chain().base_link().to_owned(),
+            tip_link: arm.chain().tip_link().to_owned(),
+            joints: arm.chain().joint_names().to_vec(),
+            grasp_axis_in_tip: arm.hand().grasp_axis.to_array(),
+            rest_posture: arm.rest_posture().to_vec(),
+            families: arm
+                .families()
+                .names()
+                .iter()
+                .map(|s| (*s).to_owned())
+                .collect(),
+        }
+    }
+}
+
+/// What the tool-use experiment ran on (the per-seed numbers are in [`SeedResult`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToolUseRun {
+    /// The arm (`arm`, `base_link`, `tip_link`, `joints`, ... at this level).
+    #[serde(flatten)]
+    pub arm: ArmInfo,
     /// How the draws of D1 (the tool ELM's grasp data) went.
     pub data: GraspDataStats,
     /// How the draws of D2 (the IK ELM's data, on the stick with the widened zone) went.
     pub d2_data: GraspDataStats,
     /// The saved coupled models, relative to the output folder.
+    pub models: Vec<String>,
+}
+
+/// What the bimanual experiment ran on (the per-seed trials are in [`SeedResult`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BimanualRun {
+    /// The left arm (the first part of every bimanual q).
+    pub left: ArmInfo,
+    /// The right arm.
+    pub right: ArmInfo,
+    /// How the draws went (the stick's placement, the hands' zones and their separation are in
+    /// `config.bimanual`).
+    pub data: BimanualDataStats,
+    /// The saved bimanual models, relative to the output folder.
     pub models: Vec<String>,
 }
 
@@ -200,6 +247,8 @@ pub struct Results {
     pub per_seed: Vec<SeedResult>,
     /// The tool-use experiment's arm, data and model files.
     pub tool_use: ToolUseRun,
+    /// The bimanual experiment's arms, data and model files.
+    pub bimanual: BimanualRun,
     /// The side-by-side rows (paper, first seed, across seeds).
     pub comparison: Vec<Row>,
     /// Dataset generation statistics (acceptance per family, where each survives).
@@ -537,6 +586,44 @@ fn choose(
 /// (relative to the output folder) and the phase times.
 type ToolUseSeeds = (Vec<embodied::EmbodiedSeed>, Vec<String>, Vec<(String, f64)>);
 
+/// What the bimanual thread returns: every seed's trials, the saved model files and the phase
+/// times.
+type BimanualSeeds = (Vec<BimanualTrials>, Vec<String>, Vec<(String, f64)>);
+
+/// Both arms on one stick for every network seed: trains the bimanual model, saves it as
+/// `models/bimanual_seed<N>.json` under `out_dir`, runs the bimanual grasp trials.
+fn bimanual_seeds(
+    cfg: &bimanual_exp::BimanualConfig,
+    data: &bimanual_exp::BimanualData,
+    seeds: &[u64],
+    out_dir: &std::path::Path,
+) -> Result<BimanualSeeds, ExperimentError> {
+    let mut timing = Vec::new();
+    let mut out = Vec::new();
+    let mut models = Vec::new();
+    for &seed in seeds {
+        let t = Instant::now();
+        let model = bimanual_exp::train(cfg, data, seed)?;
+        timing.push((
+            format!("seed {seed}: bimanual: train the tool ELM and both IK ELMs"),
+            t.elapsed().as_secs_f64(),
+        ));
+        let model_name = format!("models/bimanual_seed{seed}.json");
+        model.save(&data.arms, &out_dir.join(&model_name))?;
+        models.push(model_name);
+        let t = Instant::now();
+        out.push(bimanual_exp::run_seed(cfg, data, &model, seed)?);
+        timing.push((
+            format!(
+                "seed {seed}: bimanual: grasp trials ({})",
+                cfg.trials.n_trials
+            ),
+            t.elapsed().as_secs_f64(),
+        ));
+    }
+    Ok((out, models, timing))
+}
+
 /// Tool use on the arm for every network seed: trains the coupled model, saves it as
 /// `models/coupled_seed<N>.json` under `out_dir`, runs the grasp trials and Fig. 9 left on the
 /// arm.
@@ -640,9 +727,17 @@ pub fn run(
         ),
         || embodied::generate_data(&cfg.tool_use),
     )?;
-    // Tool use on the arm is independent of the paper's nets: it runs on its own thread beside
-    // them, both sharing the rayon pool, so that one pipeline's sequential stretches (sweeps,
-    // file writes) leave the cores to the other. Every result is the same bits either way.
+    let bimanual_data = clock.phase(
+        &format!(
+            "bimanual: grasp data for both arms ({} samples)",
+            cfg.bimanual.data.n_samples
+        ),
+        || bimanual_exp::generate_data(&cfg.bimanual),
+    )?;
+    // Tool use on the arms is independent of the paper's nets: the one-arm seeds and the
+    // bimanual ones run on their own threads beside the paper's pipeline, all sharing the rayon
+    // pool, so that one pipeline's sequential stretches (sweeps, file writes) leave the cores to
+    // the others. Every result is the same bits either way.
     let tool_use_thread = {
         let (cfg, data, seeds) = (
             cfg.tool_use.clone(),
@@ -651,6 +746,15 @@ pub fn run(
         );
         let out_dir = opts.out_dir.clone();
         std::thread::spawn(move || tool_use_seeds(&cfg, &data, &seeds, &out_dir))
+    };
+    let bimanual_thread = {
+        let (cfg, data, seeds) = (
+            cfg.bimanual.clone(),
+            bimanual_data.clone(),
+            cfg.network_seeds.clone(),
+        );
+        let out_dir = opts.out_dir.clone();
+        std::thread::spawn(move || bimanual_seeds(&cfg, &data, &seeds, &out_dir))
     };
     let mut tool_figures = None;
     let hyst = &cfg.hysteresis;
@@ -811,7 +915,10 @@ pub fn run(
     let (tool_use_out, model_files, tool_use_timing) = tool_use_thread
         .join()
         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
-    for (phase, seconds) in tool_use_timing {
+    let (bimanual_out, bimanual_models, bimanual_timing) = bimanual_thread
+        .join()
+        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+    for (phase, seconds) in tool_use_timing.into_iter().chain(bimanual_timing) {
         (clock.observer)(Event::Done {
             phase: &phase,
             seconds,
@@ -821,10 +928,22 @@ pub fn run(
     let per_seed: Vec<SeedResult> = seeds_out
         .into_iter()
         .zip(tool_use_out)
+        .zip(bimanual_out)
         .map(
             |(
-                (seed, fig7, table1, fig9_left_paper_local, outcome, fig9_left_coupled, fig9_right),
-                tool_use,
+                (
+                    (
+                        seed,
+                        fig7,
+                        table1,
+                        fig9_left_paper_local,
+                        outcome,
+                        fig9_left_coupled,
+                        fig9_right,
+                    ),
+                    tool_use,
+                ),
+                bimanual_trials,
             )| {
                 SeedResult {
                     seed,
@@ -836,6 +955,7 @@ pub fn run(
                     fig9_left_coupled,
                     fig9_right,
                     tool_use,
+                    bimanual_trials,
                 }
             },
         )
@@ -878,6 +998,12 @@ pub fn run(
         comparison: rows.clone(),
         per_seed,
         tool_use: tool_use_run(&embodied_data, model_files),
+        bimanual: BimanualRun {
+            left: ArmInfo::of(&bimanual_data.arms.left),
+            right: ArmInfo::of(&bimanual_data.arms.right),
+            data: bimanual_data.stats.clone(),
+            models: bimanual_models,
+        },
         datasets: dataset_stats,
         seeds: Seeds {
             tool_data: cfg.tool_data.seed,
@@ -938,6 +1064,15 @@ pub fn run(
         )?,
         &fig_dir.join("tool_use_arm.svg"),
     )?;
+    crate::plots_arm::draw_scenes_of(
+        &[&bimanual_data.arms.left, &bimanual_data.arms.right],
+        &bimanual_exp::scenes(
+            &results.config.bimanual,
+            &bimanual_data,
+            &results.per_seed[0].bimanual_trials,
+        )?,
+        &fig_dir.join("bimanual_fig3.svg"),
+    )?;
     let report_path = opts.out_dir.join("report.md");
     write_atomic(
         &report_path,
@@ -952,20 +1087,8 @@ pub fn run(
 }
 
 fn tool_use_run(data: &embodied::EmbodiedData, models: Vec<String>) -> ToolUseRun {
-    let arm = &data.arm;
     ToolUseRun {
-        arm: arm.name().to_owned(),
-        base_link: arm.chain().base_link().to_owned(),
-        tip_link: arm.chain().tip_link().to_owned(),
-        joints: arm.chain().joint_names().to_vec(),
-        grasp_axis_in_tip: arm.hand().grasp_axis.to_array(),
-        rest_posture: arm.rest_posture().to_vec(),
-        families: arm
-            .families()
-            .names()
-            .iter()
-            .map(|s| (*s).to_owned())
-            .collect(),
+        arm: ArmInfo::of(&data.arm),
         data: data.d1_stats.clone(),
         d2_data: data.d2_stats.clone(),
         models,
@@ -1101,6 +1224,7 @@ fn markdown_report(results: &Results, rows: &[Row], n_seeds: usize) -> String {
     }
     coupled_report(&mut md, results);
     tool_use_report(&mut md, results);
+    bimanual_report(&mut md, results);
     ik_figures_report(&mut md, results);
     let _ = writeln!(md, "\n## Datasets\n");
     let _ = writeln!(
@@ -1343,6 +1467,101 @@ fn coupled_report(md: &mut String, results: &Results) {
     }
 }
 
+fn bimanual_report(md: &mut String, results: &Results) {
+    use std::fmt::Write as _;
+    let b = &results.bimanual;
+    let c = &results.config.bimanual;
+    let p = &c.placement;
+    let _ = writeln!(md, "\n## Both arms on one stick\n");
+    let _ = writeln!(
+        md,
+        "The bimanual coupled model (a tool ELM p -> e = (p^L, d^L, p^R, d^R), one IK ELM per \
+         arm) on arms `{}` and `{}` ({} + {} joints, `{}` to `{}` and `{}`): a {:.2} m stick \
+         centred at ({:.3}, {:.3}, {:.3}) m along ({:.2}, {:.2}, {:.2}) (root frame), the left \
+         hand on [{:.3}, {:.3}] m, the right on [{:.3}, {:.3}] m, each thumb pointing away from \
+         the other hand, the hands at least {:.2} m apart; tool poses within +-{:.3} m and \
+         +-{:.0} deg. Data: {} samples kept of {} draws (left hand reached in {}, both in {}). \
+         Success: both hands within {:.0} cm and {:.0} deg of the stick (FK), thumbs as the \
+         morphology says and the hands apart; the oracle is each arm's cartesian solver asked \
+         for its hand's final grasp from the same start.\n",
+        b.left.arm,
+        b.right.arm,
+        b.left.joints.len(),
+        b.right.joints.len(),
+        b.left.base_link,
+        b.left.tip_link,
+        b.right.tip_link,
+        c.tool.length_m,
+        p.stick_centre_m.x,
+        p.stick_centre_m.y,
+        p.stick_centre_m.z,
+        p.tool_x_in_root.x,
+        p.tool_x_in_root.y,
+        p.tool_x_in_root.z,
+        c.tool.left_zone_m[0],
+        c.tool.left_zone_m[1],
+        c.tool.right_zone_m[0],
+        c.tool.right_zone_m[1],
+        c.tool.min_separation_m,
+        c.tool_range.max_translation_m,
+        c.tool_range.max_angle_rad.to_degrees(),
+        b.data.kept_by_hand[1],
+        b.data.draws,
+        b.data.kept_by_hand[0],
+        b.data.kept_by_hand[1],
+        100.0 * c.trials.success_position_m,
+        c.trials.success_axis_rad.to_degrees(),
+    );
+    let _ = writeln!(
+        md,
+        "| seed | trials | oracle reaches both | success (of those) | success (all) | hands apart | \
+         median separation (cm) | left median / mean (cm) | left mean axis (deg) | right median \
+         / mean (cm) | right mean axis (deg) | converged | median steps |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for s in &results.per_seed {
+        let v = &s.bimanual_trials.summary;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.1}% | {:.0}% | {:.0}% | {:.1} | {:.2} / {:.2} | {:.2} | {:.2} / \
+             {:.2} | {:.2} | {:.0}% | {:.0} |",
+            s.seed,
+            v.n_trials,
+            v.oracle_reached_both,
+            100.0 * v.success_rate,
+            100.0 * v.success_rate_all,
+            100.0 * v.separated_rate,
+            v.median_separation_cm,
+            v.left.median_position_cm,
+            v.left.mean_position_cm,
+            v.left.mean_axis_deg,
+            v.right.median_position_cm,
+            v.right.mean_position_cm,
+            v.right.mean_axis_deg,
+            100.0 * v.left.converged_rate,
+            v.left.median_steps,
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n![Fig. 3: both arms on the stick, network seed {}](figures/bimanual_fig3.svg)",
+        results.seeds.networks[0]
+    );
+    let _ = writeln!(
+        md,
+        "\nThe bimanual models are saved as {} (`cargo run --release -p tool-use --example grasp \
+         -- --model FILE` reads them; `q0` then holds both arms' 14 angles, left first).",
+        b.models
+            .iter()
+            .map(|m| format!("`{m}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+}
+
 fn tool_use_report(md: &mut String, results: &Results) {
     use std::fmt::Write as _;
     let t = &results.tool_use;
@@ -1361,10 +1580,10 @@ fn tool_use_report(md: &mut String, results: &Results) {
          of the joint angles the coupled model returns. Success: within {:.0} cm and {:.0} deg of \
          the stick; the oracle is the cartesian solver asked for the same final grasp from the \
          same start (reached: within {:.0} mm and {:.0} deg).\n",
-        t.arm,
-        t.joints.len(),
-        t.base_link,
-        t.tip_link,
+        t.arm.arm,
+        t.arm.joints.len(),
+        t.arm.base_link,
+        t.arm.tip_link,
         c.stick.length_m,
         p.stick_centre_m.x,
         p.stick_centre_m.y,
@@ -1384,7 +1603,7 @@ fn tool_use_report(md: &mut String, results: &Results) {
         t.data.draws,
         t.data.other_family,
         t.data.kept_by_family,
-        t.families.join(" / "),
+        t.arm.families.join(" / "),
         c.d2_margin_m,
         t.d2_data.kept_by_family.iter().sum::<usize>(),
         t.d2_data.draws,

@@ -91,8 +91,9 @@ impl BimanualArms {
         format!("{}+{}", self.left.name(), self.right.name())
     }
 
-    /// Checks a bimanual posture: the right length, finite, each arm's part inside its limits
-    /// and constraints.
+    /// Checks a bimanual posture given as input: the right length and finite (as
+    /// [`ArmDescription::check_input`] for each arm; a posture outside the limits is clamped by
+    /// the first step, as for one arm).
     ///
     /// # Errors
     /// [`ToolUseError::Input`] naming the hand.
@@ -431,8 +432,7 @@ impl BimanualModel {
     ///
     /// # Errors
     /// [`ToolUseError::Input`] for a tool pose or posture of the wrong length or with a
-    /// non-finite entry or a posture outside an arm's limits, [`ToolUseError::Config`] for arms
-    /// the nets do not fit.
+    /// non-finite entry, [`ToolUseError::Config`] for arms the nets do not fit.
     pub fn grasp(
         &self,
         arms: &BimanualArms,

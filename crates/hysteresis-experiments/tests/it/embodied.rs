@@ -76,3 +76,29 @@ fn a_set_of_grasp_trials_round_trips_through_json_with_one_key_per_field() {
     assert_eq!(back, set);
     assert_eq!(back.summary.n_trials, 1);
 }
+
+#[test]
+fn bad_bimanual_values_are_errors_that_name_the_field() {
+    use hysteresis_experiments::bimanual::BimanualConfig;
+    let err = |f: &dyn Fn(&mut BimanualConfig)| {
+        let mut cfg = BimanualConfig::preset();
+        f(&mut cfg);
+        cfg.validate("bimanual").unwrap_err().to_string()
+    };
+    BimanualConfig::preset().validate("bimanual").unwrap();
+    assert!(err(&|c| c.tool.min_separation_m = 0.2).contains("bimanual.tool"));
+    assert!(err(&|c| c.tool.left_zone_m = [-0.3, -0.1]).contains("bimanual.tool"));
+    assert!(err(&|c| c.approach.n_steps = 1).contains("bimanual.approach"));
+    assert!(err(&|c| c.trials.n_trials = 0).contains("bimanual.trials.n_trials"));
+    assert!(
+        err(&|c| c.placement.tool_x_in_root = glam::DVec3::ZERO).contains("bimanual.placement")
+    );
+    // A partial config takes the preset's values for what it leaves out.
+    let cfg: BimanualConfig = serde_json::from_str(
+        r#"{"tool": {"length_m": 0.5, "left_zone_m": [-0.2, -0.1],
+            "right_zone_m": [0.1, 0.2], "min_separation_m": 0.1}}"#,
+    )
+    .unwrap();
+    assert_eq!(cfg.tool.left_zone_m, [-0.2, -0.1]);
+    assert_eq!(cfg.tool_range, BimanualConfig::preset().tool_range);
+}

@@ -93,6 +93,7 @@ fn a_wrong_length_q_is_an_error_not_a_panic() {
     let scene = Scene {
         title: "bad".into(),
         poses: vec![ArmPose {
+            arm: 0,
             q: vec![0.0; 3],
             label: "short".into(),
             color: (0, 0, 0),
@@ -111,6 +112,24 @@ fn a_wrong_length_q_is_an_error_not_a_panic() {
     );
     assert!(!path.exists());
     assert!(plots_arm::draw_scenes(&arm, &[], &path).is_err());
+    // A pose of an arm the drawing does not have.
+    let right = ArmDescription::preset("icub-right").unwrap();
+    let scene = Scene {
+        title: "two arms".into(),
+        poses: vec![ArmPose {
+            arm: 2,
+            q: right.rest_posture().to_vec(),
+            label: "third arm".into(),
+            color: (0, 0, 0),
+        }],
+        sticks: vec![],
+        axis_length_m: 0.05,
+    };
+    let msg = plots_arm::draw_scenes_of(&[&arm, &right], &[scene], &path)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("scenes[0].poses[0].arm"), "{msg}");
+    assert!(!path.exists());
 }
 
 /// The nominal stick (1 m along the root's y axis in front of the left shoulder).
@@ -130,11 +149,13 @@ fn scenes_with_poses_and_a_stick_are_written_as_one_svg() {
             title: "iCub left arm, upper and lower family postures".into(),
             poses: vec![
                 ArmPose {
+                    arm: 0,
                     q: arm.family_posture(0).to_vec(),
                     label: "upper posture".into(),
                     color: (214, 39, 40),
                 },
                 ArmPose {
+                    arm: 0,
                     q: arm.family_posture(1).to_vec(),
                     label: "lower posture".into(),
                     color: (31, 119, 180),
@@ -146,6 +167,7 @@ fn scenes_with_poses_and_a_stick_are_written_as_one_svg() {
         Scene {
             title: "rest posture".into(),
             poses: vec![ArmPose {
+                arm: 0,
                 q: arm.rest_posture().to_vec(),
                 label: "rest posture".into(),
                 color: (60, 60, 60),
@@ -180,11 +202,13 @@ fn scenes_with_poses_and_a_stick_are_written_as_one_svg() {
         title: "iCub left arm with the torso released".into(),
         poses: vec![
             ArmPose {
+                arm: 0,
                 q: torso.rest_posture().to_vec(),
                 label: "torso at 0".into(),
                 color: (60, 60, 60),
             },
             ArmPose {
+                arm: 0,
                 q,
                 label: "torso pitch 0.3, yaw -0.4 rad".into(),
                 color: (148, 103, 189),

@@ -278,3 +278,89 @@ proptest! {
         prop_assert!(e <= DVec3::from(off).length() + 1e-12);
     }
 }
+
+/// A bimanual stick like the iCub preset's: 0.5 m, zones 15 cm wide, 0.15 m apart.
+fn bimanual() -> stick_tool::BimanualStick {
+    stick_tool::BimanualStick {
+        length_m: 0.5,
+        left_zone_m: [-0.225, -0.075],
+        right_zone_m: [0.075, 0.225],
+        min_separation_m: 0.10,
+    }
+}
+
+#[test]
+fn each_hand_draws_in_its_zone_with_its_thumb_away_from_the_other_hand() {
+    use stick_tool::{Hand, Solution};
+    let tool = bimanual();
+    tool.validate().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let p = ToolConfig::new(
+        DVec3::new(0.01, -0.02, 0.0),
+        DVec3::new(deg(5.0), deg(-3.0), deg(4.0)),
+    );
+    let stick = tool.stick();
+    for _ in 0..200 {
+        let [left, right] = Hand::BOTH.map(|h| tool.hand(h).sample_grasp(&p, &mut rng));
+        for (hand, g, zone) in [
+            (Hand::Left, left, tool.left_zone_m),
+            (Hand::Right, right, tool.right_zone_m),
+        ] {
+            let view = tool.hand(hand);
+            assert!(view.position_error(&p, &g) < 1e-12);
+            assert!(view.orientation_error(&p, &g) < 1e-12);
+            assert!(view.allows(&p, &g), "{hand:?}");
+            let t = stick.coordinate_of(&p, g.position);
+            assert!(
+                zone[0] - 1e-12 <= t && t <= zone[1] + 1e-12,
+                "{hand:?} at {t}"
+            );
+        }
+        assert_eq!(stick.solution_of(&p, &left), Solution::Left);
+        assert_eq!(stick.solution_of(&p, &right), Solution::Right);
+        // The zones keep every pair apart.
+        assert!(tool.separation(&p, &left, &right) >= 0.15 - 1e-12);
+        assert!(tool.separated(&p, &left, &right));
+        // Swapped hands are on the wrong sides.
+        assert!(tool.separation(&p, &right, &left) < 0.0);
+        assert!(!tool.separated(&p, &right, &left));
+    }
+}
+
+#[test]
+fn a_hand_with_the_other_hands_thumb_is_not_allowed() {
+    use stick_tool::{Hand, Solution};
+    let tool = bimanual();
+    let p = ToolConfig::NOMINAL;
+    let stick = tool.stick();
+    let left_view = tool.hand(Hand::Left);
+    let inward = stick.grasp_at(&p, -0.1, Solution::Right);
+    assert!(!left_view.allows(&p, &inward));
+    assert!(left_view.allows(&p, &stick.grasp_at(&p, -0.1, Solution::Left)));
+    // Position and axis errors do not depend on the thumb or the zone: anywhere on the stick.
+    let elsewhere = stick.grasp_at(&p, 0.2, Solution::Right);
+    assert!(left_view.position_error(&p, &elsewhere) < 1e-12);
+    assert!(left_view.orientation_error(&p, &elsewhere) < 1e-12);
+}
+
+#[test]
+fn bad_bimanual_sticks_are_errors_naming_the_field() {
+    type Spoil = fn(&mut stick_tool::BimanualStick);
+    let cases: [(&str, Spoil); 6] = [
+        ("length_m", |t| t.length_m = 0.0),
+        ("length_m", |t| t.length_m = f64::NAN),
+        ("left_zone_m", |t| t.left_zone_m = [-0.3, -0.1]),
+        ("right_zone_m", |t| t.right_zone_m = [0.2, 0.1]),
+        ("min_separation_m", |t| t.min_separation_m = -1.0),
+        // Zones 0.15 m apart cannot keep 0.2 m.
+        ("right_zone_m", |t| t.min_separation_m = 0.2),
+    ];
+    for (field, spoil) in cases {
+        let mut tool = bimanual();
+        spoil(&mut tool);
+        match tool.validate() {
+            Err(stick_tool::ToolError::Invalid { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+}

@@ -74,7 +74,7 @@ fn small_model(path: &Path) -> (ArmDescription, CoupledModel, Stick) {
     (arm, model, stick)
 }
 
-fn run(model: &Path, input: &str) -> (bool, String, String) {
+pub(crate) fn run(model: &Path, input: &str) -> (bool, String, String) {
     let mut child = Command::new(example("grasp"))
         .args(["--model", model.to_str().unwrap()])
         .stdin(Stdio::piped())
