@@ -402,7 +402,7 @@ pub fn scenes(
                 color: colors[0],
             });
         }
-        for (arm_index, (q, other_family)) in [(ql, fl), (qr, fr)].into_iter().enumerate() {
+        for (arm_index, (q, _)) in [(ql, fl), (qr, fr)].into_iter().enumerate() {
             let arm = data.arms.arm(Hand::BOTH[arm_index]);
             let family = arm
                 .family_of(&q)?
@@ -411,15 +411,21 @@ pub fn scenes(
                 arm: arm_index,
                 q,
                 label: format!(
-                    "{} arm, solution 2 ({family}{})",
-                    Hand::BOTH[arm_index].name(),
-                    if other_family { "" } else { ", same family" }
+                    "{} arm, solution 2 ({family})",
+                    Hand::BOTH[arm_index].name()
                 ),
                 color: colors[1],
             });
         }
+        let title = if fl && fr {
+            "(a) one bimanual grasp, both solution families of each arm".to_owned()
+        } else {
+            "(a) one bimanual grasp, two joint solutions of each arm (the other family does not \
+             reach it: the most different posture of the same family)"
+                .to_owned()
+        };
         out.push(Scene {
-            title: "(a) one bimanual grasp, two joint solutions of each arm".into(),
+            title,
             poses,
             sticks: vec![stick_at(&s.tool_pose)],
             axis_length_m: 0.05,

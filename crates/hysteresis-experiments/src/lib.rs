@@ -16,9 +16,14 @@
 //!   [`plots_tool`];
 //! - [`fig8`], [`fig9_right`]: D2 by solution family and height (Fig. 8), the IK ELM swept
 //!   along the paper's path and back (Fig. 9 right); [`plots_ik`]: their SVG figures;
+//! - [`embodied`]: tool use on the arm (the coupled model on a stick the iCub left arm can
+//!   grasp, grasp trials, Fig. 9 left on the arm), drawn by [`plots_arm`];
+//! - [`bimanual`]: both arms on one stick (Sect. 3.1, Fig. 3): the bimanual preset, its trials
+//!   and pictures;
 //! - [`config`], [`reproduce`], [`report`]: everything `cargo xtask reproduce` runs and writes.
 //!
-//! Deliberately ignored: plotting back-ends beyond SVG, the right arm, the torso.
+//! Deliberately ignored: plotting back-ends beyond SVG; the torso in the paper's pipeline and in
+//! the bimanual experiment (the embodied one-arm experiment releases it).
 //!
 //! # Example
 //! Train a small tool ELM on a small D1 and run one Fig. 7 trial set:

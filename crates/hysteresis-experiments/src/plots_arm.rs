@@ -3,8 +3,8 @@
 //! joints, the torso-released one 10).
 //!
 //! Each link is a segment between the origins of consecutive link frames
-//! ([`arm_polyline`]); the hand carries its point axis (red), grasp axis (green) and palm normal
-//! (blue) ([`hand_axes`]). [`draw_scenes`] draws one row per [`Scene`], two views per row on one
+//! ([`arm_polyline`]); the hand carries its point axis (red), grasp axis (green) and their
+//! normal point x grasp (blue; the iCub's hand z) ([`hand_axes`]). [`draw_scenes`] draws one row per [`Scene`], two views per row on one
 //! metric scale (equal aspect, the same pixels per metre in both views of a row):
 //!
 //! - **front view**: the robot seen from in front (the camera on the -x side looking along
@@ -94,8 +94,8 @@ pub fn arm_polyline(arm: &ArmDescription, q: &[f64]) -> Result<Vec<DVec3>, Exper
 
 /// The hand's axes at `q` in the root frame, as (origin, unit direction) pairs, all three at
 /// the hand position (the tip frame's origin): the point axis, the grasp axis (the arm's
-/// [`tool_use::HandAxes`] rotated by FK) and the palm normal `point x grasp` (for the iCub,
-/// hand x, y and z).
+/// [`tool_use::HandAxes`] rotated by FK) and their normal `point x grasp` (for the iCub,
+/// hand x, y and z: out of the left palm, out of the back of the right hand).
 ///
 /// # Errors
 /// [`ExperimentError::Kinematics`] for a `q` of the wrong length or with non-finite values.
@@ -341,7 +341,7 @@ fn draw_legend(
     let len_mm = 1000.0 * scene.axis_length_m;
     entry(&line(POINT, 3), &format!("point axis ({len_mm:.0} mm)"))?;
     entry(&line(GRASP, 3), "grasp axis")?;
-    entry(&line(NORMAL, 3), "palm normal")?;
+    entry(&line(NORMAL, 3), "point x grasp (hand z)")?;
     entry(
         &|y| {
             area.draw(&Rectangle::new([(17, y - 5), (27, y + 5)], BLACK.filled()))
@@ -418,7 +418,7 @@ const ROW_HEIGHT: u32 = 560;
 /// Draws `scenes` of `arm` into one SVG at `path`: one row per scene with its title, the front
 /// and the side view (see the module documentation) on one metric scale, and a legend. Each
 /// pose: its links as a thick polyline in its colour through dots at the link frame origins,
-/// and the hand's point axis (red), grasp axis (green) and palm normal (blue) as arrows of
+/// and the hand's point axis (red), grasp axis (green) and point x grasp (blue) as arrows of
 /// `axis_length_m`; each stick a thick brown segment; a black square at the root origin.
 ///
 /// # Errors

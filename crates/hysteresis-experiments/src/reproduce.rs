@@ -747,6 +747,9 @@ pub fn run(
         let out_dir = opts.out_dir.clone();
         std::thread::spawn(move || tool_use_seeds(&cfg, &data, &seeds, &out_dir))
     };
+    // The bimanual seeds on a third thread: measured against running them after the paper's
+    // nets (77 s median) and after the one-arm seeds on their thread (83 s), this order is the
+    // fastest (70 s; docs/PERFORMANCE.md).
     let bimanual_thread = {
         let (cfg, data, seeds) = (
             cfg.bimanual.clone(),

@@ -1,4 +1,4 @@
-//! Serial-chain kinematics from URDF, and the iCub left arm as a preset.
+//! Serial-chain kinematics from URDF, and the iCub's arms as presets.
 //!
 //! - [`Chain`]: a serial chain between two links of any URDF (revolute, continuous, prismatic
 //!   and fixed joints), with allocation-free forward kinematics ([`Chain::forward`],
@@ -8,9 +8,9 @@
 //!   joint limits, [`LinearConstraints`], a null-space [`RestPosture`], seeded restarts, and a
 //!   [`Priority::PositionFirst`] mode like the iCub's own solver) for full poses, one tip axis
 //!   direction ([`Orientation::Axis`], the paper's e = (p, d)) or positions.
-//! - [`icub`]: iKin's left arm v2 DH model as generated URDF fixtures (torso blocked, 7 joints, or
-//!   released, 10 joints), its extra constraints, the hand's axes and the upper/lower solution
-//!   families of the paper's Sect. 4.2.
+//! - [`icub`]: iKin's left and right arm v2 DH models as generated URDF fixtures (torso blocked,
+//!   7 joints, or released, 10 joints), their extra constraints, the hands' axes and the
+//!   upper/lower solution families of the paper's Sect. 4.2.
 //!
 //! Units are SI and radians. Poses are glam `DAffine3`: `matrix3` maps tip-frame vectors to
 //! base-frame vectors, `translation` is the tip origin in the base frame.

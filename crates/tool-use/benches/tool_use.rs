@@ -4,6 +4,10 @@
 //! (until both nets converge; the benchmarked one does, checked before timing). `grasp_data/icub_left_torso_100`: 100 grasp
 //! samples drawn and solved by the ground-truth solver. The nets are trained on 300 samples
 //! (the step cost does not depend on the data, only on R and the dimensions).
+//! `bimanual_grasp/icub_both_arms`: one whole `BimanualModel::grasp` call from both rest
+//! postures (tool ELM 6 -> 12 and two IK ELMs 6 -> 7, R = 500 each, the reproduction's sizes;
+//! trained on 300 samples). `bimanual_data/icub_both_arms_100`: 100 bimanual samples (both arms
+//! solved per draw).
 
 #![allow(missing_docs)]
 
@@ -142,5 +146,82 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+fn bench_bimanual(c: &mut Criterion) {
+    use stick_tool::{BimanualStick, Hand};
+    use tool_use::bimanual::{self, AXIS_BLOCKS, BimanualArms, BimanualModel};
+    // The bimanual stick of the reproduction (docs/REPRODUCTION.md, "Both arms").
+    let arms = BimanualArms::icub_v2().unwrap();
+    let tool = BimanualStick {
+        length_m: 0.5,
+        left_zone_m: [-0.225, -0.075],
+        right_zone_m: [0.075, 0.225],
+        min_separation_m: 0.1,
+    };
+    let placement = Placement::through(DVec3::new(-0.35, 0.0, 0.175), DVec3::Y, DVec3::Z).unwrap();
+    let range = ToolConfigRange {
+        max_translation_m: 0.02,
+        max_angle_rad: 5f64.to_radians(),
+    };
+    let mut cfg = GraspDataConfig::standard(range, 31);
+    cfg.n_samples = 300;
+    let (samples, _) = bimanual::generate(&arms, &tool, &placement, &cfg).unwrap();
+    let mut tool_sp = SpConfig::paper().with_dt(1.0);
+    for b in AXIS_BLOCKS {
+        tool_sp = tool_sp.with_unit_block(b);
+    }
+    tool_sp.elm = tool_sp.elm.with_input_weight_scale(0.2).with_n_hidden(500);
+    let mut ik_sp = SpConfig::paper().with_dt(1.0);
+    ik_sp.elm = ik_sp.elm.with_n_hidden(500);
+    let mut rest_e = Vec::new();
+    for hand in Hand::BOTH {
+        let arm = arms.arm(hand);
+        let (rest, _) = arm.grasp_of(arm.rest_posture()).unwrap();
+        rest_e.extend(placement.grasp_to_tool(&rest).to_array());
+    }
+    let tool_family = ApproachFamily {
+        starts: vec![rest_e],
+        n_sequences: 2,
+        n_steps: 10,
+        weight: 0.1,
+        variance: Variance::Isotropic(0.003),
+        unit_blocks: AXIS_BLOCKS.to_vec(),
+    };
+    let tool_net = bimanual::train_tool_net(&tool_sp, &[&tool_family], &samples, 1).unwrap();
+    let ik = Hand::BOTH.map(|hand| {
+        let family = ApproachFamily {
+            starts: vec![arms.arm(hand).rest_posture().to_vec()],
+            n_sequences: 2,
+            n_steps: 10,
+            weight: 0.1,
+            variance: Variance::Isotropic(0.01),
+            unit_blocks: Vec::new(),
+        };
+        bimanual::train_ik_net(&ik_sp, &[&family], &samples, hand, 1).unwrap()
+    });
+    let model =
+        BimanualModel::new(tool_net, ik, placement, CoupledConfig::standard(), &arms).unwrap();
+    let p = [0.01, -0.005, 0.0, 0.03, -0.02, 0.02];
+    let rest = arms.rest_posture();
+    let out = model.grasp(&arms, &p, &rest).unwrap();
+    assert!(
+        out.converged && !out.diverged,
+        "the benchmarked grasp converges: {} steps",
+        out.steps
+    );
+    let mut group = c.benchmark_group("bimanual_grasp");
+    group.sample_size(20);
+    group.bench_function("icub_both_arms", |b| {
+        b.iter(|| black_box(model.grasp(&arms, &p, &rest).unwrap()))
+    });
+    group.finish();
+    let mut group = c.benchmark_group("bimanual_data");
+    group.sample_size(10);
+    cfg.n_samples = 100;
+    group.bench_function("icub_both_arms_100", |b| {
+        b.iter(|| black_box(bimanual::generate(&arms, &tool, &placement, &cfg).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_bimanual);
 criterion_main!(benches);
