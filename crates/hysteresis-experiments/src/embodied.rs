@@ -222,6 +222,19 @@ pub fn embodied_ik_net() -> SpConfig {
     sp
 }
 
+/// The IK ELM's wide sequences ([`EmbodiedConfig::ik_wide_family`]): 3 per sample, K = 5,
+/// variance 0.3 rad^2 per joint, row weight 0.3 (the Table 1 preset's wide sequences at a
+/// third of their weight; `docs/REPRODUCTION.md`).
+pub fn ik_wide_family() -> GaussianFamily {
+    GaussianFamily {
+        n_sequences: 3,
+        n_steps: 5,
+        weight: 0.3,
+        variance: Variance::Isotropic(0.3),
+        unit_blocks: Vec::new(),
+    }
+}
+
 impl EmbodiedConfig {
     /// The measured choice (module docs).
     pub fn preset() -> Self {
@@ -248,13 +261,7 @@ impl EmbodiedConfig {
             d2_margin_m: 0.08,
             tool_net: embodied_tool_net(),
             ik_net: embodied_ik_net(),
-            ik_wide_family: Some(GaussianFamily {
-                n_sequences: 3,
-                n_steps: 5,
-                weight: 0.3,
-                variance: Variance::Isotropic(0.3),
-                unit_blocks: Vec::new(),
-            }),
+            ik_wide_family: Some(ik_wide_family()),
             approach: ApproachConfig::standard(),
             morphology_family: Some(GraspAxisFamily {
                 stick,

@@ -220,32 +220,37 @@ pub struct DhRow {
 /// translation.
 pub const LEFT_ARM_V2_H0: [[f64; 3]; 3] = [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]];
 
+/// The torso pitch row, the first of both arms' tables (iKin's `iCubArm`, both types).
+const TORSO_PITCH_ROW: DhRow = dh(
+    "torso_pitch",
+    "torso_1",
+    0.032,
+    0.0,
+    90.0,
+    0.0,
+    -22.0,
+    84.0,
+    false,
+);
+/// The torso roll row, the second of both arms' tables.
+const TORSO_ROLL_ROW: DhRow = dh(
+    "torso_roll",
+    "torso_2",
+    0.0,
+    -0.0055,
+    90.0,
+    -90.0,
+    -39.0,
+    39.0,
+    false,
+);
+
 /// iKin's `iCubArm("left_v2")` DH table (`robotology/icub-main`, `iKinFwd.cpp`): torso pitch,
 /// roll, yaw (blocked by `iCubArm::allocate`, `blockLink(0..2, 0.0)`; released by
 /// [`Torso::Free`]), then the 7 arm joints. The single copy of these numbers in the code.
 pub const LEFT_ARM_V2_DH: [DhRow; 10] = [
-    dh(
-        "torso_pitch",
-        "torso_1",
-        0.032,
-        0.0,
-        90.0,
-        0.0,
-        -22.0,
-        84.0,
-        false,
-    ),
-    dh(
-        "torso_roll",
-        "torso_2",
-        0.0,
-        -0.0055,
-        90.0,
-        -90.0,
-        -39.0,
-        39.0,
-        false,
-    ),
+    TORSO_PITCH_ROW,
+    TORSO_ROLL_ROW,
     dh(
         "torso_yaw",
         "chest",
@@ -341,28 +346,8 @@ pub const LEFT_ARM_V2_DH: [DhRow; 10] = [
 /// [`LEFT_ARM_V2_DH`], the torso yaw row mirrored, then the 7 right-arm joints. The joint
 /// limits equal the left arm's. The single copy of these numbers in the code.
 pub const RIGHT_ARM_V2_DH: [DhRow; 10] = [
-    dh(
-        "torso_pitch",
-        "torso_1",
-        0.032,
-        0.0,
-        90.0,
-        0.0,
-        -22.0,
-        84.0,
-        false,
-    ),
-    dh(
-        "torso_roll",
-        "torso_2",
-        0.0,
-        -0.0055,
-        90.0,
-        -90.0,
-        -39.0,
-        39.0,
-        false,
-    ),
+    TORSO_PITCH_ROW,
+    TORSO_ROLL_ROW,
     dh(
         "torso_yaw",
         "chest",

@@ -380,11 +380,7 @@ impl BimanualModel {
 
     /// The tool's outline placed by `tool_pose`, in the root frame.
     pub fn placed_outline(&self, tool_pose: &ToolConfig) -> Vec<DVec3> {
-        let pose = tool_pose.pose();
-        self.tool_outline
-            .iter()
-            .map(|v| self.placement.point_to_root(pose.transform_point3(*v)))
-            .collect()
+        self.placement.place_outline(&self.tool_outline, tool_pose)
     }
 
     fn check_arms(&self, arms: &BimanualArms) -> Result<(), ToolUseError> {
@@ -573,15 +569,7 @@ impl BimanualModel {
     /// [`ToolUseError::ModelFile`] for an unreadable, malformed or foreign file, a wrong
     /// version, or a model made for other arms.
     pub fn load(arms: &BimanualArms, path: &Path) -> Result<Self, ToolUseError> {
-        let fail = |reason: String| ToolUseError::ModelFile {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-        Self::from_json(arms, &text).map_err(|e| match e {
-            ToolUseError::ModelFile { reason, .. } => fail(reason),
-            other => fail(other.to_string()),
-        })
+        crate::coupled::read_model(path, |text| Self::from_json(arms, text))
     }
 
     /// Parses [`BimanualModel::to_json`]'s output and checks it against `arms`.
@@ -679,14 +667,7 @@ pub fn run_trials(
     for hand in Hand::BOTH {
         cfg.validate("bimanual_trials", arms.arm(hand).dof())?;
     }
-    if let StartPostures::OneOf(qs) = starts {
-        if qs.is_empty() {
-            return Err(ToolUseError::config("starts", "needs at least one posture"));
-        }
-        for (i, q) in qs.iter().enumerate() {
-            arms.check_input(&format!("starts[{i}]"), q)?;
-        }
-    }
+    starts.check(|what, q| arms.check_input(what, q))?;
     let solvers = [
         oracle_solver(&arms.left, cfg),
         oracle_solver(&arms.right, cfg),

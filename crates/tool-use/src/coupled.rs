@@ -212,6 +212,23 @@ pub fn tool_to_root_map(placement: Placement) -> impl Fn(&[f64], &mut [f64]) {
     }
 }
 
+/// Reads a model file and parses it with `parse`; every error becomes a
+/// [`ToolUseError::ModelFile`] naming `path`.
+pub(crate) fn read_model<T>(
+    path: &Path,
+    parse: impl FnOnce(&str) -> Result<T, ToolUseError>,
+) -> Result<T, ToolUseError> {
+    let fail = |reason: String| ToolUseError::ModelFile {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+    parse(&text).map_err(|e| match e {
+        ToolUseError::ModelFile { reason, .. } => fail(reason),
+        other => fail(other.to_string()),
+    })
+}
+
 /// Writes a model file atomically (a temporary file in the same directory, then a rename),
 /// creating the directory.
 pub(crate) fn write_model(path: &Path, text: &str) -> Result<(), ToolUseError> {
@@ -282,11 +299,7 @@ impl CoupledModel {
     /// The tool's outline placed by the tool pose `tool_pose`, in the root frame (a rigid tool:
     /// the nominal outline moved by p's pose, then by the placement).
     pub fn placed_outline(&self, tool_pose: &ToolConfig) -> Vec<DVec3> {
-        let pose = tool_pose.pose();
-        self.tool_outline
-            .iter()
-            .map(|v| self.placement.point_to_root(pose.transform_point3(*v)))
-            .collect()
+        self.placement.place_outline(&self.tool_outline, tool_pose)
     }
 
     fn check_arm(&self, arm: &ArmDescription) -> Result<(), ToolUseError> {
@@ -469,15 +482,7 @@ impl CoupledModel {
     /// [`ToolUseError::ModelFile`] for an unreadable, malformed or foreign file, a wrong
     /// version, or a model made for another arm (name or joint count).
     pub fn load(arm: &ArmDescription, path: &Path) -> Result<Self, ToolUseError> {
-        let fail = |reason: String| ToolUseError::ModelFile {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-        Self::from_json(arm, &text).map_err(|e| match e {
-            ToolUseError::ModelFile { reason, .. } => fail(reason),
-            other => fail(other.to_string()),
-        })
+        read_model(path, |text| Self::from_json(arm, text))
     }
 
     /// Parses [`CoupledModel::to_json`]'s output and checks it against `arm`.

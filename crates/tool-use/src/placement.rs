@@ -2,7 +2,7 @@
 
 use glam::{DAffine3, DMat3, DVec3};
 use serde::{Deserialize, Serialize};
-use stick_tool::Grasp;
+use stick_tool::{Grasp, ToolConfig};
 
 use crate::ToolUseError;
 
@@ -109,6 +109,16 @@ impl Placement {
     /// A point of the nominal tool frame in the root frame.
     pub fn point_to_root(&self, point: DVec3) -> DVec3 {
         self.stick_centre_m + self.rotation() * point
+    }
+
+    /// A rigid tool's outline (points of the nominal tool frame at p = 0) placed by the tool
+    /// pose `tool_pose`, in the root frame: moved by p's pose, then by the placement.
+    pub fn place_outline(&self, outline: &[DVec3], tool_pose: &ToolConfig) -> Vec<DVec3> {
+        let pose = tool_pose.pose();
+        outline
+            .iter()
+            .map(|v| self.point_to_root(pose.transform_point3(*v)))
+            .collect()
     }
 
     /// A hand configuration expressed in the root frame.

@@ -49,6 +49,27 @@ pub enum StartPostures {
     OneOf(Vec<Vec<f64>>),
 }
 
+impl StartPostures {
+    /// Checks the postures with `check_posture` (given `starts[i]` and the posture).
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for an empty list, else the first error of `check_posture`.
+    pub fn check(
+        &self,
+        check_posture: impl Fn(&str, &[f64]) -> Result<(), ToolUseError>,
+    ) -> Result<(), ToolUseError> {
+        if let Self::OneOf(qs) = self {
+            if qs.is_empty() {
+                return Err(ToolUseError::config("starts", "needs at least one posture"));
+            }
+            for (i, q) in qs.iter().enumerate() {
+                check_posture(&format!("starts[{i}]"), q)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A set of grasp trials.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -210,14 +231,7 @@ pub fn run_grasp_trials<T: Tool + Sync>(
     starts: &StartPostures,
 ) -> Result<Vec<GraspTrial>, ToolUseError> {
     cfg.validate("grasp_trials", arm.dof())?;
-    if let StartPostures::OneOf(qs) = starts {
-        if qs.is_empty() {
-            return Err(ToolUseError::config("starts", "needs at least one posture"));
-        }
-        for (i, q) in qs.iter().enumerate() {
-            arm.check_input(&format!("starts[{i}]"), q)?;
-        }
-    }
+    starts.check(|what, q| arm.check_input(what, q))?;
     let oracle_solver = oracle_solver(arm, cfg);
     (0..cfg.n_trials)
         .into_par_iter()
