@@ -77,7 +77,7 @@ pub fn preset_tool() -> BimanualStick {
 /// The bimanual tool ELM: the one-hand tool ELM preset ([`tool_use::coupled::tool_net_preset`]:
 /// the paper's S = 7, K = 5, Sigma = 0.001 I, dt = 1, W_in ~ U(-0.2, 0.2)) with both grasp
 /// axes renormalised in every training point, R = 500: on this range it reaches the grasps as
-/// R = 700 does (5 seeds: success 100% of the oracle-reachable trials either way, medians
+/// R = 700 does (5 seeds: success 100% against 99-100% of the oracle-reachable trials, medians
 /// 0.04-0.06 against 0.03-0.05 cm) for less training (`docs/REPRODUCTION.md`, "Both arms").
 pub fn bimanual_tool_net() -> SpConfig {
     let mut sp = SpConfig::paper().with_dt(1.0);
