@@ -6,6 +6,7 @@ mod icub_preset;
 mod ik;
 mod loader;
 mod official;
+mod panda;
 mod right_arm;
 mod torso;
 
