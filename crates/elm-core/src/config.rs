@@ -29,19 +29,21 @@ use crate::ElmError;
 #[serde(default = "ElmConfig::paper", deny_unknown_fields)]
 pub struct ElmConfig {
     /// R, the number of hidden neurons (Eq. 1). The paper does not state it; `paper()` uses
-    /// 1000, the size the project's prototype needed for the tool ELM.
+    /// 1000, with which the tool ELM reaches the paper's Fig. 7 accuracy
+    /// (`docs/REPRODUCTION.md`).
     pub n_hidden: usize,
     /// α, the ridge parameter of Eq. 3 (dimensionless; it is added to the diagonal of `H^T H`).
     /// The paper does not state it; 1e-6 is the CoR-Lab default.
     pub ridge_alpha: f64,
     /// s, the input weights are drawn as `W_in ~ U(-s, s)` and act on inputs already scaled
-    /// to [-1, 1]. CoR-Lab's default is 1.0; `paper()` uses 0.2, which the project's prototype
-    /// found decisive for generalisation over tool configurations.
+    /// to [-1, 1]. CoR-Lab's default is 1.0; `paper()` uses 0.2, where the tool ELM
+    /// generalises best over tool configurations (`docs/sweep.md`, 2 seeds: Fig. 7's share
+    /// within 1 cm and 1 deg is 96.5% at 0.2, 90.5% at 0.1, 69% at 0.5, 49.5% at 1).
     pub input_weight_scale: f64,
     /// Optional per-input scales `s_i` (length I, each finite and > 0): input i's weights are
     /// drawn as `U(-s_i, s_i)`, and [`ElmConfig::input_weight_scale`] is then not used for
     /// the draw. `None` (the default, also when the field is missing from a JSON file) uses
-    /// the scalar scale for every input. Not in the paper: the project's prototype used 0.15
+    /// the scalar scale for every input. Not in the paper: the Fig. 9 left variants use 0.15
     /// on the parameter inputs and 0.2 on the state inputs of the tool ELM. The length is
     /// checked against I when the layer is drawn ([`crate::HiddenLayer::random`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]

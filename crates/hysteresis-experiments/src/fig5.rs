@@ -39,7 +39,8 @@ pub const FIG5_STREAM: u64 = 5 << 32;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default = "Fig5Config::paper", deny_unknown_fields)]
 pub struct Fig5Config {
-    /// Number of random starts (the paper shows "various"; the issue asks for at least 50).
+    /// Number of random starts (the paper shows "various"; 60, enough to cover the stick's
+    /// length).
     pub starts: usize,
     /// Closed-loop steps per start; as Fig. 7's "1000 convergence steps".
     pub steps: usize,

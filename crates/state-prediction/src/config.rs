@@ -79,9 +79,10 @@ pub struct PerturbationConfig {
     /// Sigma, the diagonal covariance of `nu^s ~ N(0, Sigma)` (Sect. 2.2: `0.001 I`, a
     /// variance, so the standard deviation is about 0.0316).
     pub variance: Variance,
-    /// Units of `nu` (the paper does not say; `Raw` is the prototype's choice).
+    /// Units of `nu` (the paper does not say; `Raw`: the state's own units).
     pub space: PerturbationSpace,
-    /// Optional wide component of a mixture (not in the paper; issue-5 training variants).
+    /// Optional wide component of a mixture (not in the paper; the IK ELM's wide sequences,
+    /// `docs/REPRODUCTION.md`).
     pub wide: Option<WideMixture>,
 }
 
@@ -129,7 +130,7 @@ pub struct SpConfig {
     pub n_steps: usize,
     /// The perturbations `nu^s`.
     pub perturbation: PerturbationConfig,
-    /// Δt of Eq. 2, dimensionless (the paper is silent; the prototype used 0.1).
+    /// Δt of Eq. 2, dimensionless (the paper is silent; [`SpConfig::paper`] uses 0.1).
     pub dt: f64,
     /// The ELM (R, α, initialisation).
     pub elm: ElmConfig,
