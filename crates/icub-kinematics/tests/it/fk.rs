@@ -114,40 +114,9 @@ fn forward_all_ends_at_the_tip_and_passes_through_every_link() {
 fn jacobian_matches_finite_differences() {
     let arm = icub::left_arm_v2().unwrap();
     let mut r = rng(5);
-    let h = 1e-6;
-    let mut jac = [[0.0; 6]; 7];
     for _ in 0..50 {
         let q = random_q(&mut r, arm.limits(), None);
-        let pose = arm.jacobian(&q, &mut jac).unwrap();
-        assert!(max_abs_diff(&pose, &arm.forward(&q).unwrap()) < 1e-15);
-        for j in 0..7 {
-            let mut plus = q.clone();
-            let mut minus = q.clone();
-            plus[j] += h;
-            minus[j] -= h;
-            let tp = arm.forward(&plus).unwrap();
-            let tm = arm.forward(&minus).unwrap();
-            let linear = (tp.translation - tm.translation) / (2.0 * h);
-            // Angular velocity from dR/dq R^T = [w]x.
-            let dr = (tp.matrix3 - tm.matrix3) * (1.0 / (2.0 * h));
-            let w = dr * pose.matrix3.transpose();
-            let angular = DVec3::new(
-                0.5 * (w.y_axis.z - w.z_axis.y),
-                0.5 * (w.z_axis.x - w.x_axis.z),
-                0.5 * (w.x_axis.y - w.y_axis.x),
-            );
-            let column = jac[j];
-            let ours_linear = DVec3::new(column[0], column[1], column[2]);
-            let ours_angular = DVec3::new(column[3], column[4], column[5]);
-            assert!(
-                (ours_linear - linear).length() < 1e-8,
-                "joint {j}: {ours_linear} vs {linear}"
-            );
-            assert!(
-                (ours_angular - angular).length() < 1e-8,
-                "joint {j}: {ours_angular} vs {angular}"
-            );
-        }
+        crate::assert_jacobian_matches_finite_differences(&arm, &q, "left arm");
     }
 }
 

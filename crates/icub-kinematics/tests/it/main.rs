@@ -77,3 +77,44 @@ pub fn max_abs_diff(a: &DAffine3, b: &DAffine3) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
+
+/// Checks `chain.jacobian` at `q` against central finite differences of `chain.forward` (step
+/// 1e-6; each column within 1e-8, linear and angular), and its pose against `forward`.
+/// `what` names the chain in failure messages.
+pub fn assert_jacobian_matches_finite_differences(
+    chain: &icub_kinematics::Chain,
+    q: &[f64],
+    what: &str,
+) {
+    let h = 1e-6;
+    let mut jac = vec![[0.0; 6]; chain.dof()];
+    let pose = chain.jacobian(q, &mut jac).unwrap();
+    assert!(max_abs_diff(&pose, &chain.forward(q).unwrap()) < 1e-15);
+    for (j, column) in jac.iter().enumerate() {
+        let mut plus = q.to_vec();
+        let mut minus = q.to_vec();
+        plus[j] += h;
+        minus[j] -= h;
+        let tp = chain.forward(&plus).unwrap();
+        let tm = chain.forward(&minus).unwrap();
+        let linear = (tp.translation - tm.translation) / (2.0 * h);
+        // Angular velocity from dR/dq R^T = [w]x.
+        let dr = (tp.matrix3 - tm.matrix3) * (1.0 / (2.0 * h));
+        let w = dr * pose.matrix3.transpose();
+        let angular = DVec3::new(
+            0.5 * (w.y_axis.z - w.z_axis.y),
+            0.5 * (w.z_axis.x - w.x_axis.z),
+            0.5 * (w.x_axis.y - w.y_axis.x),
+        );
+        let ours_linear = DVec3::new(column[0], column[1], column[2]);
+        let ours_angular = DVec3::new(column[3], column[4], column[5]);
+        assert!(
+            (ours_linear - linear).length() < 1e-8,
+            "{what} joint {j}: {ours_linear} vs {linear}"
+        );
+        assert!(
+            (ours_angular - angular).length() < 1e-8,
+            "{what} joint {j}: {ours_angular} vs {angular}"
+        );
+    }
+}

@@ -167,43 +167,12 @@ fn panda_hand_and_tcp_follow_the_urdf_fixed_joints() {
 
 #[test]
 fn panda_jacobian_matches_finite_differences() {
-    let h = 1e-6;
-    let mut jac = [[0.0; 6]; 7];
     for tip in [FLANGE, TCP] {
         let chain = panda(tip);
         let mut r = rng(43);
         for _ in 0..50 {
             let q = random_q(&mut r, chain.limits(), None);
-            let pose = chain.jacobian(&q, &mut jac).unwrap();
-            assert!(max_abs_diff(&pose, &chain.forward(&q).unwrap()) < 1e-15);
-            for j in 0..7 {
-                let mut plus = q.clone();
-                let mut minus = q.clone();
-                plus[j] += h;
-                minus[j] -= h;
-                let tp = chain.forward(&plus).unwrap();
-                let tm = chain.forward(&minus).unwrap();
-                let linear = (tp.translation - tm.translation) / (2.0 * h);
-                // Angular velocity from dR/dq R^T = [w]x.
-                let dr = (tp.matrix3 - tm.matrix3) * (1.0 / (2.0 * h));
-                let w = dr * pose.matrix3.transpose();
-                let angular = DVec3::new(
-                    0.5 * (w.y_axis.z - w.z_axis.y),
-                    0.5 * (w.z_axis.x - w.x_axis.z),
-                    0.5 * (w.x_axis.y - w.y_axis.x),
-                );
-                let column = jac[j];
-                let ours_linear = DVec3::new(column[0], column[1], column[2]);
-                let ours_angular = DVec3::new(column[3], column[4], column[5]);
-                assert!(
-                    (ours_linear - linear).length() < 1e-8,
-                    "{tip} joint {j}: {ours_linear} vs {linear}"
-                );
-                assert!(
-                    (ours_angular - angular).length() < 1e-8,
-                    "{tip} joint {j}: {ours_angular} vs {angular}"
-                );
-            }
+            crate::assert_jacobian_matches_finite_differences(&chain, &q, tip);
         }
     }
 }

@@ -138,27 +138,9 @@ fn the_right_arm_is_the_left_arm_mirrored_with_the_palm_normal_reversed() {
 fn right_jacobian_matches_finite_differences() {
     let arm = icub::right_arm_v2().unwrap();
     let mut r = rng(23);
-    let h = 1e-6;
-    let mut jac = [[0.0; 6]; 7];
     for _ in 0..50 {
         let q = random_q(&mut r, arm.limits(), None);
-        let pose = arm.jacobian(&q, &mut jac).unwrap();
-        for (j, column) in jac.iter().enumerate() {
-            let mut plus = q.clone();
-            let mut minus = q.clone();
-            plus[j] += h;
-            minus[j] -= h;
-            let tp = arm.forward(&plus).unwrap();
-            let tm = arm.forward(&minus).unwrap();
-            let linear = (tp.translation - tm.translation) / (2.0 * h);
-            // Angular velocity from the rotation difference: skew(w) ~ dR R^T.
-            let d = (tp.matrix3 - tm.matrix3) * pose.matrix3.transpose() * (0.5 / h);
-            let angular = DVec3::new(d.y_axis.z, d.z_axis.x, d.x_axis.y);
-            let got_linear = DVec3::new(column[0], column[1], column[2]);
-            let got_angular = DVec3::new(column[3], column[4], column[5]);
-            assert!((got_linear - linear).length() < 1e-8, "joint {j} linear");
-            assert!((got_angular - angular).length() < 1e-8, "joint {j} angular");
-        }
+        crate::assert_jacobian_matches_finite_differences(&arm, &q, "right arm");
     }
 }
 
