@@ -215,14 +215,7 @@ pub fn train(
         tool_use::bimanual::train_tool_net(&cfg.tool_net, &[&tool_approach], &data.samples, seed)?;
     let mut ik_nets = Vec::with_capacity(2);
     for hand in Hand::BOTH {
-        let ik_approach = ApproachFamily {
-            starts: vec![arms.arm(hand).rest_posture().to_vec()],
-            n_sequences: a.n_sequences,
-            n_steps: a.n_steps,
-            weight: a.weight,
-            variance: Variance::Isotropic(a.posture_variance),
-            unit_blocks: vec![],
-        };
+        let ik_approach = a.posture_family(arms.arm(hand).rest_posture());
         let mut families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
         if let Some(w) = &cfg.ik_wide_family {
             families.push(w);

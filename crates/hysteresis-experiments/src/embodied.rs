@@ -102,6 +102,19 @@ impl ApproachConfig {
         Ok(())
     }
 
+    /// The IK ELM's approach sequences: from `start` (the rest posture) to every sample, the
+    /// start perturbed with variance `posture_variance` per joint.
+    pub fn posture_family(&self, start: &[f64]) -> ApproachFamily {
+        ApproachFamily {
+            starts: vec![start.to_vec()],
+            n_sequences: self.n_sequences,
+            n_steps: self.n_steps,
+            weight: self.weight,
+            variance: Variance::Isotropic(self.posture_variance),
+            unit_blocks: vec![],
+        }
+    }
+
     /// The measured setting (docs/REPRODUCTION.md, "Tool use on the arm").
     pub fn standard() -> Self {
         Self {
@@ -399,14 +412,7 @@ pub fn train(
         ]),
         unit_blocks: std::iter::once(3..6).collect(),
     };
-    let ik_approach = ApproachFamily {
-        starts: vec![arm.rest_posture().to_vec()],
-        n_sequences: a.n_sequences,
-        n_steps: a.n_steps,
-        weight: a.weight,
-        variance: Variance::Isotropic(a.posture_variance),
-        unit_blocks: vec![],
-    };
+    let ik_approach = a.posture_family(arm.rest_posture());
     let mut ik_families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
     if let Some(w) = &cfg.ik_wide_family {
         ik_families.push(w);
