@@ -1,10 +1,11 @@
 //! `elm_fit/28000x500`: full training (scaling, hidden layer, normal equations, solve) of an
-//! ELM with I = 12, R = 500, O = 6 on 28,000 seeded rows.
+//! ELM with I = 12, R = 500, O = 6 on 28,000 seeded rows. `hidden_activations/1024x1000`: the
+//! hidden layer of one ridge block (1024 rows, I = 12, R = 1000), pre-activations and Fermi.
 
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use elm_core::{Elm, ElmConfig};
+use elm_core::{Elm, ElmConfig, HiddenLayer, InputScaling};
 use faer::Mat;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,5 +34,16 @@ fn bench_fit(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_fit);
+fn bench_activations(c: &mut Criterion) {
+    let (x, _) = data(1024, 12, 6);
+    let cfg = ElmConfig::paper().with_n_hidden(1000);
+    let scaling = InputScaling::fit(x.as_ref()).unwrap();
+    let hidden = HiddenLayer::random(&cfg, scaling, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+    let mut h = Mat::zeros(1024, 1000);
+    c.bench_function("hidden_activations/1024x1000", |b| {
+        b.iter(|| hidden.activations_into(x.as_ref(), h.as_mut()))
+    });
+}
+
+criterion_group!(benches, bench_fit, bench_activations);
 criterion_main!(benches);

@@ -194,7 +194,7 @@ pub(crate) fn fermi_slice<O: Ops4>(o: O, values: &mut [f64]) {
 
 /// The three stages on four vectors.
 #[inline(always)]
-fn fermi4<O: Ops4>(o: O, c: &FermiConsts, x: [O::V; 4]) -> [O::V; 4] {
+pub(crate) fn fermi4<O: Ops4>(o: O, c: &FermiConsts, x: [O::V; 4]) -> [O::V; 4] {
     let (r, k52) = fermi_reduce(o, c, x);
     let (p, q) = fermi_pade(o, c, r);
     fermi_finish(o, x, k52, p, q)

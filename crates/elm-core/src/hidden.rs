@@ -6,8 +6,8 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
-use crate::activation::{Kernel, dispatch, fermi_slice};
-use crate::simd4::{Ops4, OpsKernel, dispatch_ops};
+use crate::activation::{Kernel, dispatch, fermi_slice, fermi4};
+use crate::simd4::{FermiConsts, Ops4, OpsKernel, dispatch_ops};
 use crate::{BipConfig, ElmConfig, ElmError, InputScaling};
 
 /// The fixed random part of an ELM: input weights, slopes, biases and the input scaling.
@@ -301,6 +301,13 @@ impl HiddenLayer {
     }
 
     /// Activations of neuron `j` for all rows, given the input columns.
+    ///
+    /// Sixteen rows at a time, the pre-activations stay in four registers while the inputs
+    /// are added in input order (`b + w_0 x_0`, then `+ w_1 x_1`, ... by fused multiply-adds)
+    /// and go through the Fermi function before one store: the same operations, in the same
+    /// order, as one pass per input over the column followed by [`crate::fermi_in_place`],
+    /// so the bits are those of [`HiddenLayer::preactivation_into`] and [`crate::fermi`]. The
+    /// last partial group takes the pass-per-input path.
     #[inline]
     fn neuron_column(&self, j: usize, cols: &[&[f64]], out: &mut [f64]) {
         struct K<'a>(&'a HiddenLayer, usize, &'a [&'a [f64]], &'a mut [f64]);
@@ -310,14 +317,35 @@ impl HiddenLayer {
             fn run<O: Ops4>(self, o: O) {
                 let K(layer, j, cols, out) = self;
                 let r = layer.n_hidden();
-                out.fill(layer.b_eff[j]);
-                for (i, x) in cols.iter().enumerate() {
-                    let w = layer.w_eff[i * r + j];
-                    for (a, xv) in out.iter_mut().zip(x.iter()) {
-                        *a = w.mul_add(*xv, *a);
+                let b = layer.b_eff[j];
+                let consts = FermiConsts::get();
+                let full = out.len() / 16 * 16;
+                let (head, tail) = out.split_at_mut(full);
+                for (g, chunk) in head.chunks_exact_mut(16).enumerate() {
+                    let mut acc = [o.splat(b); 4];
+                    for (i, x) in cols.iter().enumerate() {
+                        let w = o.splat(layer.w_eff[i * r + j]);
+                        let x = &x[16 * g..16 * g + 16];
+                        for (v, a) in acc.iter_mut().enumerate() {
+                            let xv = o.load(x[4 * v..4 * v + 4].try_into().expect("four values"));
+                            *a = o.fma(w, xv, *a);
+                        }
+                    }
+                    let f = fermi4(o, consts, acc);
+                    for (dst, fv) in chunk.chunks_exact_mut(4).zip(f) {
+                        dst.copy_from_slice(&o.store(fv));
                     }
                 }
-                fermi_slice(o, out);
+                if !tail.is_empty() {
+                    tail.fill(b);
+                    for (i, x) in cols.iter().enumerate() {
+                        let w = layer.w_eff[i * r + j];
+                        for (a, xv) in tail.iter_mut().zip(&x[full..]) {
+                            *a = w.mul_add(*xv, *a);
+                        }
+                    }
+                    fermi_slice(o, tail);
+                }
             }
         }
         dispatch_ops(K(self, j, cols, out));

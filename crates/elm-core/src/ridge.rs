@@ -23,6 +23,7 @@ use faer::linalg::cholesky::llt::solve::solve_in_place;
 use faer::linalg::matmul::triangular::{BlockStructure, matmul as tri_matmul};
 use faer::{Accum, Mat, MatRef, Par};
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 use crate::hidden::check_finite;
 use crate::{ElmError, HiddenLayer};
@@ -95,7 +96,38 @@ pub struct RidgeAccumulator<'h> {
     pending: Vec<Block>,
     /// Binary-counter stack of (level, partial sums of 2^level blocks).
     stack: Vec<(u32, Partial)>,
+    /// Buffers of finished blocks for the next ones (no allocation, page faults or zeroing
+    /// per block).
+    spare: Spare,
     n_rows: usize,
+}
+
+/// Buffers kept between blocks. A spare Gram matrix has only ever been written in its lower
+/// triangle (its strict upper triangle is still the zeros it was allocated with), and the
+/// next block overwrites that whole lower triangle; a spare `[H Y]` is overwritten whole.
+/// Reuse therefore changes no bits.
+#[derive(Default)]
+struct Spare {
+    grams: Mutex<Vec<Mat<f64>>>,
+    augs: Mutex<Vec<Mat<f64>>>,
+}
+
+impl Spare {
+    /// A buffer of the given shape from `pool`, or a new one of zeros.
+    fn take(pool: &Mutex<Vec<Mat<f64>>>, rows: usize, cols: usize) -> Mat<f64> {
+        let mut pool = pool.lock().unwrap_or_else(|e| e.into_inner());
+        match pool
+            .iter()
+            .position(|m| m.nrows() == rows && m.ncols() == cols)
+        {
+            Some(i) => pool.swap_remove(i),
+            None => Mat::zeros(rows, cols),
+        }
+    }
+
+    fn give(pool: &Mutex<Vec<Mat<f64>>>, m: Mat<f64>) {
+        pool.lock().unwrap_or_else(|e| e.into_inner()).push(m);
+    }
 }
 
 impl<'h> RidgeAccumulator<'h> {
@@ -109,6 +141,7 @@ impl<'h> RidgeAccumulator<'h> {
             current: Block::new(block_rows, hidden.n_inputs(), n_outputs),
             pending: Vec::new(),
             stack: Vec::new(),
+            spare: Spare::default(),
             n_rows: 0,
         }
     }
@@ -248,9 +281,10 @@ impl<'h> RidgeAccumulator<'h> {
     fn process_pending(&mut self) {
         let hidden = self.hidden;
         let blocks = std::mem::take(&mut self.pending);
+        let spare = &self.spare;
         let partials: Vec<Partial> = blocks
             .par_iter()
-            .map(|b| block_partial(hidden, b))
+            .map(|b| block_partial(hidden, b, spare))
             .collect();
         for p in partials {
             self.stack.push((0, p));
@@ -261,6 +295,7 @@ impl<'h> RidgeAccumulator<'h> {
                 let (_, left) = self.stack.last_mut().unwrap();
                 left.add(&right);
                 self.stack.last_mut().unwrap().0 = level + 1;
+                Spare::give(&self.spare.grams, right.gram);
             }
         }
     }
@@ -306,12 +341,12 @@ impl Block {
     }
 }
 
-fn block_partial(hidden: &HiddenLayer, block: &Block) -> Partial {
+fn block_partial(hidden: &HiddenLayer, block: &Block, spare: &Spare) -> Partial {
     let r = hidden.n_hidden();
     let o = block.targets.ncols();
     let rows = block.rows;
     let inputs = block.inputs.as_ref().subrows(0, rows);
-    let mut aug = Mat::<f64>::zeros(rows, r + o);
+    let mut aug = Spare::take(&spare.augs, rows, r + o);
     hidden.activations_into(inputs, aug.as_mut().subcols_mut(0, r));
     aug.as_mut()
         .subcols_mut(r, o)
@@ -325,7 +360,7 @@ fn block_partial(hidden: &HiddenLayer, block: &Block) -> Partial {
             }
         }
     }
-    let mut gram = Mat::<f64>::zeros(r + o, r + o);
+    let mut gram = Spare::take(&spare.grams, r + o, r + o);
     tri_matmul(
         gram.as_mut(),
         BlockStructure::TriangularLower,
@@ -337,6 +372,7 @@ fn block_partial(hidden: &HiddenLayer, block: &Block) -> Partial {
         1.0,
         Par::Seq,
     );
+    Spare::give(&spare.augs, aug);
     Partial { gram }
 }
 

@@ -467,15 +467,23 @@ fn batch_activations_equal_the_single_sample_preactivations_squashed_bitwise() {
     // The training path (batch activations, column by column) and the closed-loop path
     // (pre-activations of one sample, then the Fermi function) must give the same bits, or the
     // net would not be evaluated as it was trained.
-    for (n_hidden, rows) in [(7, 33), (64, 200), (501, 17)] {
-        let (x, _) = data(rows, 4, 1, 40 + n_hidden as u64);
+    // Rows below, at and past multiples of 16 (the batch path's register groups), and input
+    // counts around the single-sample path's groups of four.
+    for (n_hidden, rows, n_in) in [
+        (7, 33, 4),
+        (64, 200, 4),
+        (501, 17, 4),
+        (40, 48, 13),
+        (9, 5, 1),
+    ] {
+        let (x, _) = data(rows, n_in, 1, 40 + n_hidden as u64);
         let cfg = ElmConfig::paper().with_n_hidden(n_hidden);
         let scaling = InputScaling::fit(x.as_ref()).unwrap();
         let hidden = HiddenLayer::random(&cfg, scaling, &mut rng(3)).unwrap();
         let h = hidden.activations(x.as_ref());
         let mut pre = vec![0.0; n_hidden];
         for row in 0..rows {
-            let u: Vec<f64> = (0..4).map(|i| x[(row, i)]).collect();
+            let u: Vec<f64> = (0..n_in).map(|i| x[(row, i)]).collect();
             hidden.preactivation_into(&u, &mut pre);
             for (j, a) in pre.iter().enumerate() {
                 assert_eq!(
