@@ -25,7 +25,8 @@
 //!   `c`); `y_o = (a_0 + a_1) + (a_2 + a_3)`.
 //!
 //! More than [`MAX_FUSED`] outputs: the activations are stored first and the readout runs
-//! over them in blocks of outputs, in the same order.
+//! over them in blocks of [`STORED_BLOCK`] outputs, in the same order (each output's sum is
+//! independent of the others, so both paths give the same bits).
 
 use faer::traits::pulp::{as_arrays, as_arrays_mut};
 
@@ -40,9 +41,14 @@ const GROUP: usize = 4 * NV;
 /// Vectors per group.
 const NV: usize = 2;
 
-/// Outputs accumulated in registers in one sweep; more outputs take one sweep per block of
-/// this many over stored activations.
-const MAX_FUSED: usize = 8;
+/// Outputs accumulated in registers in one sweep (up to 12, which covers an arm with its torso:
+/// `coupled_step/icub_left_torso`, whose IK ELM has 10 outputs, took 9.2 us fused against
+/// 9.9 us stored).
+const MAX_FUSED: usize = 12;
+
+/// More outputs than [`MAX_FUSED`]: one sweep per block of this many over the stored
+/// activations.
+const STORED_BLOCK: usize = 8;
 
 /// The single-sample forward pass: adds inputs `first..` to the pre-activations `start`,
 /// squashes them and applies the readout. `h` is work space of length R (used only for more
@@ -101,10 +107,14 @@ impl Forward<'_> {
             6 => pipelined::<O, 6>(o, &net, w_out, out),
             7 => pipelined::<O, 7>(o, &net, w_out, out),
             8 => pipelined::<O, 8>(o, &net, w_out, out),
+            9 => pipelined::<O, 9>(o, &net, w_out, out),
+            10 => pipelined::<O, 10>(o, &net, w_out, out),
+            11 => pipelined::<O, 11>(o, &net, w_out, out),
+            12 => pipelined::<O, 12>(o, &net, w_out, out),
             _ => {
                 net.activations(o, h);
-                for (b, block) in out.chunks_mut(MAX_FUSED).enumerate() {
-                    let w = &w_out[b * MAX_FUSED * r..];
+                for (b, block) in out.chunks_mut(STORED_BLOCK).enumerate() {
+                    let w = &w_out[b * STORED_BLOCK * r..];
                     match block.len() {
                         1 => readout_stored::<O, 1>(o, h, w, block),
                         2 => readout_stored::<O, 2>(o, h, w, block),

@@ -53,7 +53,7 @@ fn model(n_hidden: usize, n_in: usize, n_out: usize, seed: u64) -> Elm {
 fn every_path_gives_the_documented_bits() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for &r in &[1, 4, 7, 8, 9, 15, 16, 17, 24, 41, 500] {
-        for &n_out in &[1, 2, 3, 5, 6, 7, 8, 9, 13, 17] {
+        for &n_out in &[1, 2, 3, 5, 6, 7, 8, 9, 10, 12, 13, 17] {
             let elm = model(r, 5, n_out, (r * 100 + n_out) as u64);
             let u: Vec<f64> = (0..5).map(|_| rng.random_range(-1.5..1.5)).collect();
             let want = reference(&elm, &u);
