@@ -76,26 +76,28 @@ pub fn preset_tool() -> BimanualStick {
 
 /// The bimanual tool ELM: the one-hand tool ELM preset ([`tool_use::coupled::tool_net_preset`]:
 /// the paper's S = 7, K = 5, Sigma = 0.001 I, dt = 1, W_in ~ U(-0.2, 0.2)) with both grasp
-/// axes renormalised in every training point, R = 500: on this range it reaches the grasps as
-/// R = 700 does (5 seeds: success 100% against 99-100% of the oracle-reachable trials, medians
-/// 0.04-0.06 against 0.03-0.05 cm) for less training (`docs/REPRODUCTION.md`, "Both arms").
+/// axes renormalised in every training point, R = 300: on this range it reaches the grasps as
+/// R = 500 and 700 do (5 seeds, with R = 300 IK ELMs: success 98.9-100% of the
+/// oracle-reachable trials, medians 0.05-0.07 cm) for less training (`docs/REPRODUCTION.md`,
+/// "Both arms").
 pub fn bimanual_tool_net() -> SpConfig {
     let mut sp = SpConfig::paper().with_dt(1.0);
     for block in AXIS_BLOCKS {
         sp = sp.with_unit_block(block);
     }
-    sp.elm = sp.elm.with_input_weight_scale(0.2).with_n_hidden(500);
+    sp.elm = sp.elm.with_input_weight_scale(0.2).with_n_hidden(300);
     sp
 }
 
 /// Each arm's IK ELM: the embodied IK ELM ([`crate::embodied::embodied_ik_net`]: the paper's 7
-/// local sequences, dt = 1, alpha = 1e-6) with R = 500. The 7-joint arm on a 15 cm zone needs
-/// less than the 10-joint arm on the embodied stick: R = 500 reaches the grasps as R = 800 does
-/// (5 seeds: success 99-100% of the oracle-reachable trials, medians 0.03-0.05 cm either way)
-/// for 40% less training (`docs/REPRODUCTION.md`, "Both arms").
+/// local sequences, dt = 1, alpha = 1e-6) with R = 300. The 7-joint arm on a 15 cm zone needs
+/// less than the 10-joint arm on the embodied stick: R = 300 reaches the grasps as R = 500 and
+/// 800 do (5 seeds: success 98.9-100% of the oracle-reachable trials, medians 0.05-0.07 cm
+/// against 0.04-0.06 cm at R = 500) for half the training (`docs/REPRODUCTION.md`, "Both
+/// arms").
 pub fn bimanual_ik_net() -> SpConfig {
     let mut sp = crate::embodied::embodied_ik_net();
-    sp.elm = sp.elm.with_n_hidden(500);
+    sp.elm = sp.elm.with_n_hidden(300);
     sp
 }
 
