@@ -112,6 +112,10 @@ impl Forward<'_> {
             11 => pipelined::<O, 11>(o, &net, w_out, out),
             12 => pipelined::<O, 12>(o, &net, w_out, out),
             _ => {
+                debug_assert!(
+                    out.len() > MAX_FUSED,
+                    "every fused output count has its arm"
+                );
                 net.activations(o, h);
                 for (b, block) in out.chunks_mut(STORED_BLOCK).enumerate() {
                     let w = &w_out[b * STORED_BLOCK * r..];

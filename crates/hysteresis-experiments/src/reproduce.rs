@@ -582,26 +582,38 @@ fn choose(
     }
 }
 
-/// What the tool-use thread returns: every seed's trials and arm sweep, the saved model files
-/// (relative to the output folder) and the phase times.
-type ToolUseSeeds = (Vec<embodied::EmbodiedSeed>, Vec<String>, Vec<(String, f64)>);
+/// What a tool-use pipeline beside the paper's returns: its data, every seed's results, the
+/// saved model files (relative to the output folder) and the phase times.
+struct SideRun<D, S> {
+    data: D,
+    seeds: Vec<S>,
+    models: Vec<String>,
+    timing: Vec<(String, f64)>,
+}
 
-/// What the bimanual thread returns: every seed's trials, the saved model files and the phase
-/// times.
-type BimanualSeeds = (Vec<BimanualTrials>, Vec<String>, Vec<(String, f64)>);
-
-/// Both arms on one stick for every network seed: trains the bimanual model, saves it as
-/// `models/bimanual_seed<N>.json` under `out_dir`, runs the bimanual grasp trials.
+/// Both arms on one stick for every network seed: generates the bimanual data, trains the
+/// bimanual model, saves it as `models/bimanual_seed<N>.json` under `out_dir`, runs the
+/// bimanual grasp trials.
 fn bimanual_seeds(
     cfg: &bimanual_exp::BimanualConfig,
-    data: &bimanual_exp::BimanualData,
     seeds: &[u64],
     out_dir: &std::path::Path,
-) -> Result<BimanualSeeds, ExperimentError> {
+) -> Result<SideRun<bimanual_exp::BimanualData, BimanualTrials>, ExperimentError> {
     let mut timing = Vec::new();
     let mut out = Vec::new();
     let mut models = Vec::new();
+    let t = Instant::now();
+    let data = bimanual_exp::generate_data(cfg)?;
+    timing.push((
+        format!(
+            "bimanual: grasp data for both arms ({} samples)",
+            cfg.data.n_samples
+        ),
+        t.elapsed().as_secs_f64(),
+    ));
+    let data_ref = &data;
     for &seed in seeds {
+        let data = data_ref;
         let t = Instant::now();
         let model = bimanual_exp::train(cfg, data, seed)?;
         timing.push((
@@ -621,23 +633,38 @@ fn bimanual_seeds(
             t.elapsed().as_secs_f64(),
         ));
     }
-    Ok((out, models, timing))
+    Ok(SideRun {
+        data,
+        seeds: out,
+        models,
+        timing,
+    })
 }
 
-/// Tool use on the arm for every network seed: trains the coupled model, saves it as
-/// `models/coupled_seed<N>.json` under `out_dir`, runs the grasp trials and Fig. 9 left on the
-/// arm.
+/// Tool use on the arm for every network seed: generates the grasp data, trains the coupled
+/// model, saves it as `models/coupled_seed<N>.json` under `out_dir`, runs the grasp trials and
+/// Fig. 9 left on the arm.
 fn tool_use_seeds(
     cfg: &embodied::EmbodiedConfig,
-    data: &embodied::EmbodiedData,
     seeds: &[u64],
     out_dir: &std::path::Path,
-) -> Result<ToolUseSeeds, ExperimentError> {
+) -> Result<SideRun<embodied::EmbodiedData, embodied::EmbodiedSeed>, ExperimentError> {
     let mut timing = Vec::new();
     let mut timed = |name: String, t: Instant| timing.push((name, t.elapsed().as_secs_f64()));
     let mut out = Vec::new();
     let mut models = Vec::new();
+    let t = Instant::now();
+    let data = embodied::generate_data(cfg)?;
+    timed(
+        format!(
+            "tool use: grasp data on the embodied stick ({} samples)",
+            cfg.data.n_samples
+        ),
+        t,
+    );
+    let data_ref = &data;
     for &seed in seeds {
+        let data = data_ref;
         let t = Instant::now();
         let coupled = embodied::train(cfg, data, seed)?;
         timed(format!("seed {seed}: tool use: train the coupled model"), t);
@@ -654,7 +681,12 @@ fn tool_use_seeds(
             t,
         );
     }
-    Ok((out, models, timing))
+    Ok(SideRun {
+        data,
+        seeds: out,
+        models,
+        timing,
+    })
 }
 
 /// The reported variant when no comparison ran (`hysteresis.compare_seeds = 0`): the one the
@@ -705,6 +737,24 @@ pub fn run(
         observer,
         timing: &mut timing,
     };
+    // Tool use on the arms is independent of the paper's nets: the one-arm seeds and the
+    // bimanual ones (each with its own data) run on their own threads beside the paper's
+    // pipeline from the start, all sharing the rayon pool, so that one pipeline's sequential
+    // stretches (data generation, sweeps, file writes) leave the cores to the others. Every
+    // result is the same bits either way.
+    let tool_use_thread = {
+        let (cfg, seeds) = (cfg.tool_use.clone(), cfg.network_seeds.clone());
+        let out_dir = opts.out_dir.clone();
+        std::thread::spawn(move || tool_use_seeds(&cfg, &seeds, &out_dir))
+    };
+    // The bimanual seeds on a third thread: measured against running them after the paper's
+    // nets (77 s median) and after the one-arm seeds on their thread (83 s), this order is the
+    // fastest (70 s; docs/PERFORMANCE.md).
+    let bimanual_thread = {
+        let (cfg, seeds) = (cfg.bimanual.clone(), cfg.network_seeds.clone());
+        let out_dir = opts.out_dir.clone();
+        std::thread::spawn(move || bimanual_seeds(&cfg, &seeds, &out_dir))
+    };
     let stick: Stick = cfg.tool_data.stick;
     let Datasets {
         tool,
@@ -720,45 +770,6 @@ pub fn run(
         "Fig. 9 right: where the families exist along the path",
         || fig9_right::path_support(&cfg.fig9_right, &cfg.robot_data, &arm, &train),
     )?;
-    let embodied_data = clock.phase(
-        &format!(
-            "tool use: grasp data on the embodied stick ({} samples)",
-            cfg.tool_use.data.n_samples
-        ),
-        || embodied::generate_data(&cfg.tool_use),
-    )?;
-    let bimanual_data = clock.phase(
-        &format!(
-            "bimanual: grasp data for both arms ({} samples)",
-            cfg.bimanual.data.n_samples
-        ),
-        || bimanual_exp::generate_data(&cfg.bimanual),
-    )?;
-    // Tool use on the arms is independent of the paper's nets: the one-arm seeds and the
-    // bimanual ones run on their own threads beside the paper's pipeline, all sharing the rayon
-    // pool, so that one pipeline's sequential stretches (sweeps, file writes) leave the cores to
-    // the others. Every result is the same bits either way.
-    let tool_use_thread = {
-        let (cfg, data, seeds) = (
-            cfg.tool_use.clone(),
-            embodied_data.clone(),
-            cfg.network_seeds.clone(),
-        );
-        let out_dir = opts.out_dir.clone();
-        std::thread::spawn(move || tool_use_seeds(&cfg, &data, &seeds, &out_dir))
-    };
-    // The bimanual seeds on a third thread: measured against running them after the paper's
-    // nets (77 s median) and after the one-arm seeds on their thread (83 s), this order is the
-    // fastest (70 s; docs/PERFORMANCE.md).
-    let bimanual_thread = {
-        let (cfg, data, seeds) = (
-            cfg.bimanual.clone(),
-            bimanual_data.clone(),
-            cfg.network_seeds.clone(),
-        );
-        let out_dir = opts.out_dir.clone();
-        std::thread::spawn(move || bimanual_seeds(&cfg, &data, &seeds, &out_dir))
-    };
     let mut tool_figures = None;
     let hyst = &cfg.hysteresis;
     let half_width = stick.morphology.indifference_half_width_m;
@@ -915,10 +926,20 @@ pub fn run(
             fig9_right,
         ));
     }
-    let (tool_use_out, model_files, tool_use_timing) = tool_use_thread
+    let SideRun {
+        data: embodied_data,
+        seeds: tool_use_out,
+        models: model_files,
+        timing: tool_use_timing,
+    } = tool_use_thread
         .join()
         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
-    let (bimanual_out, bimanual_models, bimanual_timing) = bimanual_thread
+    let SideRun {
+        data: bimanual_data,
+        seeds: bimanual_out,
+        models: bimanual_models,
+        timing: bimanual_timing,
+    } = bimanual_thread
         .join()
         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
     for (phase, seconds) in tool_use_timing.into_iter().chain(bimanual_timing) {
