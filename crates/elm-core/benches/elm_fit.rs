@@ -1,11 +1,14 @@
 //! `elm_fit/28000x500`: full training (scaling, hidden layer, normal equations, solve) of an
 //! ELM with I = 12, R = 500, O = 6 on 28,000 seeded rows. `hidden_activations/1024x1000`: the
 //! hidden layer of one ridge block (1024 rows, I = 12, R = 1000), pre-activations and Fermi.
+//! `ridge_block/1024x1000`: one whole block of the normal equations (its activations and the
+//! lower triangle of `[H Y]^T [H Y]`, 1024 x 1006, about 1.04e9 multiply-adds), the reference
+//! for this machine's speed in `docs/PERFORMANCE.md`.
 
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use elm_core::{Elm, ElmConfig, HiddenLayer, InputScaling};
+use elm_core::{Elm, ElmConfig, HiddenLayer, InputScaling, RidgeAccumulator};
 use faer::Mat;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,5 +48,22 @@ fn bench_activations(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_fit, bench_activations);
+fn bench_ridge_block(c: &mut Criterion) {
+    let (x, y) = data(1024, 12, 6);
+    let cfg = ElmConfig::paper().with_n_hidden(1000);
+    let scaling = InputScaling::fit(x.as_ref()).unwrap();
+    let hidden = HiddenLayer::random(&cfg, scaling, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+    let mut group = c.benchmark_group("ridge_block");
+    group.sample_size(10);
+    group.bench_function("1024x1000", |b| {
+        b.iter(|| {
+            let mut acc = RidgeAccumulator::new(&hidden, 6);
+            acc.push(x.as_ref(), y.as_ref()).unwrap();
+            acc.finish().unwrap()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_fit, bench_activations, bench_ridge_block);
 criterion_main!(benches);
