@@ -14,7 +14,7 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use stick_tool::{Grasp, Stick, Tool, ToolConfig, ToolConfigRange};
+use stick_tool::{Grasp, Stick, ToolConfig, ToolConfigRange};
 
 use crate::ExperimentError;
 use crate::io::{CsvTable, format_csv, read_text, write_atomic};
@@ -82,12 +82,9 @@ impl ToolDataConfig {
 /// stick it places (position uniform along the stick, thumb direction from the morphology).
 pub fn generate_tool_dataset(cfg: &ToolDataConfig) -> Vec<ToolSample> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-    (0..cfg.n_samples)
-        .map(|_| {
-            let config = cfg.range.sample(&mut rng);
-            let grasp = cfg.stick.sample_grasp(&config, &mut rng);
-            ToolSample { config, grasp }
-        })
+    stick_tool::sample_dataset(&cfg.stick, &cfg.range, cfg.n_samples, &mut rng)
+        .into_iter()
+        .map(|(config, grasp)| ToolSample { config, grasp })
         .collect()
 }
 

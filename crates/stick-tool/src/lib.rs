@@ -16,6 +16,13 @@
 //! [`BimanualStick`] is a stick held with both hands: a zone per hand and the thumb of each
 //! pointing away from the other hand; each hand's view ([`HandOnStick`]) is a [`Tool`].
 //!
+//! [`Wheel`] is the paper's other example tool (its introduction): a steering wheel's rim,
+//! grasped with the axis tangent to it and the thumb up along the rim on either side
+//! ([`wheel`]).
+//!
+//! [`sample_dataset`] draws D1 for any [`Tool`]: tool configurations uniform in a range, one
+//! valid grasp each.
+//!
 //! Deliberately ignored: robots, joint angles, neural networks, the robot's root frame. Pairing
 //! a grasp with an arm happens where tool and robot meet (`hysteresis-experiments`).
 //!
@@ -46,10 +53,12 @@
 mod bimanual;
 mod config;
 mod stick;
+pub mod wheel;
 
 pub use bimanual::{BimanualStick, Hand, HandOnStick};
 pub use config::{ToolConfig, ToolConfigRange};
 pub use stick::{Allowed, EndThumbs, GraspMorphology, Solution, Stick};
+pub use wheel::{RimAllowed, RimDirection, Wheel, WheelMorphology};
 
 use glam::DVec3;
 use rand::Rng;
@@ -111,8 +120,37 @@ pub trait Tool {
     fn allows(&self, config: &ToolConfig, grasp: &Grasp) -> bool;
 
     /// The tool's outline placed by `config`, a polyline through the part a hand may hold (for
-    /// drawings and result files): a stick's two ends.
+    /// drawings and result files): a stick's two ends, a wheel's closed rim.
     fn outline(&self, config: &ToolConfig) -> Vec<DVec3>;
+}
+
+/// Draws D1 (paper Sect. 4.1) for any tool: `n` tool configurations uniform in `range`, each
+/// with one valid grasp from [`Tool::sample_grasp`], drawn in that order from `rng` (so the same
+/// seed gives the same samples, whatever the tool's type).
+///
+/// ```
+/// use rand::SeedableRng;
+/// use stick_tool::{Stick, Tool, ToolConfigRange, sample_dataset};
+///
+/// let stick = Stick::paper();
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+/// let d1 = sample_dataset(&stick, &ToolConfigRange::paper(), 100, &mut rng);
+/// assert_eq!(d1.len(), 100);
+/// assert!(d1.iter().all(|(p, g)| stick.position_error(p, g) < 1e-12));
+/// ```
+pub fn sample_dataset<T: Tool + ?Sized, R: Rng + ?Sized>(
+    tool: &T,
+    range: &ToolConfigRange,
+    n: usize,
+    rng: &mut R,
+) -> Vec<(ToolConfig, Grasp)> {
+    (0..n)
+        .map(|_| {
+            let config = range.sample(rng);
+            let grasp = tool.sample_grasp(&config, rng);
+            (config, grasp)
+        })
+        .collect()
 }
 
 /// Errors of this crate.

@@ -11,6 +11,8 @@ use stick_tool::{
     ToolError,
 };
 
+mod wheel;
+
 fn deg(x: f64) -> f64 {
     x.to_radians()
 }

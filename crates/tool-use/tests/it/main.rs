@@ -3,6 +3,7 @@
 
 mod bimanual;
 mod grasp_command;
+mod tools;
 
 use glam::DVec3;
 use icub_kinematics::{Chain, LinearConstraints};
