@@ -347,15 +347,64 @@ impl ArmDescription {
     }
 
     /// The names [`ArmDescription::preset`] knows.
-    pub const PRESETS: [&'static str; 4] = [
+    pub const PRESETS: [&'static str; 5] = [
         "icub-left",
         "icub-left-torso",
         "icub-right",
         "icub-right-torso",
+        "panda",
     ];
 
+    /// The Franka Emika Panda (7 joints) from its published URDF ([`PANDA_URDF`]), base
+    /// `panda_link0`, tip `panda_hand_tcp` (the point between the fingertips, 0.1034 m beyond
+    /// the hand along its z).
+    ///
+    /// - Hand axes: the fingers close along the hand's y axis and approach along its z axis,
+    ///   so a stick held between the closed fingers lies along the hand's x axis, the grasp
+    ///   axis; the point axis is z. The gripper is symmetric under a half turn about z and
+    ///   has no thumb: the grasp axis' sign is only the name of the hand's +x side, which the
+    ///   stick's morphology then assigns like a thumb (a gripper with a marked jaw).
+    /// - Solution families: the approach axis (hand z) pointing down (`above`) or up (`below`),
+    ///   a [`FamilyClassifier::TipAxisSign`]. Measured (`examples/panda_families.rs`): for 40
+    ///   grasps on a stick 0.5 m in front of the base and 0.3 m up, solved from 40 random
+    ///   starts each, the solver found both at every grasp (691 and 472 of 1163 solutions);
+    ///   every single joint also takes both signs at every grasp, so no joint sign separates
+    ///   postures the way the approach does (the 7-joint arm has a 2-dimensional manifold of
+    ///   solutions for a 5-dimensional grasp).
+    /// - Rest posture [`PANDA_REST_POSTURE_DEG`], family postures [`PANDA_ABOVE_POSTURE_DEG`]
+    ///   and [`PANDA_BELOW_POSTURE_DEG`]; no linear constraints beyond the joint limits; body
+    ///   frame z up, front +x.
+    ///
+    /// # Errors
+    /// None in practice (the preset is tested); the `Result` is the loader's.
+    pub fn panda() -> Result<Self, ToolUseError> {
+        let deg = |v: [f64; 7]| v.iter().map(|x| x.to_radians()).collect::<Vec<_>>();
+        let chain = Chain::from_urdf_str(PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+        Self::new(
+            "panda",
+            chain,
+            HandAxes {
+                grasp_axis: DVec3::X,
+                point_axis: DVec3::Z,
+            },
+            deg(PANDA_REST_POSTURE_DEG),
+        )?
+        .with_body_frame(BodyFrame {
+            up: DVec3::Z,
+            front: DVec3::X,
+        })?
+        .with_families(
+            FamilyClassifier::TipAxisSign {
+                tip_axis: DVec3::Z,
+                base_direction: DVec3::NEG_Z,
+                names: ["above".into(), "below".into()],
+            },
+            vec![deg(PANDA_ABOVE_POSTURE_DEG), deg(PANDA_BELOW_POSTURE_DEG)],
+        )
+    }
+
     /// A preset by its name ([`ArmDescription::PRESETS`], the names [`ArmDescription::name`]
-    /// gives): `icub-left`, `icub-left-torso`, `icub-right` or `icub-right-torso`.
+    /// gives): `icub-left`, `icub-left-torso`, `icub-right`, `icub-right-torso` or `panda`.
     ///
     /// # Errors
     /// [`ToolUseError::Arm`] for an unknown name, listing the known ones.
@@ -366,6 +415,7 @@ impl ArmDescription {
             "icub-left-torso" => (Side::Left, Torso::Free),
             "icub-right" => (Side::Right, Torso::Blocked),
             "icub-right-torso" => (Side::Right, Torso::Free),
+            "panda" => return Self::panda(),
             other => {
                 return Err(ToolUseError::arm(
                     "name",
@@ -638,6 +688,22 @@ impl ArmDescription {
         })
     }
 }
+
+/// The Franka Emika Panda URDF as vendored (`fixtures/robots/franka_panda/panda.urdf`, from
+/// Gepetto/example-robot-data, Apache-2.0; `SOURCE.md` beside it), embedded at compile time.
+pub const PANDA_URDF: &str = include_str!("../../../fixtures/robots/franka_panda/panda.urdf");
+/// The Panda's rest posture (deg): the `ready` pose of Franka's ROS examples (franka_ros
+/// `move_to_start`: 0, -45, 0, -135, 0, 90, 45), the gripper pointing down in front of the
+/// base.
+pub const PANDA_REST_POSTURE_DEG: [f64; 7] = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0];
+/// The Panda's typical posture of the `above` family (deg): the medoid of the cartesian
+/// solver's solutions with the fingers pointing down, for 40 grasps on a stick 0.5 m in front
+/// of the base, 0.3 m up, each solved from 40 random starts
+/// (`cargo run --release -p tool-use --example panda_families`).
+pub const PANDA_ABOVE_POSTURE_DEG: [f64; 7] = [1.0, 0.0, 4.0, -121.0, 1.0, 111.0, -40.0];
+/// The Panda's typical posture of the `below` family (deg): the medoid of the solutions with
+/// the fingers pointing up, from the same measurement.
+pub const PANDA_BELOW_POSTURE_DEG: [f64; 7] = [21.0, 71.0, -34.0, -91.0, -85.0, 26.0, 30.0];
 
 /// The iCub's rest posture (deg): shoulder pitch -30, roll 30, yaw 0, elbow 50, wrist neutral
 /// (a relaxed arm in front of the body; D2's solver start).

@@ -3,6 +3,7 @@
 
 mod bimanual;
 mod grasp_command;
+mod panda;
 mod tools;
 
 use glam::DVec3;
