@@ -3,6 +3,8 @@
 //!
 //! - `reproduce`: regenerate the datasets, train, evaluate every figure and table of the paper,
 //!   print them side by side with the published numbers, write `target/reproduce/`.
+//! - `tool-use --arm A --tool T`: one arm and one tool end to end (grasp data, the tool and IK
+//!   ELMs, grasp trials through FK), written to `target/tool-use/<arm>-<tool>/`.
 //! - `gen-urdf`: write `fixtures/icub/icub_{left,right}_arm_v2.urdf` (torso blocked, 7 joints)
 //!   and `fixtures/icub/icub_{left,right}_arm_v2_torso.urdf` (torso released, 10 joints) from the
 //!   DH tables in `icub-kinematics`.
@@ -14,6 +16,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use hysteresis_experiments::reproduce::{self, Event, ReproduceOptions};
 use indicatif::{ProgressBar, ProgressStyle};
+
+mod tool_use_cmd;
 
 #[derive(Parser)]
 #[command(about = "Project automation for the neural tool-use workspace")]
@@ -56,6 +60,22 @@ enum Command {
         /// Only points whose parameter contains this text (e.g. "wide").
         #[arg(long)]
         only: Option<String>,
+    },
+    /// One arm and one tool end to end: grasp data, the tool and IK ELMs, grasp trials through
+    /// FK beside the oracle; writes target/tool-use/<arm>-<tool>/.
+    ToolUse {
+        /// The arm preset: icub-left, icub-left-torso, icub-right, icub-right-torso, panda.
+        #[arg(long)]
+        arm: String,
+        /// The tool: stick or wheel.
+        #[arg(long)]
+        tool: String,
+        /// A JSON file whose fields replace the preset's, at any depth.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Where the files go (default target/tool-use/<arm>-<tool>).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Write the iCub left- and right-arm URDF fixtures (torso blocked and torso released) from
     /// the DH tables held in icub-kinematics.
@@ -138,6 +158,22 @@ fn main() -> Result<()> {
             sweep(&root, seeds, config.as_deref(), &out, only.as_deref())?;
         }
         Command::GenUrdf { check } => gen_urdf(&root, check)?,
+        Command::ToolUse {
+            arm,
+            tool,
+            config,
+            out,
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("target/tool-use/{arm}-{tool}")));
+            let out = if out.is_absolute() {
+                out
+            } else {
+                root.join(out)
+            };
+            tool_use_cmd::run(&arm, &tool, config.as_deref(), &out).with_context(|| {
+                format!("cargo xtask tool-use --arm {arm} --tool {tool} failed")
+            })?;
+        }
     }
     Ok(())
 }

@@ -18,7 +18,7 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::{ApproachFamily, GaussianFamily, SequenceFamily, SpConfig, Variance};
+use state_prediction::{GaussianFamily, SequenceFamily, SpConfig};
 use stick_tool::{BimanualStick, Hand, ToolConfigRange};
 use tool_use::bimanual::{
     AXIS_BLOCKS, BimanualArms, BimanualDataStats, BimanualModel, BimanualSample, BimanualSummary,
@@ -29,7 +29,7 @@ use tool_use::trials::{GraspTrialConfig, StartPostures};
 use tool_use::{CoupledConfig, Placement};
 
 use crate::ExperimentError;
-use crate::embodied::ApproachConfig;
+use tool_use::ApproachConfig;
 
 /// Everything the bimanual experiment uses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -148,7 +148,7 @@ impl BimanualConfig {
             w.validate(6, dof)
                 .map_err(|e| ExperimentError::config(f("ik_wide_family"), e.to_string()))?;
         }
-        self.approach.validate(&f("approach"))
+        Ok(self.approach.validate(&f("approach"))?)
     }
 }
 
@@ -190,29 +190,13 @@ pub fn train(
 ) -> Result<BimanualModel, ExperimentError> {
     let arms = &data.arms;
     let a = &cfg.approach;
-    let mut rest_e = Vec::with_capacity(12);
+    let mut rest = Vec::with_capacity(2);
     for hand in Hand::BOTH {
         let arm = arms.arm(hand);
-        let (rest, _) = arm.grasp_of(arm.rest_posture())?;
-        let g = cfg.placement.grasp_to_tool(&rest);
-        rest_e.extend(stick_tool::Grasp::new(g.position, g.axis.normalize()).to_array());
+        let (g, _) = arm.grasp_of(arm.rest_posture())?;
+        rest.push(cfg.placement.grasp_to_tool(&g));
     }
-    let hand_variance = [
-        a.position_variance,
-        a.position_variance,
-        a.position_variance,
-        a.axis_variance,
-        a.axis_variance,
-        a.axis_variance,
-    ];
-    let tool_approach = ApproachFamily {
-        starts: vec![rest_e],
-        n_sequences: a.n_sequences,
-        n_steps: a.n_steps,
-        weight: a.weight,
-        variance: Variance::PerComponent([hand_variance, hand_variance].concat()),
-        unit_blocks: AXIS_BLOCKS.to_vec(),
-    };
+    let tool_approach = a.grasp_family(&rest);
     let tool_net =
         tool_use::bimanual::train_tool_net(&cfg.tool_net, &[&tool_approach], &data.samples, seed)?;
     let mut ik_nets = Vec::with_capacity(2);

@@ -25,8 +25,9 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::{ApproachFamily, GaussianFamily, SequenceFamily, SpConfig, Variance};
+use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance};
 use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
+pub use tool_use::ApproachConfig;
 use tool_use::data::{GraspDataConfig, GraspDataStats, GraspSample};
 use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
 use tool_use::{ArmDescription, CoupledConfig, CoupledModel, Placement};
@@ -54,77 +55,6 @@ impl EmbodiedArm {
             Self::IcubLeft => ArmDescription::icub_left_v2()?,
             Self::IcubLeftTorso => ArmDescription::icub_left_v2_torso()?,
         })
-    }
-}
-
-/// The approach sequences ([`ApproachFamily`]) of both nets: from the robot's rest posture
-/// (IK ELM) and from the hand's rest grasp in the nominal tool frame (tool ELM) to every sample.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ApproachConfig {
-    /// Sequences per sample (each net); 2 (3 cost 20% more rows and, with D2 widened, lost the
-    /// left flip on one seed; measured in `docs/REPRODUCTION.md`).
-    pub n_sequences: usize,
-    /// K, points per sequence; 10.
-    pub n_steps: usize,
-    /// Row weight in the ridge sums; 0.1.
-    pub weight: f64,
-    /// Variance of the start's position perturbation, tool ELM (m^2); 0.003.
-    pub position_variance: f64,
-    /// Variance of the start's grasp-axis perturbation, tool ELM; 0.05.
-    pub axis_variance: f64,
-    /// Variance of the start posture's perturbation, IK ELM (rad^2); 0.01.
-    pub posture_variance: f64,
-}
-
-impl ApproachConfig {
-    /// Checks the values.
-    ///
-    /// # Errors
-    /// [`ExperimentError::Config`] for `field` unless K >= 2 and the weight and variances are
-    /// finite and non-negative.
-    pub fn validate(&self, field: &str) -> Result<(), ExperimentError> {
-        if self.n_steps < 2
-            || [
-                self.weight,
-                self.position_variance,
-                self.axis_variance,
-                self.posture_variance,
-            ]
-            .iter()
-            .any(|v| !(v.is_finite() && *v >= 0.0))
-        {
-            return Err(ExperimentError::config(
-                field,
-                "needs n_steps >= 2 and finite, non-negative weight and variances",
-            ));
-        }
-        Ok(())
-    }
-
-    /// The IK ELM's approach sequences: from `start` (the rest posture) to every sample, the
-    /// start perturbed with variance `posture_variance` per joint.
-    pub fn posture_family(&self, start: &[f64]) -> ApproachFamily {
-        ApproachFamily {
-            starts: vec![start.to_vec()],
-            n_sequences: self.n_sequences,
-            n_steps: self.n_steps,
-            weight: self.weight,
-            variance: Variance::Isotropic(self.posture_variance),
-            unit_blocks: vec![],
-        }
-    }
-
-    /// The measured setting (docs/REPRODUCTION.md, "Tool use on the arm").
-    pub fn standard() -> Self {
-        Self {
-            n_sequences: 2,
-            n_steps: 10,
-            weight: 0.1,
-            position_variance: 0.003,
-            axis_variance: 0.05,
-            posture_variance: 0.01,
-        }
     }
 }
 
@@ -395,23 +325,7 @@ pub fn train(
     let arm = &data.arm;
     let a = &cfg.approach;
     let (rest, _) = arm.grasp_of(arm.rest_posture())?;
-    let rest_e = cfg.placement.grasp_to_tool(&rest);
-    let rest_e = stick_tool::Grasp::new(rest_e.position, rest_e.axis.normalize());
-    let tool_approach = ApproachFamily {
-        starts: vec![rest_e.to_array().to_vec()],
-        n_sequences: a.n_sequences,
-        n_steps: a.n_steps,
-        weight: a.weight,
-        variance: Variance::PerComponent(vec![
-            a.position_variance,
-            a.position_variance,
-            a.position_variance,
-            a.axis_variance,
-            a.axis_variance,
-            a.axis_variance,
-        ]),
-        unit_blocks: std::iter::once(3..6).collect(),
-    };
+    let tool_approach = a.grasp_family(&[cfg.placement.grasp_to_tool(&rest)]);
     let ik_approach = a.posture_family(arm.rest_posture());
     let mut ik_families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
     if let Some(w) = &cfg.ik_wide_family {

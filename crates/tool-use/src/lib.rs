@@ -17,7 +17,10 @@
 //!   returns, beside an oracle (the solver asked for the same final grasp);
 //! - [`graspability::scan_line`]: where an arm can hold a placed stick, per thumb direction;
 //! - [`bimanual`]: both hands on one tool, a bimanual tool ELM (e in R^12) and one IK ELM per
-//!   arm ([`bimanual::BimanualModel::grasp`]), its data and its trials.
+//!   arm ([`bimanual::BimanualModel::grasp`]), its data and its trials;
+//! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick or a wheel)
+//!   end to end, the library side of `cargo xtask tool-use`; [`ApproachConfig`]: the approach
+//!   sequences from the rest posture that both nets train with.
 //!
 //! Deliberately ignored: the paper's protocols (they live in `hysteresis-experiments`),
 //! dynamics and contact (a grasp is a hand pose), plotting.
@@ -59,15 +62,18 @@
 //! None. The crates whose types appear in the API are re-exported (`faer`, `glam`, `rand`,
 //! `rand_chacha`, `icub_kinematics`, `state_prediction`, `stick_tool`).
 
+pub mod approach;
 pub mod arm;
 pub mod bimanual;
 pub mod coupled;
 pub mod data;
 mod error;
 pub mod graspability;
+pub mod pipeline;
 pub mod placement;
 pub mod trials;
 
+pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
 pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};
 pub use error::ToolUseError;

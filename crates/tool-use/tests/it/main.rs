@@ -4,6 +4,7 @@
 mod bimanual;
 mod grasp_command;
 mod panda;
+mod pipeline;
 mod tools;
 
 use glam::DVec3;

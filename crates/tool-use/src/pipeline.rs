@@ -1,0 +1,354 @@
+//! One arm, one tool, end to end: the grasp data (D1 and D2 in one pass, solved by the arm's
+//! cartesian solver), the tool ELM and the IK ELM trained by SP with approach sequences from
+//! the rest posture, the coupled model (Eq. 7-8) and grasp trials judged through FK beside the
+//! oracle. Any [`ArmDescription`] preset and any tool of [`ToolSpec`]; `cargo xtask tool-use
+//! --arm A --tool T` runs [`PipelineConfig::preset`] and writes the files.
+
+use serde::{Deserialize, Serialize};
+use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance};
+use stick_tool::{GraspMorphology, Stick, Tool, ToolConfig, ToolConfigRange, Wheel};
+
+use crate::data::{GraspDataConfig, GraspDataStats, GraspSample, generate};
+use crate::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
+use crate::{ApproachConfig, ArmDescription, CoupledConfig, CoupledModel, Placement, ToolUseError};
+
+/// The tools the pipeline knows, by name (a config's `"kind"`). Each is a [`Tool`]; this enum
+/// is [`Tool`] too, by delegation, so the pipeline is written once.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ToolSpec {
+    /// A stick ([`Stick`]).
+    Stick(Stick),
+    /// A steering wheel ([`Wheel`]).
+    Wheel(Wheel),
+}
+
+impl ToolSpec {
+    /// The names [`PipelineConfig::preset`] takes.
+    pub const NAMES: [&'static str; 2] = ["stick", "wheel"];
+
+    /// The tool's name (`stick`, `wheel`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Stick(_) => "stick",
+            Self::Wheel(_) => "wheel",
+        }
+    }
+
+    /// Checks the geometry.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ToolUseError> {
+        match self {
+            Self::Stick(s) => s.validate(),
+            Self::Wheel(w) => w.validate(),
+        }
+        .map_err(|e| ToolUseError::config(prefix, e.to_string()))
+    }
+}
+
+impl Tool for ToolSpec {
+    fn sample_grasp<R: rand::Rng + ?Sized>(
+        &self,
+        config: &ToolConfig,
+        rng: &mut R,
+    ) -> stick_tool::Grasp {
+        match self {
+            Self::Stick(t) => t.sample_grasp(config, rng),
+            Self::Wheel(t) => t.sample_grasp(config, rng),
+        }
+    }
+
+    fn position_error(&self, config: &ToolConfig, grasp: &stick_tool::Grasp) -> f64 {
+        match self {
+            Self::Stick(t) => t.position_error(config, grasp),
+            Self::Wheel(t) => t.position_error(config, grasp),
+        }
+    }
+
+    fn orientation_error(&self, config: &ToolConfig, grasp: &stick_tool::Grasp) -> f64 {
+        match self {
+            Self::Stick(t) => t.orientation_error(config, grasp),
+            Self::Wheel(t) => t.orientation_error(config, grasp),
+        }
+    }
+
+    fn allows(&self, config: &ToolConfig, grasp: &stick_tool::Grasp) -> bool {
+        match self {
+            Self::Stick(t) => t.allows(config, grasp),
+            Self::Wheel(t) => t.allows(config, grasp),
+        }
+    }
+
+    fn outline(&self, config: &ToolConfig) -> Vec<glam::DVec3> {
+        match self {
+            Self::Stick(t) => t.outline(config),
+            Self::Wheel(t) => t.outline(config),
+        }
+    }
+}
+
+/// Everything one arm-and-tool run needs; every field has the preset's value when a config
+/// file omits it ([`PipelineConfig::preset`] first, then the file's fields on top).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipelineConfig {
+    /// The arm, an [`ArmDescription::preset`] name.
+    pub arm: String,
+    /// The tool.
+    pub tool: ToolSpec,
+    /// Where the nominal tool frame lies in the arm's root frame.
+    pub placement: Placement,
+    /// The grasp data (its `tool_range` is the tool ELM's training range).
+    pub data: GraspDataConfig,
+    /// The tool ELM.
+    pub tool_net: SpConfig,
+    /// The IK ELM.
+    pub ik_net: SpConfig,
+    /// Wide sequences of the IK ELM with their own row weight.
+    pub ik_wide_family: Option<GaussianFamily>,
+    /// Approach sequences of both nets.
+    pub approach: ApproachConfig,
+    /// How the coupled model is iterated.
+    pub coupled: CoupledConfig,
+    /// The grasp trials (from the rest posture).
+    pub trials: GraspTrialConfig,
+    /// Network seeds, one coupled model and one set of trials each.
+    pub seeds: Vec<u64>,
+}
+
+/// The tool pose range of the presets: +-3 cm, +-10 deg.
+fn preset_range() -> ToolConfigRange {
+    ToolConfigRange {
+        max_translation_m: 0.03,
+        max_angle_rad: 10f64.to_radians(),
+    }
+}
+
+impl PipelineConfig {
+    /// The preset of one combination: `--arm` any [`ArmDescription::PRESETS`] name, `--tool`
+    /// `stick` or `wheel` ([`ToolSpec::NAMES`]).
+    ///
+    /// - Tools: the Panda's stick is 0.4 m across +y, 0.5 m in front of its base and 0.3 m up
+    ///   (where its solver reaches both approach families, `docs/frames.md`), the paper's
+    ///   inward thumbs with indifference over the middle half; an iCub's stick is the paper's
+    ///   nominal one, 0.5 m long. The wheel ([`Wheel::standard`], r = 0.18 m) stands upright
+    ///   facing the robot where the paper's stick lies: tool x along root +y, tool y up, its
+    ///   axis along root +x for the iCub (its front is -x) and -x for the Panda (front +x).
+    /// - Tool poses within +-3 cm and +-10 deg; 1000 samples (seed 11).
+    /// - Nets: the tool ELM preset with R = 700; the IK ELM with the paper's 7 local sequences,
+    ///   dt = 1, R = 800, 3 wide sequences with row weight 0.3; 2 approach sequences each
+    ///   ([`ApproachConfig::standard`]) — the embodied iCub stick's measured nets
+    ///   (`docs/REPRODUCTION.md`, "Tool use on the arm"), not tuned for these combinations.
+    /// - 100 trials per seed from rest (seed 21), seeds 1-3.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for an unknown arm or tool name.
+    pub fn preset(arm: &str, tool: &str) -> Result<Self, ToolUseError> {
+        let panda = arm == "panda";
+        if !ArmDescription::PRESETS.contains(&arm) {
+            return Err(ToolUseError::config(
+                "arm",
+                format!(
+                    "unknown arm `{arm}` (known: {})",
+                    ArmDescription::PRESETS.join(", ")
+                ),
+            ));
+        }
+        let (centre, front) = if panda {
+            (glam::DVec3::new(0.5, 0.0, 0.3), glam::DVec3::X)
+        } else {
+            let nominal = Placement::paper();
+            (nominal.stick_centre_m, glam::DVec3::NEG_X)
+        };
+        let (tool, placement) = match tool {
+            "stick" => (
+                ToolSpec::Stick(Stick {
+                    length_m: if panda { 0.4 } else { 0.5 },
+                    morphology: GraspMorphology {
+                        indifference_half_width_m: if panda { 0.1 } else { 0.125 },
+                        ..GraspMorphology::paper()
+                    },
+                }),
+                Placement::through(centre, glam::DVec3::Y, glam::DVec3::Z)?,
+            ),
+            "wheel" => (
+                ToolSpec::Wheel(Wheel::standard()),
+                // Tool x along root +y and tool z toward the robot (against its front), so
+                // tool y, the wheel's top, is up.
+                Placement::through(centre, glam::DVec3::Y, -front)?,
+            ),
+            other => {
+                return Err(ToolUseError::config(
+                    "tool",
+                    format!(
+                        "unknown tool `{other}` (known: {})",
+                        ToolSpec::NAMES.join(", ")
+                    ),
+                ));
+            }
+        };
+        let range = preset_range();
+        let mut tool_net = crate::coupled::tool_net_preset();
+        tool_net.elm = tool_net.elm.with_n_hidden(700);
+        let mut ik_net = SpConfig::paper().with_dt(1.0);
+        ik_net.elm = ik_net.elm.with_n_hidden(800);
+        Ok(Self {
+            arm: arm.to_owned(),
+            tool,
+            placement,
+            data: GraspDataConfig::standard(range, 11),
+            tool_net,
+            ik_net,
+            ik_wide_family: Some(GaussianFamily {
+                n_sequences: 3,
+                n_steps: 5,
+                weight: 0.3,
+                variance: Variance::Isotropic(0.3),
+                unit_blocks: Vec::new(),
+            }),
+            approach: ApproachConfig::standard(),
+            coupled: CoupledConfig::standard(),
+            trials: GraspTrialConfig::standard(range, 21),
+            seeds: vec![1, 2, 3],
+        })
+    }
+
+    /// This config with the fields of `patch` (a JSON object) on top, at every depth: objects
+    /// are merged field by field, any other value replaces the preset's. Unknown fields are
+    /// errors.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] if the merged config does not deserialise (the message names
+    /// the field).
+    pub fn patched(&self, patch: serde_json::Value) -> Result<Self, ToolUseError> {
+        fn merge(base: &mut serde_json::Value, patch: serde_json::Value) {
+            match (base, patch) {
+                (serde_json::Value::Object(b), serde_json::Value::Object(p)) => {
+                    for (k, v) in p {
+                        match b.get_mut(&k) {
+                            Some(slot) => merge(slot, v),
+                            None => {
+                                b.insert(k, v);
+                            }
+                        }
+                    }
+                }
+                (slot, v) => *slot = v,
+            }
+        }
+        let mut merged = serde_json::to_value(self)
+            .map_err(|e| ToolUseError::config("config", e.to_string()))?;
+        merge(&mut merged, patch);
+        serde_json::from_value(merged).map_err(|e| ToolUseError::config("config", e.to_string()))
+    }
+
+    /// Checks every part against the arm.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming the field.
+    pub fn validate(&self, arm: &ArmDescription) -> Result<(), ToolUseError> {
+        self.tool.validate("tool")?;
+        self.placement.validate("placement")?;
+        self.data.validate("data", arm.dof())?;
+        self.approach.validate("approach")?;
+        self.coupled.validate("coupled")?;
+        self.trials.validate("trials", arm.dof())?;
+        for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
+            sp.validate()
+                .map_err(|e| ToolUseError::config(name, e.to_string()))?;
+        }
+        if self.seeds.is_empty() {
+            return Err(ToolUseError::config("seeds", "needs at least one seed"));
+        }
+        Ok(())
+    }
+}
+
+/// Trains the coupled model of network seed `seed` on `samples`.
+///
+/// # Errors
+/// The training errors.
+pub fn train(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    samples: &[GraspSample],
+    seed: u64,
+) -> Result<CoupledModel, ToolUseError> {
+    let (rest, _) = arm.grasp_of(arm.rest_posture())?;
+    let tool_approach = cfg
+        .approach
+        .grasp_family(&[cfg.placement.grasp_to_tool(&rest)]);
+    let ik_approach = cfg.approach.posture_family(arm.rest_posture());
+    let mut ik_families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
+    if let Some(w) = &cfg.ik_wide_family {
+        ik_families.push(w);
+    }
+    let tool_net = crate::coupled::train_tool_net(
+        &cfg.tool_net,
+        &[&tool_approach],
+        &samples.iter().map(GraspSample::p).collect::<Vec<_>>(),
+        &samples.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
+        seed,
+    )?;
+    let ik_net = crate::coupled::train_ik_net(
+        &cfg.ik_net,
+        &ik_families,
+        &samples.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
+        &samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>(),
+        seed,
+    )?;
+    Ok(
+        CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
+            .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL)),
+    )
+}
+
+/// One network seed's model and trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedRun {
+    /// The network seed.
+    pub seed: u64,
+    /// The trials' summary (success among the trials the oracle reaches, errors through FK).
+    #[serde(flatten)]
+    pub summary: GraspTrialSummary,
+    /// Every trial, with the hand's FK position and axis in the root frame.
+    pub trials: Vec<GraspTrial>,
+}
+
+/// The grasp data of a run.
+///
+/// # Errors
+/// [`ToolUseError::Generation`] if the arm reaches no grasp of the tool, the config errors.
+pub fn generate_data(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+) -> Result<(Vec<GraspSample>, GraspDataStats), ToolUseError> {
+    cfg.validate(arm)?;
+    generate(arm, &cfg.tool, &cfg.placement, &cfg.data)
+}
+
+/// The grasp trials of one trained model from the rest posture (trial seed `trials.seed +
+/// seed`).
+///
+/// # Errors
+/// The trials' errors.
+pub fn run_trials(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    model: &CoupledModel,
+    seed: u64,
+) -> Result<SeedRun, ToolUseError> {
+    let trials_cfg = GraspTrialConfig {
+        seed: cfg.trials.seed.wrapping_add(seed),
+        ..cfg.trials.clone()
+    };
+    let trials =
+        crate::trials::run_grasp_trials(model, arm, &cfg.tool, &trials_cfg, &StartPostures::Rest)?;
+    Ok(SeedRun {
+        seed,
+        summary: GraspTrialSummary::of(&trials),
+        trials,
+    })
+}

@@ -1,0 +1,99 @@
+//! The arm-and-tool pipeline: its presets, configs patched at any depth, and a reduced run
+//! judged through FK.
+
+use tool_use::ArmDescription;
+use tool_use::pipeline::{self, PipelineConfig, ToolSpec};
+use tool_use::stick_tool::Tool;
+
+#[test]
+fn every_arm_and_tool_has_a_valid_preset_and_unknown_names_are_errors() {
+    for arm in ArmDescription::PRESETS {
+        let description = ArmDescription::preset(arm).unwrap();
+        for tool in ToolSpec::NAMES {
+            let cfg = PipelineConfig::preset(arm, tool).unwrap();
+            cfg.validate(&description).unwrap();
+            assert_eq!(cfg.tool.name(), tool);
+        }
+    }
+    let e = PipelineConfig::preset("nao", "stick")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("arm") && e.contains("panda"), "{e}");
+    let e = PipelineConfig::preset("panda", "hammer")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tool") && e.contains("wheel"), "{e}");
+}
+
+#[test]
+fn a_patch_changes_only_what_it_names_at_any_depth() {
+    let preset = PipelineConfig::preset("panda", "wheel").unwrap();
+    assert_eq!(preset.patched(serde_json::json!({})).unwrap(), preset);
+    let cfg = preset
+        .patched(serde_json::json!({
+            "trials": {"n_trials": 7},
+            "tool": {"kind": "wheel", "radius_m": 0.15},
+            "tool_net": {"elm": {"n_hidden": 300}},
+        }))
+        .unwrap();
+    assert_eq!(cfg.trials.n_trials, 7);
+    assert_eq!(cfg.trials.seed, preset.trials.seed);
+    assert_eq!(cfg.tool_net.elm.n_hidden, 300);
+    assert_eq!(
+        cfg.tool_net.elm.ridge_alpha,
+        preset.tool_net.elm.ridge_alpha
+    );
+    assert_eq!(
+        cfg.tool_net.elm.input_weight_scale,
+        preset.tool_net.elm.input_weight_scale
+    );
+    assert_eq!(cfg.tool_net.dt, preset.tool_net.dt);
+    let ToolSpec::Wheel(w) = cfg.tool else {
+        panic!("still a wheel")
+    };
+    assert_eq!(w.radius_m, 0.15);
+    // Unknown fields and wrong types are errors naming what is wrong.
+    let e = preset
+        .patched(serde_json::json!({"trials": {"n_trails": 7}}))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n_trails"), "{e}");
+    assert!(preset.patched(serde_json::json!({"seeds": "one"})).is_err());
+}
+
+#[test]
+fn a_reduced_panda_run_is_judged_through_fk() {
+    // The preset with 300 samples, R = 300 / 400 and 20 trials on one seed (about 1 s).
+    let cfg = PipelineConfig::preset("panda", "stick")
+        .unwrap()
+        .patched(serde_json::json!({
+            "data": {"n_samples": 300},
+            "tool_net": {"elm": {"n_hidden": 300}},
+            "ik_net": {"elm": {"n_hidden": 400}},
+            "trials": {"n_trials": 20},
+            "seeds": [1],
+        }))
+        .unwrap();
+    let arm = ArmDescription::preset(&cfg.arm).unwrap();
+    let (samples, stats) = pipeline::generate_data(&cfg, &arm).unwrap();
+    assert_eq!(samples.len(), 300);
+    assert!(stats.acceptance_rate > 0.5);
+    let model = pipeline::train(&cfg, &arm, &samples, 1).unwrap();
+    let run = pipeline::run_trials(&cfg, &arm, &model, 1).unwrap();
+    assert_eq!(run.trials.len(), 20);
+    for t in &run.trials {
+        // The hand is the FK of the output joint angles, and the errors are the tool's own
+        // distances of that hand.
+        let (g, _) = arm.grasp_of(&t.q).unwrap();
+        assert_eq!(g.position.to_array(), t.hand.position);
+        let p = tool_use::stick_tool::ToolConfig::from_slice(&t.tool_pose).unwrap();
+        let in_tool = cfg.placement.grasp_to_tool(&g);
+        let err = cfg.tool.position_error(&p, &in_tool);
+        assert!((100.0 * err - t.position_cm).abs() < 1e-9);
+    }
+    // These small nets are not accurate (median 2.6 cm, measured): this test is about the
+    // judging; the preset's accuracy is measured by `cargo xtask tool-use`.
+    let m = &run.summary;
+    assert!(m.median_position_cm.is_finite() && m.mean_axis_deg.is_finite());
+    assert_eq!(m.n_trials, 20);
+}

@@ -1,0 +1,225 @@
+//! `cargo xtask tool-use --arm A --tool T`: one arm and one tool end to end
+//! ([`tool_use::pipeline`]), written to `target/tool-use/<arm>-<tool>/`: `results.json`,
+//! `report.md`, `figures/arm_on_tool.svg` and the models.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use hysteresis_experiments::io::write_atomic;
+use hysteresis_experiments::plots_arm::{ArmPose, Scene, draw_scenes};
+use serde::Serialize;
+use tool_use::ArmDescription;
+use tool_use::data::GraspDataStats;
+use tool_use::pipeline::{self, PipelineConfig, SeedRun};
+
+/// What `results.json` holds (keys documented in `docs/RESULTS.md`, "tool-use").
+#[derive(Serialize)]
+struct Results<'a> {
+    /// The arm preset's name.
+    arm: &'a str,
+    /// Its chain's base link: the root frame every position and axis is in.
+    base_link: &'a str,
+    /// Its chain's tip link (the hand frame FK gives).
+    tip_link: &'a str,
+    /// The movable joints, in the order of every `q`.
+    joints: &'a [String],
+    /// The tool's name.
+    tool: &'a str,
+    /// The whole config of the run (preset and file merged).
+    config: &'a PipelineConfig,
+    /// The grasp data's statistics.
+    data: &'a GraspDataStats,
+    /// Per network seed: the summary (`success_rate`, ...) and every trial.
+    grasp_trials: &'a [SeedRun],
+    /// Wall time per phase (s).
+    timing_s: &'a [(String, f64)],
+}
+
+/// The config: the preset of `arm` and `tool`, with the fields of `file` (if any) on top at
+/// every depth ([`PipelineConfig::patched`]).
+fn config(arm: &str, tool: &str, file: Option<&Path>) -> Result<PipelineConfig> {
+    let preset = PipelineConfig::preset(arm, tool)?;
+    let Some(path) = file else {
+        return Ok(preset);
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let patch: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    preset
+        .patched(patch)
+        .with_context(|| format!("{}: not a tool-use config", path.display()))
+}
+
+/// Runs the combination and writes its files under `out`.
+pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> Result<()> {
+    let cfg = config(arm_name, tool_name, file)?;
+    let arm = ArmDescription::preset(&cfg.arm)?;
+    cfg.validate(&arm)?;
+    let mut timing = Vec::new();
+    let mut phase = |name: String, t: Instant| {
+        let s = t.elapsed().as_secs_f64();
+        eprintln!("  {name:<44} {s:>7.2} s");
+        timing.push((name, s));
+    };
+    let t = Instant::now();
+    eprintln!(
+        "tool-use: {} + {} ({} samples, seeds {:?})",
+        cfg.arm,
+        cfg.tool.name(),
+        cfg.data.n_samples,
+        cfg.seeds
+    );
+    let (samples, stats) = pipeline::generate_data(&cfg, &arm)?;
+    phase(format!("grasp data ({} samples)", samples.len()), t);
+    let mut runs = Vec::new();
+    let mut models = Vec::new();
+    for &seed in &cfg.seeds {
+        let t = Instant::now();
+        let model = pipeline::train(&cfg, &arm, &samples, seed)?;
+        let name = format!("models/seed{seed}.json");
+        model.save(&arm, &out.join(&name))?;
+        phase(format!("seed {seed}: train the tool and IK ELMs"), t);
+        let t = Instant::now();
+        let run = pipeline::run_trials(&cfg, &arm, &model, seed)?;
+        phase(
+            format!("seed {seed}: grasp trials ({})", cfg.trials.n_trials),
+            t,
+        );
+        models.push(name);
+        runs.push(run);
+    }
+    let figure = "figures/arm_on_tool.svg";
+    draw(&arm, &cfg, &runs[0], &out.join(figure))?;
+    let results = Results {
+        arm: arm.name(),
+        base_link: arm.chain().base_link(),
+        tip_link: arm.chain().tip_link(),
+        joints: arm.chain().joint_names(),
+        tool: cfg.tool.name(),
+        config: &cfg,
+        data: &stats,
+        grasp_trials: &runs,
+        timing_s: &timing,
+    };
+    let json = serde_json::to_string_pretty(&results)?;
+    write_atomic(&out.join("results.json"), json.as_bytes())?;
+    let report = report(&cfg, &arm, &stats, &runs, &models, figure);
+    write_atomic(&out.join("report.md"), report.as_bytes())?;
+    println!("{report}");
+    println!(
+        "results: {}\nreport: {}",
+        out.join("results.json").display(),
+        out.join("report.md").display()
+    );
+    Ok(())
+}
+
+/// The arm on the tool: the rest posture and the first successful trials of the first seed,
+/// each with its tool placed.
+fn draw(arm: &ArmDescription, cfg: &PipelineConfig, run: &SeedRun, path: &Path) -> Result<()> {
+    let colors = [(31, 119, 180), (44, 160, 44), (214, 39, 40)];
+    let mut poses = vec![ArmPose {
+        arm: 0,
+        q: arm.rest_posture().to_vec(),
+        label: "rest".into(),
+        color: (150, 150, 150),
+    }];
+    let mut tools = Vec::new();
+    for (k, t) in run.trials.iter().filter(|t| t.success).take(3).enumerate() {
+        poses.push(ArmPose {
+            arm: 0,
+            q: t.q.clone(),
+            label: format!("trial, {:.2} cm", t.position_cm),
+            color: colors[k],
+        });
+        tools.extend(
+            t.stick
+                .windows(2)
+                .map(|w| [glam::DVec3::from_array(w[0]), glam::DVec3::from_array(w[1])]),
+        );
+    }
+    let scene = Scene {
+        title: format!(
+            "{} holding the {} (network seed {}, FK)",
+            arm.name(),
+            cfg.tool.name(),
+            run.seed
+        ),
+        poses,
+        sticks: tools,
+        axis_length_m: 0.05,
+    };
+    draw_scenes(arm, &[scene], path)?;
+    Ok(())
+}
+
+fn report(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    stats: &GraspDataStats,
+    runs: &[SeedRun],
+    models: &[String],
+    figure: &str,
+) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Tool use: {} + {}\n\n`cargo xtask tool-use --arm {} --tool {}`. The arm `{}` \
+         ({} joints, `{}` to `{}`); the tool placed at ({:.3}, {:.3}, {:.3}) m (root frame), \
+         tool poses within +-{:.3} m and +-{:.0} deg. Data: {} samples, {:.0}% of draws kept. \
+         Every number below is judged through the arm's FK of the joint angles the coupled \
+         model outputs; success: within {:.1} cm and {:.0} deg of the tool with an allowed \
+         thumb, among the trials whose final grasp the cartesian solver (the oracle) reaches.\n",
+        cfg.arm,
+        cfg.tool.name(),
+        cfg.arm,
+        cfg.tool.name(),
+        arm.name(),
+        arm.dof(),
+        arm.chain().base_link(),
+        arm.chain().tip_link(),
+        cfg.placement.stick_centre_m.x,
+        cfg.placement.stick_centre_m.y,
+        cfg.placement.stick_centre_m.z,
+        cfg.data.tool_range.max_translation_m,
+        cfg.data.tool_range.max_angle_rad.to_degrees(),
+        stats.kept_by_family.iter().sum::<usize>(),
+        100.0 * stats.acceptance_rate,
+        100.0 * cfg.trials.success_position_m,
+        cfg.trials.success_axis_rad.to_degrees(),
+    );
+    let _ = writeln!(
+        s,
+        "| seed | trials | oracle reaches | success (of those) | success (all) | median / mean (cm) | mean axis (deg) | thumb allowed | converged |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for r in runs {
+        let m = &r.summary;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.0}% | {:.1}% | {:.1}% | {:.2} / {:.2} | {:.2} | {:.0}% | {:.0}% |",
+            r.seed,
+            m.n_trials,
+            100.0 * m.oracle_reach_rate,
+            100.0 * m.success_rate,
+            100.0 * m.success_rate_all,
+            m.median_position_cm,
+            m.mean_position_cm,
+            m.mean_axis_deg,
+            100.0 * m.thumb_allowed_rate,
+            100.0 * m.converged_rate,
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n![the arm on the tool]({figure})\n\nModels: {}.",
+        models
+            .iter()
+            .map(|m| format!("`{m}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    s
+}
