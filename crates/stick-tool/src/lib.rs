@@ -124,6 +124,19 @@ pub trait Tool {
     fn outline(&self, config: &ToolConfig) -> Vec<DVec3>;
 }
 
+/// The angle (rad, in [0, π/2]) between `axis` and the line along the unit vector `line`,
+/// either sign of `axis`; a zero or non-finite `axis` gives π/2. atan2 of (|cross|, |dot|) is
+/// accurate near 0, unlike acos.
+pub(crate) fn angle_to_line(axis: DVec3, line: DVec3) -> f64 {
+    let n = axis.length();
+    if n == 0.0 || !n.is_finite() {
+        return std::f64::consts::FRAC_PI_2;
+    }
+    let c = (axis.dot(line).abs() / n).min(1.0);
+    let s = axis.cross(line).length() / n;
+    s.atan2(c)
+}
+
 /// Draws D1 (paper Sect. 4.1) for any tool: `n` tool configurations uniform in `range`, each
 /// with one valid grasp from [`Tool::sample_grasp`], drawn in that order from `rng` (so the same
 /// seed gives the same samples, whatever the tool's type).

@@ -232,14 +232,7 @@ impl Tool for Stick {
     /// Angle between the grasp axis and the stick's axis line (either sign), in [0, π/2].
     /// A zero grasp axis gives π/2.
     fn orientation_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64 {
-        let n = grasp.axis.length();
-        if n == 0.0 || !n.is_finite() {
-            return std::f64::consts::FRAC_PI_2;
-        }
-        let c = (grasp.axis.dot(self.axis(config)).abs() / n).min(1.0);
-        // atan2 of (|cross|, dot) is accurate near 0, unlike acos.
-        let s = grasp.axis.cross(self.axis(config)).length() / n;
-        s.atan2(c)
+        crate::angle_to_line(grasp.axis, self.axis(config))
     }
 
     /// [`Stick::respects_morphology`].

@@ -224,14 +224,8 @@ impl Tool for Wheel {
     /// Angle between the grasp axis and the rim's tangent line at the nearest rim point
     /// (either sign), in [0, π/2]. A zero grasp axis gives π/2.
     fn orientation_error(&self, config: &ToolConfig, grasp: &Grasp) -> f64 {
-        let n = grasp.axis.length();
-        if n == 0.0 || !n.is_finite() {
-            return std::f64::consts::FRAC_PI_2;
-        }
         let t = self.tangent(config, self.angle_of(config, grasp.position));
-        let c = (grasp.axis.dot(t).abs() / n).min(1.0);
-        let s = grasp.axis.cross(t).length() / n;
-        s.atan2(c)
+        crate::angle_to_line(grasp.axis, t)
     }
 
     /// Whether the thumb direction at the nearest rim point is one the morphology allows.
