@@ -7,12 +7,15 @@
 //! normal point x grasp (blue; the iCub's hand z) ([`hand_axes`]). [`draw_scenes`] draws one row per [`Scene`], two views per row on one
 //! metric scale (equal aspect, the same pixels per metre in both views of a row):
 //!
-//! - **front view**: the robot seen from in front (the camera on the -x side looking along
-//!   root +x, z up). The horizontal axis is root y, increasing to the *left* (a true view, not
-//!   a mirror image): the robot's left arm (-y) appears on the viewer's right.
-//! - **side view**: the robot seen from its left side (the camera on the -y side looking along
-//!   +y, z up). The horizontal axis is root x, increasing to the right: the front of the robot
-//!   (-x) is on the left.
+//! - **view along +x**: the camera on the root frame's -x side looking along +x, z up. The
+//!   horizontal axis is root y, increasing to the *left* (a true view, not a mirror image). For
+//!   the iCub (root x points backward) this is the front view, its left arm (-y) on the
+//!   viewer's right; for the Panda (x forward) it is seen from behind.
+//! - **view along +y**: the camera on the -y side looking along +y, z up. The horizontal axis
+//!   is root x, increasing to the right: the iCub seen from its left side, its front (-x) on
+//!   the left; the Panda from its right side.
+//!
+//! The captions name the views by the root frame only, so they hold for any arm.
 //!
 //! Plotters, SVG back-end, written atomically, in the style of [`crate::plots_ik`].
 
@@ -135,17 +138,15 @@ impl View {
 
     fn caption(self) -> &'static str {
         match self {
-            Self::Front => "front view (from -x, looking along +x)",
-            Self::Side => "side view (from the robot's left, -y)",
+            Self::Front => "view along +x (from the -x side; the iCub's front)",
+            Self::Side => "view along +y (from the -y side; the iCub's left)",
         }
     }
 
     fn x_desc(self) -> &'static str {
         match self {
-            Self::Front => {
-                "y, root frame (m), increasing to the left (robot's left, -y, on the right)"
-            }
-            Self::Side => "x, root frame (m) (front, -x, on the left)",
+            Self::Front => "y, root frame (m), increasing to the left (-y on the right)",
+            Self::Side => "x, root frame (m)",
         }
     }
 

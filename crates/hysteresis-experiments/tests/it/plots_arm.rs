@@ -186,8 +186,8 @@ fn scenes_with_poses_and_a_stick_are_written_as_one_svg() {
         "lower posture",
         "rest posture",
         "stick",
-        "front view",
-        "side view",
+        "view along +x",
+        "view along +y",
         "grasp axis",
         "iCub left arm, upper and lower family postures",
     ] {
