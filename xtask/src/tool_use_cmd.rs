@@ -32,8 +32,19 @@ struct Results<'a> {
     data: &'a GraspDataStats,
     /// Per network seed: the summary (`success_rate`, ...) and every trial.
     grasp_trials: &'a [SeedRun],
+    /// The first seed's tool ELM run alone from random starts, per tool pose: the share of
+    /// runs that end on the tool (`figures/attractor.svg` draws them).
+    attractor: Vec<AttractorSummary>,
     /// Wall time per phase (s).
     timing_s: &'a [(String, f64)],
+}
+
+/// One tool pose of the attractor runs, without the trajectories.
+#[derive(Serialize)]
+struct AttractorSummary {
+    tool_pose: [f64; 6],
+    n_runs: usize,
+    on_tool_rate: f64,
 }
 
 /// The config: the preset of `arm` and `tool`, with the fields of `file` (if any) on top at
@@ -75,6 +86,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
     phase(format!("grasp data ({} samples)", samples.len()), t);
     let mut runs = Vec::new();
     let mut models = Vec::new();
+    let mut attractor = Vec::new();
     for &seed in &cfg.seeds {
         let t = Instant::now();
         let model = pipeline::train(&cfg, &arm, &samples, seed)?;
@@ -89,7 +101,29 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         );
         models.push(name);
         runs.push(run);
+        if attractor.is_empty() {
+            let t = Instant::now();
+            attractor = pipeline::attractor_runs(&cfg, &model)?;
+            phase(
+                format!("seed {seed}: the tool ELM alone from random starts"),
+                t,
+            );
+        }
     }
+    draw_attractor(
+        &cfg,
+        &attractor,
+        runs[0].seed,
+        &out.join("figures/attractor.svg"),
+    )?;
+    let attractor_summary: Vec<AttractorSummary> = attractor
+        .iter()
+        .map(|a| AttractorSummary {
+            tool_pose: a.tool_pose,
+            n_runs: a.ended_on_tool.len(),
+            on_tool_rate: a.on_tool_rate,
+        })
+        .collect();
     let figure = "figures/arm_on_tool.svg";
     draw(&arm, &cfg, &runs[0], &out.join(figure))?;
     let results = Results {
@@ -101,11 +135,12 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         config: &cfg,
         data: &stats,
         grasp_trials: &runs,
+        attractor: attractor_summary,
         timing_s: &timing,
     };
     let json = serde_json::to_string_pretty(&results)?;
     write_atomic(&out.join("results.json"), json.as_bytes())?;
-    let report = report(&cfg, &arm, &stats, &runs, &models, figure);
+    let report = report(&cfg, &arm, &stats, &runs, &models, figure, &attractor);
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");
     println!(
@@ -155,6 +190,51 @@ fn draw(arm: &ArmDescription, cfg: &PipelineConfig, run: &SeedRun, path: &Path) 
     Ok(())
 }
 
+/// The attractor runs on the tool frame's x-y plane, one panel per tool pose.
+fn draw_attractor(
+    cfg: &PipelineConfig,
+    runs: &[pipeline::AttractorRun],
+    seed: u64,
+    path: &Path,
+) -> Result<()> {
+    use hysteresis_experiments::plots_tool::{AttractorPanel, attractor_svg};
+    use tool_use::stick_tool::{Tool, ToolConfig};
+    let panels = runs
+        .iter()
+        .map(|r| {
+            let pose = ToolConfig::from_slice(&r.tool_pose)?;
+            Ok(AttractorPanel {
+                caption: format!(
+                    "p: s = ({:+.0}, {:+.0}, {:+.0}) cm, yaw {:+.0} deg: {:.0}% on the {}",
+                    100.0 * r.tool_pose[0],
+                    100.0 * r.tool_pose[1],
+                    100.0 * r.tool_pose[2],
+                    r.tool_pose[5].to_degrees(),
+                    100.0 * r.on_tool_rate,
+                    cfg.tool.name()
+                ),
+                outline: cfg.tool.outline(&pose).iter().map(|v| [v.x, v.y]).collect(),
+                trajectories: r
+                    .trajectories
+                    .iter()
+                    .zip(&r.ended_on_tool)
+                    .map(|(t, on)| (t.iter().map(|v| [v[0], v[1]]).collect(), *on))
+                    .collect(),
+                axes: ["x".into(), "y".into()],
+            })
+        })
+        .collect::<Result<Vec<_>, tool_use::stick_tool::ToolError>>()?;
+    attractor_svg(
+        &panels,
+        &format!(
+            "The {} ELM alone (seed {seed}): runs from random starts, tool frame x-y",
+            cfg.tool.name()
+        ),
+        path,
+    )?;
+    Ok(())
+}
+
 fn report(
     cfg: &PipelineConfig,
     arm: &ArmDescription,
@@ -162,6 +242,7 @@ fn report(
     runs: &[SeedRun],
     models: &[String],
     figure: &str,
+    attractor: &[pipeline::AttractorRun],
 ) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -212,6 +293,20 @@ fn report(
             100.0 * m.converged_rate,
         );
     }
+    let rates: Vec<String> = attractor
+        .iter()
+        .map(|a| format!("{:.0}%", 100.0 * a.on_tool_rate))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nThe tool ELM alone (first seed), from {} random hand configurations per tool pose \
+         ({} steps): {} end within {:.0} cm of the tool at the poses of the figure.\n\n\
+         ![the tool ELM's runs onto the tool](figures/attractor.svg)",
+        cfg.attractor.starts,
+        cfg.attractor.steps,
+        rates.join(", "),
+        100.0 * cfg.attractor.within_m,
+    );
     let _ = writeln!(
         s,
         "\n![the arm on the tool]({figure})\n\nModels: {}.",

@@ -427,3 +427,108 @@ pub fn fig6_svg(result: &Fig6Result, title: &str, path: &Path) -> Result<(), Exp
     }
     write_atomic(path, svg.as_bytes())
 }
+
+/// One panel of [`attractor_svg`]: a tool ELM's position trajectories at one tool pose,
+/// projected on a plane of the nominal tool frame, with the tool's outline there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AttractorPanel {
+    /// The panel's caption (e.g. the tool pose).
+    pub caption: String,
+    /// The placed tool's outline, projected (m).
+    pub outline: Vec<[f64; 2]>,
+    /// Each trajectory's projected positions (m) and whether it ended on the tool.
+    pub trajectories: Vec<(Vec<[f64; 2]>, bool)>,
+    /// The axis names of the projection (e.g. `["x", "y"]`).
+    pub axes: [String; 2],
+}
+
+/// Fig. 5- and 6-style trajectories of any tool's ELM: one panel per tool pose, the runs onto
+/// the tool (those ending on it coloured, the others grey), starts hollow, ends filled, the
+/// tool's outline in red; all panels on one square scale that holds the outlines and the starts
+/// (a run leaving it is drawn along its border).
+///
+/// # Errors
+/// [`ExperimentError::Config`] for no panels; [`ExperimentError::Io`] if the file cannot be
+/// written.
+pub fn attractor_svg(
+    panels: &[AttractorPanel],
+    title: &str,
+    path: &Path,
+) -> Result<(), ExperimentError> {
+    if panels.is_empty() {
+        return Err(ExperimentError::config("panels", "need at least one panel"));
+    }
+    // The scale holds the outlines and the starts; a run that leaves it is drawn to the
+    // border (clamped), so one diverging run cannot shrink the others to a dot.
+    let extent = panels
+        .iter()
+        .flat_map(|p| {
+            p.outline
+                .iter()
+                .chain(p.trajectories.iter().filter_map(|t| t.0.first()))
+        })
+        .flat_map(|v| [v[0].abs(), v[1].abs()])
+        .filter(|v| v.is_finite())
+        .fold(0.05, f64::max)
+        * 1.05;
+    let clamp = |v: f64| {
+        if v.is_finite() {
+            v.clamp(-extent, extent)
+        } else {
+            0.0
+        }
+    };
+    let n = u32::try_from(panels.len()).unwrap_or(1);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (420 * n, 470)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(plot_error)?;
+        let areas = root.split_evenly((1, panels.len()));
+        for (area, panel) in areas.iter().zip(panels) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.caption, ("sans-serif", 14))
+                .margin(8)
+                .x_label_area_size(38)
+                .y_label_area_size(48)
+                .build_cartesian_2d(-extent..extent, -extent..extent)
+                .map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE.mix(0.0))
+                .x_desc(format!("{}, tool frame (m)", panel.axes[0]))
+                .y_desc(format!("{}, tool frame (m)", panel.axes[1]))
+                .draw()
+                .map_err(plot_error)?;
+            for (t, on) in &panel.trajectories {
+                let color = if *on { LEFT } else { STRAY };
+                chart
+                    .draw_series(LineSeries::new(
+                        t.iter().map(|p| (clamp(p[0]), clamp(p[1]))),
+                        color.mix(0.8).stroke_width(1),
+                    ))
+                    .map_err(plot_error)?;
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    panel.outline.iter().map(|p| (p[0], p[1])),
+                    STICK.stroke_width(3),
+                ))
+                .map_err(plot_error)?;
+            chart
+                .draw_series(panel.trajectories.iter().filter_map(|(t, _)| {
+                    t.first()
+                        .map(|p| Circle::new((p[0], p[1]), 2, BLACK.stroke_width(1)))
+                }))
+                .map_err(plot_error)?;
+            chart
+                .draw_series(panel.trajectories.iter().filter_map(|(t, _)| {
+                    t.last()
+                        .map(|p| Circle::new((clamp(p[0]), clamp(p[1])), 3, BLACK.filled()))
+                }))
+                .map_err(plot_error)?;
+        }
+        root.present().map_err(plot_error)?;
+    }
+    write_atomic(path, svg.as_bytes())
+}

@@ -116,6 +116,121 @@ pub struct PipelineConfig {
     pub trials: GraspTrialConfig,
     /// Network seeds, one coupled model and one set of trials each.
     pub seeds: Vec<u64>,
+    /// The tool ELM's runs onto the tool (Fig. 5- and 6-style) of the first seed's model.
+    pub attractor: AttractorConfig,
+}
+
+/// The tool ELM alone, run from random hand configurations at a few tool poses
+/// ([`attractor_runs`]): where it converges, the tool's shape in the net.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttractorConfig {
+    /// The tool poses p (s in m, theta in rad); the preset: p = 0 and the tool moved by
+    /// (+-2, +-1, 0) cm and turned by +-10 deg about the tool frame's z.
+    pub tool_poses: Vec<[f64; 6]>,
+    /// Starts per tool pose: positions uniform in the tool's box grown by `margin_m` (z within
+    /// +-`margin_m`), grasp axes uniform on the sphere; 40.
+    pub starts: usize,
+    /// Margin around the tool's outline for the starts (m); 0.05.
+    pub margin_m: f64,
+    /// Steps per run; 400.
+    pub steps: usize,
+    /// A run ends on the tool within this distance (m); 0.01.
+    pub within_m: f64,
+    /// Seed of the starts; 31.
+    pub seed: u64,
+}
+
+impl AttractorConfig {
+    /// The preset (field docs).
+    pub fn standard() -> Self {
+        let turn = 10f64.to_radians();
+        Self {
+            tool_poses: vec![
+                [0.0; 6],
+                [0.02, 0.01, 0.0, 0.0, 0.0, turn],
+                [-0.02, -0.01, 0.0, 0.0, 0.0, -turn],
+            ],
+            starts: 40,
+            margin_m: 0.05,
+            steps: 400,
+            within_m: 0.01,
+            seed: 31,
+        }
+    }
+}
+
+/// The runs of [`attractor_runs`] at one tool pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AttractorRun {
+    /// The tool pose p.
+    pub tool_pose: [f64; 6],
+    /// Each run's positions (nominal tool frame, m) at every 4th step and the last.
+    pub trajectories: Vec<Vec<[f64; 3]>>,
+    /// Whether each run ended within `within_m` of the tool.
+    pub ended_on_tool: Vec<bool>,
+    /// The share that did.
+    pub on_tool_rate: f64,
+}
+
+/// Runs the tool ELM of `model` from `cfg.attractor.starts` random hand configurations at each
+/// of its tool poses, judged by the tool's own geometry.
+///
+/// # Errors
+/// [`ToolUseError::Config`] for a tool pose that is not finite.
+pub fn attractor_runs(
+    cfg: &PipelineConfig,
+    model: &CoupledModel,
+) -> Result<Vec<AttractorRun>, ToolUseError> {
+    use rand::{RngExt, SeedableRng};
+    let a = &cfg.attractor;
+    let outline = cfg.tool.outline(&ToolConfig::NOMINAL);
+    let half = |k: usize| outline.iter().map(|v| v[k].abs()).fold(0.0, f64::max) + a.margin_m;
+    let (hx, hy) = (half(0), half(1));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
+    a.tool_poses
+        .iter()
+        .map(|p| {
+            let pose = ToolConfig::from_slice(p)
+                .map_err(|e| ToolUseError::config("attractor.tool_poses", e.to_string()))?;
+            let mut trial = model.tool_net.trial(p);
+            let mut trajectories = Vec::with_capacity(a.starts);
+            let mut ended = Vec::with_capacity(a.starts);
+            for _ in 0..a.starts {
+                let axis = glam::DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize_or(glam::DVec3::X);
+                let mut x = [
+                    rng.random_range(-hx..hx),
+                    rng.random_range(-hy..hy),
+                    rng.random_range(-a.margin_m..a.margin_m),
+                    axis.x,
+                    axis.y,
+                    axis.z,
+                ];
+                let mut path = vec![[x[0], x[1], x[2]]];
+                for k in 1..=a.steps {
+                    trial.step(&mut x);
+                    if k % 4 == 0 || k == a.steps {
+                        path.push([x[0], x[1], x[2]]);
+                    }
+                }
+                let end = stick_tool::Grasp::from_slice(&x);
+                ended.push(end.is_ok_and(|g| cfg.tool.position_error(&pose, &g) <= a.within_m));
+                trajectories.push(path);
+            }
+            let on = ended.iter().filter(|e| **e).count();
+            Ok(AttractorRun {
+                tool_pose: *p,
+                on_tool_rate: on as f64 / ended.len().max(1) as f64,
+                trajectories,
+                ended_on_tool: ended,
+            })
+        })
+        .collect()
 }
 
 /// The tool pose range of the presets: +-3 cm, +-10 deg.
@@ -212,6 +327,7 @@ impl PipelineConfig {
             coupled: CoupledConfig::standard(),
             trials: GraspTrialConfig::standard(range, 21),
             seeds: vec![1, 2, 3],
+            attractor: AttractorConfig::standard(),
         })
     }
 
@@ -261,6 +377,17 @@ impl PipelineConfig {
         }
         if self.seeds.is_empty() {
             return Err(ToolUseError::config("seeds", "needs at least one seed"));
+        }
+        let a = &self.attractor;
+        if a.starts == 0
+            || a.steps == 0
+            || !(a.margin_m.is_finite() && a.margin_m >= 0.0)
+            || !(a.within_m.is_finite() && a.within_m > 0.0)
+        {
+            return Err(ToolUseError::config(
+                "attractor",
+                "needs starts, steps >= 1, a finite margin >= 0 and within_m > 0",
+            ));
         }
         Ok(())
     }

@@ -96,4 +96,21 @@ fn a_reduced_panda_run_is_judged_through_fk() {
     let m = &run.summary;
     assert!(m.median_position_cm.is_finite() && m.mean_axis_deg.is_finite());
     assert_eq!(m.n_trials, 20);
+    // The tool ELM alone: one set of runs per configured tool pose, each judged by the tool.
+    let runs = pipeline::attractor_runs(&cfg, &model).unwrap();
+    assert_eq!(runs.len(), cfg.attractor.tool_poses.len());
+    for r in &runs {
+        assert_eq!(r.trajectories.len(), cfg.attractor.starts);
+        let on = r.ended_on_tool.iter().filter(|e| **e).count();
+        assert_eq!(r.on_tool_rate, on as f64 / cfg.attractor.starts as f64);
+        let p = tool_use::stick_tool::ToolConfig::from_slice(&r.tool_pose).unwrap();
+        for (t, ended) in r.trajectories.iter().zip(&r.ended_on_tool) {
+            assert_eq!(t.len(), 1 + cfg.attractor.steps / 4);
+            // The flag is the tool's distance of the last point (the axis does not count).
+            let end = t.last().unwrap();
+            let g = tool_use::stick_tool::Grasp::new((*end).into(), glam::DVec3::X);
+            let d = cfg.tool.position_error(&p, &g);
+            assert_eq!(*ended, d <= cfg.attractor.within_m);
+        }
+    }
 }
