@@ -36,8 +36,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "tool-use",
         ],
     ),
-    // xtask writes the URDF fixture from the DH table that icub-kinematics holds.
-    ("xtask", &["hysteresis-experiments", "icub-kinematics"]),
+    // xtask writes the URDF fixture from the DH table that icub-kinematics holds, and runs
+    // tool-use's arm-and-tool pipeline (`cargo xtask tool-use`).
+    (
+        "xtask",
+        &["hysteresis-experiments", "icub-kinematics", "tool-use"],
+    ),
 ];
 
 /// External crates that would break a boundary: the learning crates know nothing of robots
