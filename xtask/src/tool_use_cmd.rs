@@ -66,7 +66,7 @@ fn config(arm: &str, tool: &str, file: Option<&Path>) -> Result<PipelineConfig> 
 /// Runs the combination and writes its files under `out`.
 pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> Result<()> {
     let cfg = config(arm_name, tool_name, file)?;
-    let arm = ArmDescription::preset(&cfg.arm)?;
+    let arm = pipeline::arm(&cfg)?;
     cfg.validate(&arm)?;
     let mut timing = Vec::new();
     let mut phase = |name: String, t: Instant| {

@@ -251,6 +251,18 @@ impl ArmDescription {
         })
     }
 
+    /// This arm with another rest posture (the start of every run from rest, and of the IK
+    /// ELM's approach sequences).
+    ///
+    /// # Errors
+    /// [`ToolUseError::Arm`] for a posture of the wrong length, not finite, outside the joint
+    /// limits or violating the constraints.
+    pub fn with_rest_posture(mut self, q: Vec<f64>) -> Result<Self, ToolUseError> {
+        self.check_posture("rest_posture", &q)?;
+        self.rest_posture = q;
+        Ok(self)
+    }
+
     /// This arm with linear joint constraints `A q <= b` (kept by the solver and by
     /// [`ArmDescription::random_posture`]).
     ///

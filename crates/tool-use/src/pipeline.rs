@@ -96,6 +96,8 @@ impl Tool for ToolSpec {
 pub struct PipelineConfig {
     /// The arm, an [`ArmDescription::preset`] name.
     pub arm: String,
+    /// Another rest posture for the arm (rad, chain order); `None`: the preset's.
+    pub rest_posture: Option<Vec<f64>>,
     /// The tool.
     pub tool: ToolSpec,
     /// Where the nominal tool frame lies in the arm's root frame.
@@ -311,6 +313,7 @@ impl PipelineConfig {
         ik_net.elm = ik_net.elm.with_n_hidden(800);
         Ok(Self {
             arm: arm.to_owned(),
+            rest_posture: None,
             tool,
             placement,
             data: GraspDataConfig::standard(range, 11),
@@ -390,6 +393,18 @@ impl PipelineConfig {
             ));
         }
         Ok(())
+    }
+}
+
+/// The arm of `cfg`: its preset, with `rest_posture` if given.
+///
+/// # Errors
+/// [`ToolUseError::Arm`] for an unknown preset or a rest posture the arm refuses.
+pub fn arm(cfg: &PipelineConfig) -> Result<ArmDescription, ToolUseError> {
+    let arm = ArmDescription::preset(&cfg.arm)?;
+    match &cfg.rest_posture {
+        Some(q) => arm.with_rest_posture(q.clone()),
+        None => Ok(arm),
     }
 }
 

@@ -59,6 +59,17 @@ fn a_patch_changes_only_what_it_names_at_any_depth() {
         .to_string();
     assert!(e.contains("n_trails"), "{e}");
     assert!(preset.patched(serde_json::json!({"seeds": "one"})).is_err());
+    // Another rest posture: taken when the arm allows it, refused outside its limits.
+    let q = vec![0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 2.3];
+    let cfg = preset
+        .patched(serde_json::json!({ "rest_posture": q }))
+        .unwrap();
+    assert_eq!(pipeline::arm(&cfg).unwrap().rest_posture(), q.as_slice());
+    let cfg = preset
+        .patched(serde_json::json!({"rest_posture": [0.0, 0.0, 0.0, 0.5, 0.0, 1.5, 0.0]}))
+        .unwrap();
+    let e = pipeline::arm(&cfg).unwrap_err().to_string();
+    assert!(e.contains("rest_posture") && e.contains("joint 3"), "{e}");
 }
 
 #[test]
