@@ -62,7 +62,7 @@ enum Command {
         only: Option<String>,
     },
     /// One arm and one tool end to end: grasp data, the tool and IK ELMs, grasp trials through
-    /// FK beside the oracle; writes target/tool-use/<arm>-<tool>/.
+    /// FK beside the oracle; writes target/tool-use/ARM-TOOL/.
     ToolUse {
         /// The arm preset: icub-left, icub-left-torso, icub-right, icub-right-torso, panda.
         #[arg(long)]
@@ -73,7 +73,7 @@ enum Command {
         /// A JSON file whose fields replace the preset's, at any depth.
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Where the files go (default target/tool-use/<arm>-<tool>).
+        /// Where the files go (default target/tool-use/ARM-TOOL).
         #[arg(long)]
         out: Option<PathBuf>,
     },
