@@ -251,8 +251,9 @@ impl PipelineConfig {
     ///   (where its solver reaches both approach families, `docs/frames.md`), the paper's
     ///   inward thumbs with indifference over the middle half; an iCub's stick is the paper's
     ///   nominal one, 0.5 m long. The wheel ([`Wheel::standard`], r = 0.18 m) stands upright
-    ///   facing the robot where the paper's stick lies: tool x along root +y, tool y up, its
-    ///   axis along root +x for the iCub (its front is -x) and -x for the Panda (front +x).
+    ///   facing the robot where the stick would be: tool x (3 o'clock) to the robot's right
+    ///   (root +y on the iCub, -y on the Panda), tool y (12 o'clock) up, its axis toward the
+    ///   robot (root +x on the iCub, whose front is -x; -x on the Panda).
     /// - Tool poses within +-3 cm and +-10 deg; 1000 samples (seed 11).
     /// - Nets: the tool ELM preset with R = 700; the IK ELM with the paper's 7 local sequences,
     ///   dt = 1, R = 800, 3 wide sequences with row weight 0.3; 2 approach sequences each
@@ -273,11 +274,16 @@ impl PipelineConfig {
                 ),
             ));
         }
-        let (centre, front) = if panda {
-            (glam::DVec3::new(0.5, 0.0, 0.3), glam::DVec3::X)
+        // Where the tool goes, the robot's front and its right in the root frame.
+        let (centre, front, right) = if panda {
+            (
+                glam::DVec3::new(0.5, 0.0, 0.3),
+                glam::DVec3::X,
+                glam::DVec3::NEG_Y,
+            )
         } else {
             let nominal = Placement::paper();
-            (nominal.stick_centre_m, glam::DVec3::NEG_X)
+            (nominal.stick_centre_m, glam::DVec3::NEG_X, glam::DVec3::Y)
         };
         let (tool, placement) = match tool {
             "stick" => (
@@ -292,9 +298,9 @@ impl PipelineConfig {
             ),
             "wheel" => (
                 ToolSpec::Wheel(Wheel::standard()),
-                // Tool x along root +y and tool z toward the robot (against its front), so
-                // tool y, the wheel's top, is up.
-                Placement::through(centre, glam::DVec3::Y, -front)?,
+                // Tool x (3 o'clock) to the robot's right and tool z toward the robot (against
+                // its front), so tool y = z x x, the wheel's top, is up.
+                Placement::through(centre, right, -front)?,
             ),
             other => {
                 return Err(ToolUseError::config(

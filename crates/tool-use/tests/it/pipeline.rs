@@ -13,6 +13,15 @@ fn every_arm_and_tool_has_a_valid_preset_and_unknown_names_are_errors() {
             let cfg = PipelineConfig::preset(arm, tool).unwrap();
             cfg.validate(&description).unwrap();
             assert_eq!(cfg.tool.name(), tool);
+            // The wheel stands upright, its top (tool y) up, its axis (tool z) toward the
+            // robot: against the front of the body frame.
+            if tool == "wheel" {
+                let p = cfg.placement;
+                let y = p.tool_z_in_root.cross(p.tool_x_in_root);
+                assert!(y.distance(glam::DVec3::Z) < 1e-12, "{arm}: top {y}");
+                let front = description.body_frame().unwrap().front;
+                assert!((p.tool_z_in_root + front).length() < 1e-12, "{arm}: axis");
+            }
         }
     }
     let e = PipelineConfig::preset("nao", "stick")
