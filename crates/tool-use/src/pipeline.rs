@@ -257,8 +257,9 @@ impl PipelineConfig {
     /// - Tool poses within +-3 cm and +-10 deg; 1000 samples (seed 11).
     /// - Nets: the tool ELM preset with R = 700; the IK ELM with the paper's 7 local sequences,
     ///   dt = 1, R = 800, 3 wide sequences with row weight 0.3; 2 approach sequences each
-    ///   ([`ApproachConfig::standard`]) — the embodied iCub stick's measured nets
-    ///   (`docs/REPRODUCTION.md`, "Tool use on the arm"), not tuned for these combinations.
+    ///   ([`ApproachConfig::standard`]): the sizes and sequence families of the embodied iCub
+    ///   stick's nets (`docs/REPRODUCTION.md`, "Tool use on the arm") without its per-input
+    ///   W_in scales and grasp-axis family, not tuned for these combinations.
     /// - 100 trials per seed from rest (seed 21), seeds 1-3.
     ///
     /// # Errors
