@@ -30,10 +30,10 @@ use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
 pub use tool_use::ApproachConfig;
 use tool_use::data::{GraspDataConfig, GraspDataStats, GraspSample};
 use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
-use tool_use::{ArmDescription, CoupledConfig, CoupledModel, Placement};
+use tool_use::{ArmDescription, CoupledConfig, CoupledModel, GraspAxisSequences, Placement};
 
 use crate::ExperimentError;
-use crate::fig9::{GraspAxisFamily, Switches, first_crossing, max_drift};
+use crate::fig9::{Switches, first_crossing, max_drift};
 
 /// Which arm description the embodied experiment uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -114,9 +114,9 @@ pub struct EmbodiedConfig {
     pub ik_wide_family: Option<GaussianFamily>,
     /// Approach sequences of both nets.
     pub approach: ApproachConfig,
-    /// The grasp-axis family that teaches the end morphology (None: the paper's local
-    /// sequences only, no flip).
-    pub morphology_family: Option<GraspAxisFamily>,
+    /// The grasp-axis sequences that teach the end morphology, on [`EmbodiedConfig::stick`]
+    /// (None: the paper's local sequences only, no flip).
+    pub morphology_family: Option<GraspAxisSequences>,
     /// How the coupled model is iterated.
     pub coupled: CoupledConfig,
     /// The grasp trials (run from the rest posture and from D2's postures).
@@ -206,11 +206,10 @@ impl EmbodiedConfig {
             ik_net: embodied_ik_net(),
             ik_wide_family: Some(ik_wide_family()),
             approach: ApproachConfig::standard(),
-            morphology_family: Some(GraspAxisFamily {
-                stick,
+            morphology_family: Some(GraspAxisSequences {
                 n_steps: 20,
                 weight: 0.1,
-                ..GraspAxisFamily::prototype()
+                ..GraspAxisSequences::standard()
             }),
             coupled: CoupledConfig::standard(),
             trials: GraspTrialConfig::standard(tool_range, 21),
@@ -241,7 +240,8 @@ impl EmbodiedConfig {
         }
         self.approach.validate(&f("approach"))?;
         if let Some(m) = &self.morphology_family {
-            m.validate(6, 6)
+            m.on(&self.stick)
+                .validate(6, 6)
                 .map_err(|e| ExperimentError::config(f("morphology_family"), e.to_string()))?;
         }
         if let Some(w) = &self.ik_wide_family {
@@ -331,8 +331,9 @@ pub fn train(
     if let Some(w) = &cfg.ik_wide_family {
         ik_families.push(w);
     }
+    let morphology = cfg.morphology_family.map(|m| m.on(&cfg.stick));
     let mut tool_families: Vec<&dyn SequenceFamily> = vec![&tool_approach];
-    if let Some(m) = &cfg.morphology_family {
+    if let Some(m) = &morphology {
         tool_families.push(m);
     }
     let tool_net = tool_use::coupled::train_tool_net(

@@ -8,130 +8,21 @@
 //! where the current direction is forbidden: a loop.
 //!
 //! The paper's local perturbations never start a sequence near the forbidden direction at an end,
-//! so they cannot teach the flip. [`GraspAxisFamily`] adds, per sample, sequences that start from
-//! a random grasp direction and run along the great circle to the sample's one, with a small row
-//! weight (a NumPy prototype's finding, `docs/research/fig9-left-prototype`).
+//! so they cannot teach the flip. The variants compared here add, among others, the grasp-axis
+//! sequences of [`tool_use::grasp_axis`]: per sample, sequences that start from a random grasp
+//! direction and run along the great circle to the sample's one, with a small row weight.
 
 use glam::DVec3;
-use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 use state_prediction::{
-    DynamicElm, GaussianFamily, SequenceFamily, SpConfig, SpError, Variance, WideMixture,
+    DynamicElm, GaussianFamily, SequenceFamily, SpConfig, Variance, WideMixture,
 };
-use stick_tool::{Stick, ToolConfig};
+use stick_tool::Stick;
+use tool_use::GraspAxisSequences;
 
 use crate::ExperimentError;
 use crate::fig7::Fig7Result;
 use crate::stats::MeanStd;
-
-/// Extra state-prediction sequences for the tool ELM: the position decays as in the paper, the
-/// grasp axis travels along the great circle from a random start direction to the sample's.
-///
-/// For samples in the range of indifference the start direction is mirrored into the sample's
-/// hemisphere (both directions are valid there, so neither may repel the other); at the ends any
-/// start is kept, so the forbidden direction is shown flowing into the allowed one.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GraspAxisFamily {
-    /// Sequences per sample.
-    pub n_sequences: usize,
-    /// K, points per sequence.
-    pub n_steps: usize,
-    /// Row weight in the ridge sums (the paper's sequences have 1).
-    pub weight: f64,
-    /// Variance of the position perturbation (m^2), as the paper's Sigma.
-    pub position_variance: f64,
-    /// The tool whose morphology decides where the mirroring applies.
-    pub stick: Stick,
-}
-
-impl GraspAxisFamily {
-    /// The prototype's recommendation: 3 sequences, K = 10, weight 0.05, Sigma = 0.001.
-    pub fn prototype() -> Self {
-        Self {
-            n_sequences: 3,
-            n_steps: 10,
-            weight: 0.05,
-            position_variance: 0.001,
-            stick: Stick::paper(),
-        }
-    }
-}
-
-fn normal3(rng: &mut dyn Rng) -> DVec3 {
-    DVec3::new(
-        StandardNormal.sample(rng),
-        StandardNormal.sample(rng),
-        StandardNormal.sample(rng),
-    )
-}
-
-impl SequenceFamily for GraspAxisFamily {
-    fn n_sequences(&self) -> usize {
-        self.n_sequences
-    }
-
-    fn n_steps(&self) -> usize {
-        self.n_steps
-    }
-
-    fn weight(&self) -> f64 {
-        self.weight
-    }
-
-    fn validate(&self, n_params: usize, n_state: usize) -> Result<(), SpError> {
-        if n_params != 6 || n_state != 6 {
-            return Err(SpError::DimensionMismatch {
-                what: "GraspAxisFamily needs p = (s, theta) and e = (position, grasp axis)",
-                expected: 6,
-                found: if n_params != 6 { n_params } else { n_state },
-            });
-        }
-        if !(self.position_variance.is_finite() && self.position_variance >= 0.0) {
-            return Err(SpError::InvalidConfig {
-                field: "position_variance",
-                reason: format!("must be finite and >= 0, got {}", self.position_variance),
-            });
-        }
-        self.stick.validate().map_err(|e| SpError::InvalidConfig {
-            field: "stick",
-            reason: e.to_string(),
-        })
-    }
-
-    /// Draws: the start direction (3 normals, normalised), then the position perturbation
-    /// (3 normals).
-    fn sequence(
-        &self,
-        _n: usize,
-        _s: usize,
-        p: &[f64],
-        x: &[f64],
-        rng: &mut dyn Rng,
-        points: &mut [f64],
-    ) {
-        let pos_n = DVec3::new(x[0], x[1], x[2]);
-        let d_n = DVec3::new(x[3], x[4], x[5]).normalize_or_zero();
-        let mut d0 = normal3(rng).normalize_or(DVec3::X);
-        let nu = normal3(rng) * self.position_variance.sqrt();
-        let config = ToolConfig::from_slice(p).unwrap_or_default();
-        let t = self.stick.coordinate_of(&config, pos_n);
-        if t.abs() <= self.stick.morphology.indifference_half_width_m && d0.dot(d_n) < 0.0 {
-            d0 -= 2.0 * d0.dot(d_n) * d_n;
-        }
-        let angle = d_n.angle_between(d0);
-        let towards = (d0 - d0.dot(d_n) * d_n).normalize_or(d_n.any_orthonormal_vector());
-        let k_max = self.n_steps as f64;
-        for (k, point) in points.chunks_exact_mut(6).enumerate() {
-            let c = (1.0 - (k + 1) as f64 / k_max).powi(2);
-            let pos = pos_n + c * nu;
-            let a = c * angle;
-            let d = d_n * a.cos() + towards * a.sin();
-            point.copy_from_slice(&[pos.x, pos.y, pos.z, d.x, d.y, d.z]);
-        }
-    }
-}
 
 /// One extra sequence family of a tool-ELM variant.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -139,8 +30,8 @@ impl SequenceFamily for GraspAxisFamily {
 pub enum ToolFamily {
     /// Gaussian sequences with their own S, K, Sigma and row weight.
     Gaussian(GaussianFamily),
-    /// The great-circle sequences of [`GraspAxisFamily`].
-    GraspAxis(GraspAxisFamily),
+    /// The great-circle sequences of [`GraspAxisSequences`], on the run's stick.
+    GraspAxis(GraspAxisSequences),
 }
 
 impl ToolFamily {
@@ -162,11 +53,11 @@ impl ToolFamily {
         f
     }
 
-    /// The family as the trait object the trainer takes.
-    pub fn as_dyn(&self) -> &dyn SequenceFamily {
+    /// The family on `stick` as the trait object the trainer takes.
+    pub fn on<'a>(&'a self, stick: &'a Stick) -> Box<dyn SequenceFamily + 'a> {
         match self {
-            ToolFamily::Gaussian(f) => f,
-            ToolFamily::GraspAxis(f) => f,
+            ToolFamily::Gaussian(f) => Box::new(f.clone()),
+            ToolFamily::GraspAxis(f) => Box::new(f.on(stick)),
         }
     }
 }
@@ -206,9 +97,9 @@ impl ToolNetVariant {
         self.families.iter().map(ToolFamily::weight).collect()
     }
 
-    /// The extra families as trait objects.
-    pub fn dyn_families(&self) -> Vec<&dyn SequenceFamily> {
-        self.families.iter().map(ToolFamily::as_dyn).collect()
+    /// The extra families on `stick` as trait objects.
+    pub fn families_on<'a>(&'a self, stick: &'a Stick) -> Vec<Box<dyn SequenceFamily + 'a>> {
+        self.families.iter().map(|f| f.on(stick)).collect()
     }
 
     /// Checks the state prediction and every family for a tool ELM (p and e of size 6).
@@ -226,7 +117,7 @@ impl ToolNetVariant {
             .validate()
             .map_err(|e| ExperimentError::config(format!("{prefix}.tool_net"), e.to_string()))?;
         for (i, f) in self.families.iter().enumerate() {
-            f.as_dyn().validate(6, 6).map_err(|e| {
+            f.on(&Stick::paper()).validate(6, 6).map_err(|e| {
                 ExperimentError::config(format!("{prefix}.families[{i}]"), e.to_string())
             })?;
         }
@@ -285,9 +176,9 @@ fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
              sample's hemisphere in the range of indifference)"
         ),
         tool_net: tool_sp(0.15, 0.2),
-        families: vec![ToolFamily::GraspAxis(GraspAxisFamily {
+        families: vec![ToolFamily::GraspAxis(GraspAxisSequences {
             weight,
-            ..GraspAxisFamily::prototype()
+            ..GraspAxisSequences::standard()
         })],
     }
 }
@@ -299,7 +190,7 @@ impl HysteresisConfig {
     /// - `paper-local, raw`: the paper's sequences with the grasp-axis points left off the sphere.
     /// - `per-block Sigma`: Sigma = diag(0.001 I_3, 0.5 I_3), wide on the grasp axis only.
     /// - `local + wide mix`: 7 local and 3 wide sequences (grasp-axis variance 2).
-    /// - `grasp-axis family w 0.1` .. `w 0.02`: [`GraspAxisFamily`] at four row weights (the
+    /// - `grasp-axis family w 0.1` .. `w 0.02`: [`GraspAxisSequences`] at four row weights (the
     ///   dial between the loop and the accuracy; trained from one set of sequences).
     pub fn paper() -> Self {
         let mut raw = SpConfig::paper().with_dt(1.0);

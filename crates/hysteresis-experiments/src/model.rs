@@ -40,7 +40,7 @@ pub fn train_tool_net(
     train_tool_net_with(cfg, &as_dyn(families), data, seed)
 }
 
-/// [`train_tool_net`] with any sequence families (e.g. [`crate::fig9::GraspAxisFamily`]).
+/// [`train_tool_net`] with any sequence families (e.g. [`tool_use::grasp_axis::GraspAxisFamily`]).
 ///
 /// # Errors
 /// As [`train_tool_net`].

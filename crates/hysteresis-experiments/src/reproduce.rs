@@ -7,7 +7,7 @@ use std::time::Instant;
 use icub_kinematics::icub::Family;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::{DynamicElm, SequenceFamily};
 use stick_tool::Stick;
 use tool_use::data::GraspDataStats;
 
@@ -490,7 +490,9 @@ fn run_variant_group(
 ) -> Result<Vec<VariantOutcome>, ExperimentError> {
     let v = group[0];
     let weights: Vec<Vec<f64>> = group.iter().map(|v| v.weights()).collect();
-    let nets = model::train_tool_net_weights(&v.tool_net, &v.dyn_families(), &weights, tool, seed)?;
+    let families = v.families_on(stick);
+    let families: Vec<&dyn SequenceFamily> = families.iter().map(AsRef::as_ref).collect();
+    let nets = model::train_tool_net_weights(&v.tool_net, &families, &weights, tool, seed)?;
     nets.into_par_iter()
         .map(|net| {
             Ok(VariantOutcome {

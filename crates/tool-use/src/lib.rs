@@ -20,7 +20,8 @@
 //!   arm ([`bimanual::BimanualModel::grasp`]), its data and its trials;
 //! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick or a wheel)
 //!   end to end, the library side of `cargo xtask tool-use`; [`ApproachConfig`]: the approach
-//!   sequences from the rest posture that both nets train with.
+//!   sequences from the rest posture that both nets train with; [`GraspAxisSequences`]: the
+//!   sequences that teach a tool ELM the tool's thumb morphology, for any tool.
 //!
 //! Deliberately ignored: the paper's protocols (they live in `hysteresis-experiments`),
 //! dynamics and contact (a grasp is a hand pose), plotting.
@@ -68,6 +69,7 @@ pub mod bimanual;
 pub mod coupled;
 pub mod data;
 mod error;
+pub mod grasp_axis;
 pub mod graspability;
 pub mod pipeline;
 pub mod placement;
@@ -77,6 +79,7 @@ pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
 pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};
 pub use error::ToolUseError;
+pub use grasp_axis::GraspAxisSequences;
 pub use placement::Placement;
 
 // The crates whose types appear in this API, re-exported so a user need not guess versions.

@@ -128,7 +128,11 @@ fn repeated_sweeps_report_every_switch_and_the_drift_between_them() {
     let v = &HysteresisConfig::paper().variants[3];
     let mut sp = v.tool_net.clone();
     sp.elm = sp.elm.with_n_hidden(80);
-    let net = model::train_tool_net_with(&sp, &v.dyn_families(), &data, 2).unwrap();
+    let stick = stick_tool::Stick::paper();
+    let families = v.families_on(&stick);
+    let families: Vec<&dyn state_prediction::SequenceFamily> =
+        families.iter().map(AsRef::as_ref).collect();
+    let net = model::train_tool_net_with(&sp, &families, &data, 2).unwrap();
     let cfg = Fig9LeftConfig {
         settle_steps: 10,
         ramp_points: 30,

@@ -303,49 +303,6 @@ fn atomic_write_leaves_no_temporary_file() {
 }
 
 #[test]
-fn grasp_axis_family_runs_along_great_circles_onto_the_sample() {
-    use hysteresis_experiments::fig9::GraspAxisFamily;
-    use rand::SeedableRng;
-    use state_prediction::SequenceFamily;
-    let fam = GraspAxisFamily::prototype();
-    fam.validate(6, 6).unwrap();
-    assert!(fam.validate(6, 7).is_err());
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
-    let k = fam.n_steps();
-    // (sample coordinate t along the nominal stick, sample direction): middle and end samples.
-    for (t, dir) in [(0.0, 1.0), (0.1, -1.0), (-0.4, 1.0), (0.45, -1.0)] {
-        let x = [t, 0.0, 0.0, dir, 0.0, 0.0];
-        let mut middle_against = 0;
-        for s in 0..200 {
-            let mut points = vec![0.0; k * 6];
-            fam.sequence(0, s, &[0.0; 6], &x, &mut rng, &mut points);
-            // The last point is the sample itself; every grasp axis is a unit vector.
-            assert!((points[(k - 1) * 6] - t).abs() < 1e-12);
-            assert!((points[(k - 1) * 6 + 3] - dir).abs() < 1e-12);
-            for p in points.chunks_exact(6) {
-                let d = DVec3::new(p[3], p[4], p[5]);
-                assert!((d.length() - 1.0).abs() < 1e-12);
-            }
-            // The start lies in the sample's hemisphere in the middle, anywhere at the ends.
-            if points[3] * dir < 0.0 {
-                middle_against += 1;
-            }
-        }
-        if t.abs() <= 0.25 {
-            assert_eq!(
-                middle_against, 0,
-                "t = {t}: no start against the sample's direction"
-            );
-        } else {
-            assert!(
-                middle_against > 40,
-                "t = {t}: ends start anywhere ({middle_against}/200)"
-            );
-        }
-    }
-}
-
-#[test]
 fn fig9_left_switches_are_read_from_the_traces_and_the_figure_is_written() {
     use hysteresis_experiments::fig9::{self, Fig9LeftConfig};
     use hysteresis_experiments::model;
