@@ -34,17 +34,19 @@ struct Results<'a> {
     grasp_trials: &'a [SeedRun],
     /// The first seed's tool ELM run alone from random starts, per tool pose: the share of
     /// runs that end on the tool (`figures/attractor.svg` draws them).
-    attractor: Vec<AttractorSummary>,
+    attractor: Vec<AttractorSummary<'a>>,
     /// Wall time per phase (s).
     timing_s: &'a [(String, f64)],
 }
 
 /// One tool pose of the attractor runs, without the trajectories.
 #[derive(Serialize)]
-struct AttractorSummary {
+struct AttractorSummary<'a> {
     tool_pose: [f64; 6],
     n_runs: usize,
     on_tool_rate: f64,
+    flow_toward_rate: f64,
+    flow: &'a [[f64; 4]],
 }
 
 /// The config: the preset of `arm` and `tool`, with the fields of `file` (if any) on top at
@@ -103,7 +105,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         runs.push(run);
         if attractor.is_empty() {
             let t = Instant::now();
-            attractor = pipeline::attractor_runs(&cfg, &model)?;
+            attractor = pipeline::attractor_runs(&cfg, &arm, &model)?;
             phase(
                 format!("seed {seed}: the tool ELM alone from random starts"),
                 t,
@@ -116,12 +118,14 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         runs[0].seed,
         &out.join("figures/attractor.svg"),
     )?;
-    let attractor_summary: Vec<AttractorSummary> = attractor
+    let attractor_summary: Vec<AttractorSummary<'_>> = attractor
         .iter()
         .map(|a| AttractorSummary {
             tool_pose: a.tool_pose,
             n_runs: a.ended_on_tool.len(),
             on_tool_rate: a.on_tool_rate,
+            flow_toward_rate: a.flow_toward_rate,
+            flow: &a.flow,
         })
         .collect();
     let figure = "figures/arm_on_tool.svg";
@@ -221,6 +225,7 @@ fn draw_attractor(
                     .map(|(t, on)| (t.iter().map(|v| [v[0], v[1]]).collect(), *on))
                     .collect(),
                 axes: ["x".into(), "y".into()],
+                flow: r.flow.clone(),
             })
         })
         .collect::<Result<Vec<_>, tool_use::stick_tool::ToolError>>()?;

@@ -280,14 +280,14 @@ pub fn fig5_svg(result: &Fig5Result, title: &str, path: &Path) -> Result<(), Exp
 /// The arrows of one flow field: shaft and two head strokes each, length proportional to the
 /// square root of the step (so that the slow flow near the attractor stays visible), the longest
 /// `0.9 spacing`.
-fn arrows(panel: &Fig6Panel, spacing: f64) -> Vec<[(f64, f64); 2]> {
+fn arrows(flow: &[[f64; 4]], spacing: f64) -> Vec<[(f64, f64); 2]> {
     let speed = |f: &[f64; 4]| f[2].hypot(f[3]);
-    let max = panel.flow.iter().map(speed).fold(0.0, f64::max);
+    let max = flow.iter().map(speed).fold(0.0, f64::max);
     if max <= 0.0 || !max.is_finite() {
         return Vec::new();
     }
-    let mut out = Vec::with_capacity(3 * panel.flow.len());
-    for f in &panel.flow {
+    let mut out = Vec::with_capacity(3 * flow.len());
+    for f in flow {
         let s = speed(f);
         if !(s > 0.0 && s.is_finite()) {
             continue;
@@ -306,6 +306,27 @@ fn arrows(panel: &Fig6Panel, spacing: f64) -> Vec<[(f64, f64); 2]> {
         }
     }
     out
+}
+
+/// The spacing of a regular grid of flow points: the smallest positive gap between two
+/// distinct x (or y) values (0 for fewer than two).
+fn grid_spacing(flow: &[[f64; 4]]) -> f64 {
+    let mut gap = f64::INFINITY;
+    for k in 0..2 {
+        let mut v: Vec<f64> = flow
+            .iter()
+            .map(|f| f[k])
+            .filter(|v| v.is_finite())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        for w in v.windows(2) {
+            let d = w[1] - w[0];
+            if d > 1e-12 {
+                gap = gap.min(d);
+            }
+        }
+    }
+    if gap.is_finite() { gap } else { 0.0 }
 }
 
 fn fig6_panel(
@@ -340,7 +361,7 @@ fn fig6_panel(
         .map_err(plot_error)?;
     chart
         .draw_series(
-            arrows(panel, result.spacing_m)
+            arrows(&panel.flow, result.spacing_m)
                 .into_iter()
                 .map(|seg| PathElement::new(seg, FLOW.stroke_width(1))),
         )
@@ -440,6 +461,9 @@ pub struct AttractorPanel {
     pub trajectories: Vec<(Vec<[f64; 2]>, bool)>,
     /// The axis names of the projection (e.g. `["x", "y"]`).
     pub axes: [String; 2],
+    /// A flow field in the same plane, `[x, y, dx, dy]` on a regular grid (m; empty: none),
+    /// drawn as arrows whose length grows with the square root of the step.
+    pub flow: Vec<[f64; 4]>,
 }
 
 /// Fig. 5- and 6-style trajectories of any tool's ELM: one panel per tool pose, the runs onto
@@ -499,6 +523,13 @@ pub fn attractor_svg(
                 .x_desc(format!("{}, tool frame (m)", panel.axes[0]))
                 .y_desc(format!("{}, tool frame (m)", panel.axes[1]))
                 .draw()
+                .map_err(plot_error)?;
+            chart
+                .draw_series(
+                    arrows(&panel.flow, grid_spacing(&panel.flow))
+                        .into_iter()
+                        .map(|seg| PathElement::new(seg, FLOW.stroke_width(1))),
+                )
                 .map_err(plot_error)?;
             for (t, on) in &panel.trajectories {
                 let color = if *on { LEFT } else { STRAY };

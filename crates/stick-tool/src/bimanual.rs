@@ -192,6 +192,12 @@ impl Tool for HandOnStick {
         self.stick.solution_of(config, grasp) == self.hand.thumb()
     }
 
+    /// The nearest point of the stick, the thumb away from the other hand.
+    fn nearest_grasp(&self, config: &ToolConfig, grasp: &Grasp) -> Grasp {
+        let t = self.stick.coordinate_of(config, grasp.position);
+        self.stick.grasp_at(config, t, self.hand.thumb())
+    }
+
     /// The stick's two ends.
     fn outline(&self, config: &ToolConfig) -> Vec<glam::DVec3> {
         self.stick.outline(config)

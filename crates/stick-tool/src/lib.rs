@@ -119,6 +119,11 @@ pub trait Tool {
     /// nearest point of the tool.
     fn allows(&self, config: &ToolConfig, grasp: &Grasp) -> bool;
 
+    /// The valid grasp nearest to `grasp`: the tool's holdable point nearest to its position,
+    /// with the grasp axis there that the morphology allows, of two allowed ones the one nearer
+    /// to `grasp.axis` (where the tool's error functions give 0 and [`Tool::allows`] true).
+    fn nearest_grasp(&self, config: &ToolConfig, grasp: &Grasp) -> Grasp;
+
     /// The tool's outline placed by `config`, a polyline through the part a hand may hold (for
     /// drawings and result files): a stick's two ends, a wheel's closed rim.
     fn outline(&self, config: &ToolConfig) -> Vec<DVec3>;

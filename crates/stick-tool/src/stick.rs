@@ -240,6 +240,18 @@ impl Tool for Stick {
         self.respects_morphology(config, grasp)
     }
 
+    /// The nearest point of the segment, the allowed thumb there (in the range of
+    /// indifference, the grasp's own side).
+    fn nearest_grasp(&self, config: &ToolConfig, grasp: &Grasp) -> Grasp {
+        let t = self.coordinate_of(config, grasp.position);
+        let solution = match self.morphology.allowed_at(t) {
+            Allowed::TowardRight => Solution::Right,
+            Allowed::TowardLeft => Solution::Left,
+            Allowed::Both => self.solution_of(config, grasp),
+        };
+        self.grasp_at(config, t, solution)
+    }
+
     /// The left and the right end.
     fn outline(&self, config: &ToolConfig) -> Vec<DVec3> {
         let (a, b) = self.ends(config);

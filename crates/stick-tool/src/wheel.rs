@@ -237,6 +237,17 @@ impl Tool for Wheel {
         }
     }
 
+    /// The nearest rim point, the allowed direction there (in the indifference sectors, the
+    /// grasp's own).
+    fn nearest_grasp(&self, config: &ToolConfig, grasp: &Grasp) -> Grasp {
+        let phi = self.angle_of(config, grasp.position);
+        let direction = match self.morphology.allowed_at(phi) {
+            RimAllowed::Only(d) => d,
+            RimAllowed::Both => self.direction_of(config, grasp),
+        };
+        self.grasp_at(config, phi, direction)
+    }
+
     /// The rim as a closed polyline of 73 points (every 5°, the first repeated at the end).
     fn outline(&self, config: &ToolConfig) -> Vec<DVec3> {
         (0..=72)

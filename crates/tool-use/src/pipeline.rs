@@ -10,7 +10,10 @@ use stick_tool::{GraspMorphology, Stick, Tool, ToolConfig, ToolConfigRange, Whee
 
 use crate::data::{GraspDataConfig, GraspDataStats, GraspSample, generate};
 use crate::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
-use crate::{ApproachConfig, ArmDescription, CoupledConfig, CoupledModel, Placement, ToolUseError};
+use crate::{
+    ApproachConfig, ArmDescription, CoupledConfig, CoupledModel, GraspAxisSequences, Placement,
+    ToolUseError,
+};
 
 /// The tools the pipeline knows, by name (a config's `"kind"`). Each is a [`Tool`]; this enum
 /// is [`Tool`] too, by delegation, so the pipeline is written once.
@@ -81,6 +84,13 @@ impl Tool for ToolSpec {
         }
     }
 
+    fn nearest_grasp(&self, config: &ToolConfig, grasp: &stick_tool::Grasp) -> stick_tool::Grasp {
+        match self {
+            Self::Stick(t) => t.nearest_grasp(config, grasp),
+            Self::Wheel(t) => t.nearest_grasp(config, grasp),
+        }
+    }
+
     fn outline(&self, config: &ToolConfig) -> Vec<glam::DVec3> {
         match self {
             Self::Stick(t) => t.outline(config),
@@ -106,12 +116,19 @@ pub struct PipelineConfig {
     pub data: GraspDataConfig,
     /// The tool ELM.
     pub tool_net: SpConfig,
+    /// The tool ELM's W_in scales per input block, made isotropic within each block from the
+    /// data ([`ToolInputScales`]; replaces `tool_net.elm.input_weight_scales`). None: the
+    /// scales of `tool_net.elm` as they are.
+    pub tool_input_scales: Option<ToolInputScales>,
     /// The IK ELM.
     pub ik_net: SpConfig,
     /// Wide sequences of the IK ELM with their own row weight.
     pub ik_wide_family: Option<GaussianFamily>,
     /// Approach sequences of both nets.
     pub approach: ApproachConfig,
+    /// Grasp-axis sequences of the tool ELM on [`PipelineConfig::tool`], which teach it the
+    /// tool's thumb morphology (None: none).
+    pub morphology_family: Option<GraspAxisSequences>,
     /// How the coupled model is iterated.
     pub coupled: CoupledConfig,
     /// The grasp trials (from the rest posture).
@@ -120,6 +137,92 @@ pub struct PipelineConfig {
     pub seeds: Vec<u64>,
     /// The tool ELM's runs onto the tool (Fig. 5- and 6-style) of the first seed's model.
     pub attractor: AttractorConfig,
+}
+
+/// W_in scales of a tool ELM, one per input block, spread over the block's components in
+/// proportion to the data's range in each.
+///
+/// The ELM maps every input's data range onto [-1, 1] before W_in. For a tool whose data
+/// spread much more along one axis than along the others (a stick along its length, a wheel
+/// in its plane) that multiplies the narrow components several times more than the wide one,
+/// so that W_in of one scale for all weighs 1 mm across the tool as much as several mm along
+/// it, and the grasp axis' small components as much as its large one. Scales proportional to
+/// the range give every component of a block the same weight per metre (or per unit of axis),
+/// as in the tool's own frame: component i of a block with scale `s` gets
+/// `s * range_i / max_j range_j`. The tool pose (s, theta) is one block per unit.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolInputScales {
+    /// The scale of the tool's translation s (m); 0.15.
+    pub translation: f64,
+    /// The scale of the tool's rotation theta (rad); 0.15.
+    pub rotation: f64,
+    /// The scale of the hand's position e_1..e_3 (m); 0.2.
+    pub position: f64,
+    /// The scale of the grasp axis d_1..d_3; 0.2.
+    pub axis: f64,
+}
+
+impl ToolInputScales {
+    /// 0.15 on the tool pose and 0.2 on the grasp, the scales of the embodied iCub stick's tool
+    /// ELM (`hysteresis_experiments::embodied`) before its per-component ratios.
+    pub fn standard() -> Self {
+        Self {
+            translation: 0.15,
+            rotation: 0.15,
+            position: 0.2,
+            axis: 0.2,
+        }
+    }
+
+    /// The 12 scales (p = (s, theta), then e = (position, axis)) for the tool poses `p` and
+    /// grasps `e` of the samples.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for a scale that is not finite and positive, no samples, or a
+    /// row that is not 6 long.
+    pub fn for_data(&self, p: &[Vec<f64>], e: &[Vec<f64>]) -> Result<Vec<f64>, ToolUseError> {
+        let scales = [self.translation, self.rotation, self.position, self.axis];
+        if scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(ToolUseError::config(
+                "tool_input_scales",
+                "every scale must be finite and > 0",
+            ));
+        }
+        if p.is_empty() || p.len() != e.len() || p.iter().chain(e).any(|r| r.len() != 6) {
+            return Err(ToolUseError::config(
+                "tool_input_scales",
+                "needs samples with p and e of 6 components each",
+            ));
+        }
+        let range = |rows: &[Vec<f64>], k: usize| {
+            let (lo, hi) = rows
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
+                    (l.min(r[k]), h.max(r[k]))
+                });
+            hi - lo
+        };
+        let mut out = Vec::with_capacity(12);
+        for (rows, block, scale) in [
+            (p, 0..3, self.translation),
+            (p, 3..6, self.rotation),
+            (e, 0..3, self.position),
+            (e, 3..6, self.axis),
+        ] {
+            let ranges: Vec<f64> = block.map(|k| range(rows, k)).collect();
+            let widest = ranges.iter().copied().fold(0.0, f64::max);
+            // A block without spread keeps its scale on every component.
+            out.extend(ranges.iter().map(|r| {
+                if widest > 0.0 {
+                    scale * r / widest
+                } else {
+                    scale
+                }
+            }));
+        }
+        Ok(out)
+    }
 }
 
 /// The tool ELM alone, run from random hand configurations at a few tool poses
@@ -141,6 +244,9 @@ pub struct AttractorConfig {
     pub within_m: f64,
     /// Seed of the starts; 31.
     pub seed: u64,
+    /// Spacing of the flow field's grid (m); 0.02. The grid covers the starts' box in the
+    /// nominal tool frame's x-y plane (z = 0).
+    pub flow_spacing_m: f64,
 }
 
 impl AttractorConfig {
@@ -158,6 +264,7 @@ impl AttractorConfig {
             steps: 400,
             within_m: 0.01,
             seed: 31,
+            flow_spacing_m: 0.02,
         }
     }
 }
@@ -173,15 +280,24 @@ pub struct AttractorRun {
     pub ended_on_tool: Vec<bool>,
     /// The share that did.
     pub on_tool_rate: f64,
+    /// The flow field (Fig. 6-style): `[x, y, dx, dy]`, one step of Eq. 2 from each point of
+    /// the grid (nominal tool frame, z = 0, m), the grasp axis there set to the valid one
+    /// nearest to the hand's rest grasp axis ([`Tool::nearest_grasp`] of the placed tool).
+    pub flow: Vec<[f64; 4]>,
+    /// The share of the flow field's steps that bring the hand nearer to the tool (its
+    /// position error falls), among the grid points not already on it (within `within_m`).
+    pub flow_toward_rate: f64,
 }
 
 /// Runs the tool ELM of `model` from `cfg.attractor.starts` random hand configurations at each
-/// of its tool poses, judged by the tool's own geometry.
+/// of its tool poses, judged by the tool's own geometry, and takes its flow field there
+/// ([`AttractorRun::flow`]; `arm`'s rest grasp gives the grid's grasp axes).
 ///
 /// # Errors
-/// [`ToolUseError::Config`] for a tool pose that is not finite.
+/// [`ToolUseError::Config`] for a tool pose that is not finite; the arm's FK errors.
 pub fn attractor_runs(
     cfg: &PipelineConfig,
+    arm: &ArmDescription,
     model: &CoupledModel,
 ) -> Result<Vec<AttractorRun>, ToolUseError> {
     use rand::{RngExt, SeedableRng};
@@ -189,6 +305,13 @@ pub fn attractor_runs(
     let outline = cfg.tool.outline(&ToolConfig::NOMINAL);
     let half = |k: usize| outline.iter().map(|v| v[k].abs()).fold(0.0, f64::max) + a.margin_m;
     let (hx, hy) = (half(0), half(1));
+    let (rest, _) = arm.grasp_of(arm.rest_posture())?;
+    let rest_axis = cfg.placement.grasp_to_tool(&rest).axis;
+    let grid = |h: f64| {
+        let n = (2.0 * h / a.flow_spacing_m).floor() as usize;
+        let first = -0.5 * n as f64 * a.flow_spacing_m;
+        (0..=n).map(move |i| first + i as f64 * a.flow_spacing_m)
+    };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
     a.tool_poses
         .iter()
@@ -225,11 +348,38 @@ pub fn attractor_runs(
                 trajectories.push(path);
             }
             let on = ended.iter().filter(|e| **e).count();
+            let mut flow = Vec::new();
+            let (mut off_tool, mut toward) = (0usize, 0usize);
+            for x in grid(hx) {
+                for y in grid(hy) {
+                    let at = glam::DVec3::new(x, y, 0.0);
+                    let d = cfg
+                        .tool
+                        .nearest_grasp(&pose, &stick_tool::Grasp::new(at, rest_axis))
+                        .axis;
+                    let mut s = [x, y, 0.0, d.x, d.y, d.z];
+                    trial.step(&mut s);
+                    flow.push([x, y, s[0] - x, s[1] - y]);
+                    let before = cfg
+                        .tool
+                        .position_error(&pose, &stick_tool::Grasp::new(at, d));
+                    if before > a.within_m {
+                        off_tool += 1;
+                        let after = glam::DVec3::new(s[0], s[1], s[2]);
+                        let after = cfg
+                            .tool
+                            .position_error(&pose, &stick_tool::Grasp::new(after, d));
+                        toward += usize::from(after < before);
+                    }
+                }
+            }
             Ok(AttractorRun {
                 tool_pose: *p,
                 on_tool_rate: on as f64 / ended.len().max(1) as f64,
                 trajectories,
                 ended_on_tool: ended,
+                flow,
+                flow_toward_rate: toward as f64 / off_tool.max(1) as f64,
             })
         })
         .collect()
@@ -247,20 +397,26 @@ impl PipelineConfig {
     /// The preset of one combination: `--arm` any [`ArmDescription::PRESETS`] name, `--tool`
     /// `stick` or `wheel` ([`ToolSpec::NAMES`]).
     ///
-    /// - Tools: the Panda's stick is 0.4 m across +y, 0.5 m in front of its base and 0.3 m up
-    ///   (where its solver reaches both approach families, `docs/frames.md`), the paper's
-    ///   inward thumbs with indifference over the middle half; an iCub's stick is the paper's
-    ///   nominal one, 0.5 m long. The wheel ([`Wheel::standard`], r = 0.18 m) stands upright
-    ///   facing the robot where the stick would be: tool x (3 o'clock) to the robot's right
-    ///   (root +y on the iCub, -y on the Panda), tool y (12 o'clock) up, its axis toward the
-    ///   robot (root +x on the iCub, whose front is -x; -x on the Panda).
-    /// - Tool poses within +-3 cm and +-10 deg; 1000 samples (seed 11).
-    /// - Nets: the tool ELM preset with R = 700; the IK ELM with the paper's 7 local sequences,
-    ///   dt = 1, R = 800, 3 wide sequences with row weight 0.3; 2 approach sequences each
-    ///   ([`ApproachConfig::standard`]): the sizes and sequence families of the embodied iCub
-    ///   stick's nets (`docs/REPRODUCTION.md`, "Tool use on the arm") without its per-input
-    ///   W_in scales and grasp-axis family, not tuned for these combinations.
+    /// - Tools: the Panda's stick is 0.4 m long, 0.5 m in front of its base and 0.3 m up, level
+    ///   and turned 45 deg from the base's x toward its y (where its solver keeps the two
+    ///   approach families apart, `docs/frames.md`), the paper's inward thumbs with indifference
+    ///   over the middle half; an iCub's stick is the paper's nominal one, 0.5 m long. The wheel
+    ///   ([`Wheel::standard`], r = 0.18 m) stands upright facing the robot where the stick would
+    ///   be: tool x (3 o'clock) to the robot's right (root +y on the iCub, whose front is -x; -y
+    ///   on the Panda), tool y (12 o'clock) up, its axis toward the robot.
+    /// - Tool poses within +-3 cm and +-10 deg; 1000 samples for a stick, 1500 for the wheel
+    ///   (seed 11).
+    /// - The tool ELM: the preset of [`crate::coupled::tool_net_preset`] with R = 700 for a
+    ///   stick and 1000 for the wheel (a rim of 1.13 m against a stick of 0.4-0.5 m), W_in
+    ///   scales isotropic per block ([`ToolInputScales::standard`]), 2 approach sequences
+    ///   ([`ApproachConfig::standard`]) and 3 grasp-axis sequences per sample (K = 20, row weight
+    ///   0.1, [`GraspAxisSequences`]), the values of the embodied iCub stick's tool ELM.
+    /// - The IK ELM: the paper's 7 local sequences, dt = 1, R = 800, 3 wide sequences with row
+    ///   weight 0.3 and 2 approach sequences from the rest posture.
     /// - 100 trials per seed from rest (seed 21), seeds 1-3.
+    ///
+    /// What each choice is worth is measured in `docs/REPRODUCTION.md` ("Another arm and another
+    /// tool"), each with a `--config` file under `fixtures/configs/tool-use/`.
     ///
     /// # Errors
     /// [`ToolUseError::Config`] for an unknown arm or tool name.
@@ -295,7 +451,15 @@ impl PipelineConfig {
                         ..GraspMorphology::paper()
                     },
                 }),
-                Placement::through(centre, glam::DVec3::Y, glam::DVec3::Z)?,
+                Placement::through(
+                    centre,
+                    if panda {
+                        glam::DVec3::new(1.0, 1.0, 0.0).normalize()
+                    } else {
+                        glam::DVec3::Y
+                    },
+                    glam::DVec3::Z,
+                )?,
             ),
             "wheel" => (
                 ToolSpec::Wheel(Wheel::standard()),
@@ -315,7 +479,8 @@ impl PipelineConfig {
         };
         let range = preset_range();
         let mut tool_net = crate::coupled::tool_net_preset();
-        tool_net.elm = tool_net.elm.with_n_hidden(700);
+        let wheel = matches!(tool, ToolSpec::Wheel(_));
+        tool_net.elm = tool_net.elm.with_n_hidden(if wheel { 1000 } else { 700 });
         let mut ik_net = SpConfig::paper().with_dt(1.0);
         ik_net.elm = ik_net.elm.with_n_hidden(800);
         Ok(Self {
@@ -323,8 +488,12 @@ impl PipelineConfig {
             rest_posture: None,
             tool,
             placement,
-            data: GraspDataConfig::standard(range, 11),
+            data: GraspDataConfig {
+                n_samples: if wheel { 1500 } else { 1000 },
+                ..GraspDataConfig::standard(range, 11)
+            },
             tool_net,
+            tool_input_scales: Some(ToolInputScales::standard()),
             ik_net,
             ik_wide_family: Some(GaussianFamily {
                 n_sequences: 3,
@@ -334,6 +503,11 @@ impl PipelineConfig {
                 unit_blocks: Vec::new(),
             }),
             approach: ApproachConfig::standard(),
+            morphology_family: Some(GraspAxisSequences {
+                n_steps: 20,
+                weight: 0.1,
+                ..GraspAxisSequences::standard()
+            }),
             coupled: CoupledConfig::standard(),
             trials: GraspTrialConfig::standard(range, 21),
             seeds: vec![1, 2, 3],
@@ -379,6 +553,11 @@ impl PipelineConfig {
         self.placement.validate("placement")?;
         self.data.validate("data", arm.dof())?;
         self.approach.validate("approach")?;
+        if let Some(m) = &self.morphology_family {
+            m.on(&self.tool)
+                .validate(6, 6)
+                .map_err(|e| ToolUseError::config("morphology_family", e.to_string()))?;
+        }
         self.coupled.validate("coupled")?;
         self.trials.validate("trials", arm.dof())?;
         for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
@@ -397,6 +576,24 @@ impl PipelineConfig {
             return Err(ToolUseError::config(
                 "attractor",
                 "needs starts, steps >= 1, a finite margin >= 0 and within_m > 0",
+            ));
+        }
+        // At most 201 grid points per axis: the outline's box over the spacing.
+        let extent = self
+            .tool
+            .outline(&ToolConfig::NOMINAL)
+            .iter()
+            .flat_map(|v| [v.x.abs(), v.y.abs()])
+            .fold(0.0, f64::max)
+            + a.margin_m;
+        if !(a.flow_spacing_m.is_finite() && a.flow_spacing_m >= extent / 100.0) {
+            return Err(ToolUseError::config(
+                "attractor.flow_spacing_m",
+                format!(
+                    "must be finite and at least {:.4} m (201 points per axis), got {}",
+                    extent / 100.0,
+                    a.flow_spacing_m
+                ),
             ));
         }
         Ok(())
@@ -434,13 +631,20 @@ pub fn train(
     if let Some(w) = &cfg.ik_wide_family {
         ik_families.push(w);
     }
-    let tool_net = crate::coupled::train_tool_net(
-        &cfg.tool_net,
-        &[&tool_approach],
-        &samples.iter().map(GraspSample::p).collect::<Vec<_>>(),
-        &samples.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
-        seed,
-    )?;
+    let morphology = cfg.morphology_family.map(|m| m.on(&cfg.tool));
+    let mut tool_families: Vec<&dyn SequenceFamily> = vec![&tool_approach];
+    if let Some(m) = &morphology {
+        tool_families.push(m);
+    }
+    let p: Vec<Vec<f64>> = samples.iter().map(GraspSample::p).collect();
+    let e: Vec<Vec<f64>> = samples.iter().map(GraspSample::e_tool).collect();
+    let mut tool_cfg = cfg.tool_net.clone();
+    if let Some(scales) = &cfg.tool_input_scales {
+        tool_cfg.elm = tool_cfg
+            .elm
+            .with_input_weight_scales(scales.for_data(&p, &e)?);
+    }
+    let tool_net = crate::coupled::train_tool_net(&tool_cfg, &tool_families, &p, &e, seed)?;
     let ik_net = crate::coupled::train_ik_net(
         &cfg.ik_net,
         &ik_families,

@@ -162,3 +162,47 @@ proptest! {
         }
     }
 }
+
+/// `nearest_grasp` lands where every tool's error functions are 0 and its morphology holds, and
+/// leaves a valid grasp where it is: for the stick, the wheel and one hand of the bimanual stick.
+fn nearest_grasp_is_a_valid_projection<T: Tool>(tool: &T, config: &ToolConfig, grasp: &Grasp) {
+    let g = tool.nearest_grasp(config, grasp);
+    assert!(tool.position_error(config, &g) < 1e-12);
+    assert!(tool.orientation_error(config, &g) < 1e-9);
+    assert!(tool.allows(config, &g));
+    assert!((g.axis.length() - 1.0).abs() < 1e-12);
+    let again = tool.nearest_grasp(config, &g);
+    assert!(again.position.distance(g.position) < 1e-12);
+    assert!(again.axis.distance(g.axis) < 1e-12);
+    // No valid grasp at the same point has an axis nearer to the asked one.
+    let flipped = Grasp::new(g.position, -g.axis);
+    if tool.allows(config, &flipped) {
+        assert!(g.axis.dot(grasp.axis) >= flipped.axis.dot(grasp.axis));
+    }
+}
+
+proptest! {
+    #[test]
+    fn nearest_grasp_projects_onto_valid_grasps(
+        s in prop::array::uniform3(-0.05f64..0.05),
+        theta in prop::array::uniform3(-0.5f64..0.5),
+        pos in prop::array::uniform3(-0.6f64..0.6),
+        axis in prop::array::uniform3(-1.0f64..1.0),
+    ) {
+        let axis = DVec3::from(axis);
+        prop_assume!(axis.length() > 1e-3);
+        let config = ToolConfig::new(DVec3::from(s), DVec3::from(theta));
+        let grasp = Grasp::new(DVec3::from(pos), axis.normalize());
+        nearest_grasp_is_a_valid_projection(&Wheel::standard(), &config, &grasp);
+        nearest_grasp_is_a_valid_projection(&stick_tool::Stick::paper(), &config, &grasp);
+        let bimanual = stick_tool::BimanualStick {
+            length_m: 0.6,
+            left_zone_m: [-0.3, -0.1],
+            right_zone_m: [0.1, 0.3],
+            min_separation_m: 0.1,
+        };
+        for hand in [stick_tool::Hand::Left, stick_tool::Hand::Right] {
+            nearest_grasp_is_a_valid_projection(&bimanual.hand(hand), &config, &grasp);
+        }
+    }
+}

@@ -117,7 +117,7 @@ fn a_reduced_panda_run_is_judged_through_fk() {
     assert!(m.median_position_cm.is_finite() && m.mean_axis_deg.is_finite());
     assert_eq!(m.n_trials, 20);
     // The tool ELM alone: one set of runs per configured tool pose, each judged by the tool.
-    let runs = pipeline::attractor_runs(&cfg, &model).unwrap();
+    let runs = pipeline::attractor_runs(&cfg, &arm, &model).unwrap();
     assert_eq!(runs.len(), cfg.attractor.tool_poses.len());
     for r in &runs {
         assert_eq!(r.trajectories.len(), cfg.attractor.starts);
@@ -132,5 +132,15 @@ fn a_reduced_panda_run_is_judged_through_fk() {
             let d = cfg.tool.position_error(&p, &g);
             assert_eq!(*ended, d <= cfg.attractor.within_m);
         }
+        // The flow field: a regular grid in the tool frame's x-y plane, each arrow one step of
+        // the tool ELM from a valid grasp axis at its point.
+        let spacing = cfg.attractor.flow_spacing_m;
+        assert!(r.flow.len() > 100);
+        for f in &r.flow {
+            assert!(f.iter().all(|v| v.is_finite()));
+            let k = f[0] / spacing;
+            assert!((k - k.round()).abs() < 1e-9 || ((k - 0.5) - (k - 0.5).round()).abs() < 1e-9);
+        }
+        assert!((0.0..=1.0).contains(&r.flow_toward_rate));
     }
 }

@@ -5,7 +5,7 @@ use glam::DVec3;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use state_prediction::DynamicElm;
-use stick_tool::{Grasp, Tool, ToolConfig, ToolConfigRange, Wheel, sample_dataset};
+use stick_tool::{Grasp, Stick, Tool, ToolConfig, ToolConfigRange, Wheel, sample_dataset};
 use tool_use::coupled::{tool_net_preset, train_tool_net};
 
 /// A toy tool: a short bar of 0.2 m along the tool frame's y axis, 5 cm above the origin on z,
@@ -38,6 +38,13 @@ impl Tool for Bar {
 
     fn allows(&self, p: &ToolConfig, g: &Grasp) -> bool {
         g.axis.dot(p.rotation().y_axis) > 0.0
+    }
+
+    fn nearest_grasp(&self, p: &ToolConfig, g: &Grasp) -> Grasp {
+        let t = (g.position - self.point(p, 0.0))
+            .dot(p.rotation().y_axis)
+            .clamp(-0.1, 0.1);
+        Grasp::new(self.point(p, t), p.rotation().y_axis)
     }
 
     fn outline(&self, p: &ToolConfig) -> Vec<DVec3> {
@@ -156,4 +163,61 @@ fn the_wheel_tool_elm_settles_on_the_rim_all_the_way_round() {
         sectors[((phi / std::f64::consts::FRAC_PI_4) as usize).min(7)] += 1;
     }
     assert!(sectors.iter().all(|&c| c > 0), "sectors {sectors:?}");
+}
+
+/// The grasp-axis sequences on `tool`: from sample `x` (nominal pose) they end on the sample
+/// with unit axes throughout, and their starts lie in the sample's hemisphere exactly where the
+/// tool allows both thumbs.
+fn grasp_axis_sequences_mirror_where_both_thumbs_are_allowed<T: Tool>(tool: &T, x: [f64; 6]) {
+    use state_prediction::SequenceFamily;
+    let family = tool_use::GraspAxisSequences::standard().on(tool);
+    family.validate(6, 6).unwrap();
+    assert!(family.validate(6, 7).is_err());
+    let k = family.n_steps();
+    let d = DVec3::new(x[3], x[4], x[5]);
+    let at = Grasp::new(DVec3::new(x[0], x[1], x[2]), d);
+    let both = tool.allows(&ToolConfig::NOMINAL, &at)
+        && tool.allows(&ToolConfig::NOMINAL, &Grasp::new(at.position, -d));
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut against = 0;
+    for s in 0..200 {
+        let mut points = vec![0.0; k * 6];
+        family.sequence(0, s, &[0.0; 6], &x, &mut rng, &mut points);
+        assert_eq!(&points[(k - 1) * 6..], &x, "the last point is the sample");
+        for p in points.chunks_exact(6) {
+            assert!((DVec3::new(p[3], p[4], p[5]).length() - 1.0).abs() < 1e-12);
+        }
+        against += usize::from(DVec3::new(points[3], points[4], points[5]).dot(d) < 0.0);
+    }
+    if both {
+        assert_eq!(against, 0, "{x:?}: no start against the sample's direction");
+    } else {
+        assert!(against > 40, "{x:?}: starts anywhere ({against}/200)");
+    }
+}
+
+#[test]
+fn grasp_axis_sequences_teach_any_tools_morphology() {
+    // The paper's stick: both thumbs over |t| <= 0.25 m, the inward one beyond.
+    let stick = Stick::paper();
+    for (t, dir) in [(0.0, 1.0), (0.1, -1.0), (-0.4, 1.0), (0.45, -1.0)] {
+        grasp_axis_sequences_mirror_where_both_thumbs_are_allowed(
+            &stick,
+            [t, 0.0, 0.0, dir, 0.0, 0.0],
+        );
+    }
+    // The wheel: both about 12 and 6 o'clock, thumb up at 3 and 9 o'clock.
+    let wheel = Wheel::standard();
+    for phi in [90f64, -90.0, 0.0, 180.0, 30.0] {
+        let g = wheel.nearest_grasp(
+            &ToolConfig::NOMINAL,
+            &Grasp::new(
+                wheel.rim_point(&ToolConfig::NOMINAL, phi.to_radians()),
+                DVec3::Y,
+            ),
+        );
+        let [a, b, c] = g.position.to_array();
+        let [d, e, f] = g.axis.to_array();
+        grasp_axis_sequences_mirror_where_both_thumbs_are_allowed(&wheel, [a, b, c, d, e, f]);
+    }
 }
