@@ -33,10 +33,26 @@ struct Results<'a> {
     /// Per network seed: the summary (`success_rate`, ...) and every trial.
     grasp_trials: &'a [SeedRun],
     /// The first seed's tool ELM run alone from random starts, per tool pose: the share of
-    /// runs that end on the tool (`figures/attractor.svg` draws them).
+    /// runs that end on the tool and the flow field (`figures/attractor.svg` draws them).
     attractor: Vec<AttractorSummary<'a>>,
+    /// The same for a tool ELM of the first seed trained on the whole tool's D1, reachable or
+    /// not (`figures/whole_tool_attractor.svg`).
+    whole_tool_attractor: Vec<AttractorSummary<'a>>,
     /// Wall time per phase (s).
     timing_s: &'a [(String, f64)],
+}
+
+/// The attractor runs without their trajectories.
+fn summary(runs: &[pipeline::AttractorRun]) -> Vec<AttractorSummary<'_>> {
+    runs.iter()
+        .map(|a| AttractorSummary {
+            tool_pose: a.tool_pose,
+            n_runs: a.ended_on_tool.len(),
+            on_tool_rate: a.on_tool_rate,
+            flow_toward_rate: a.flow_toward_rate,
+            flow: &a.flow,
+        })
+        .collect()
 }
 
 /// One tool pose of the attractor runs, without the trajectories.
@@ -105,29 +121,39 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         runs.push(run);
         if attractor.is_empty() {
             let t = Instant::now();
-            attractor = pipeline::attractor_runs(&cfg, &arm, &model)?;
+            attractor = pipeline::attractor_runs(&cfg, &arm, &model.tool_net)?;
             phase(
                 format!("seed {seed}: the tool ELM alone from random starts"),
                 t,
             );
         }
     }
+    let t = Instant::now();
+    let first = runs[0].seed;
+    let whole_net = pipeline::train_whole_tool_net(&cfg, first)?;
+    let whole = pipeline::attractor_runs(&cfg, &arm, &whole_net)?;
+    phase(
+        format!("seed {first}: the tool ELM on the whole tool's D1"),
+        t,
+    );
     draw_attractor(
         &cfg,
         &attractor,
-        runs[0].seed,
+        &format!(
+            "The {} ELM of the coupled model (seed {first}, D1 = the grasps the arm reaches):              runs from random starts and the flow, tool frame x-y",
+            cfg.tool.name()
+        ),
         &out.join("figures/attractor.svg"),
     )?;
-    let attractor_summary: Vec<AttractorSummary<'_>> = attractor
-        .iter()
-        .map(|a| AttractorSummary {
-            tool_pose: a.tool_pose,
-            n_runs: a.ended_on_tool.len(),
-            on_tool_rate: a.on_tool_rate,
-            flow_toward_rate: a.flow_toward_rate,
-            flow: &a.flow,
-        })
-        .collect();
+    draw_attractor(
+        &cfg,
+        &whole,
+        &format!(
+            "A {} ELM on the whole tool's D1 (seed {first}, no arm): runs from random starts              and the flow, tool frame x-y",
+            cfg.tool.name()
+        ),
+        &out.join("figures/whole_tool_attractor.svg"),
+    )?;
     let figure = "figures/arm_on_tool.svg";
     draw(&arm, &cfg, &runs[0], &out.join(figure))?;
     let results = Results {
@@ -139,12 +165,15 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         config: &cfg,
         data: &stats,
         grasp_trials: &runs,
-        attractor: attractor_summary,
+        attractor: summary(&attractor),
+        whole_tool_attractor: summary(&whole),
         timing_s: &timing,
     };
     let json = serde_json::to_string_pretty(&results)?;
     write_atomic(&out.join("results.json"), json.as_bytes())?;
-    let report = report(&cfg, &arm, &stats, &runs, &models, figure, &attractor);
+    let report = report(
+        &cfg, &arm, &stats, &runs, &models, figure, &attractor, &whole,
+    );
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");
     println!(
@@ -198,7 +227,7 @@ fn draw(arm: &ArmDescription, cfg: &PipelineConfig, run: &SeedRun, path: &Path) 
 fn draw_attractor(
     cfg: &PipelineConfig,
     runs: &[pipeline::AttractorRun],
-    seed: u64,
+    title: &str,
     path: &Path,
 ) -> Result<()> {
     use hysteresis_experiments::plots_tool::{AttractorPanel, attractor_svg};
@@ -229,14 +258,7 @@ fn draw_attractor(
             })
         })
         .collect::<Result<Vec<_>, tool_use::stick_tool::ToolError>>()?;
-    attractor_svg(
-        &panels,
-        &format!(
-            "The {} ELM alone (seed {seed}): runs from random starts, tool frame x-y",
-            cfg.tool.name()
-        ),
-        path,
-    )?;
+    attractor_svg(&panels, title, path)?;
     Ok(())
 }
 
@@ -248,6 +270,7 @@ fn report(
     models: &[String],
     figure: &str,
     attractor: &[pipeline::AttractorRun],
+    whole: &[pipeline::AttractorRun],
 ) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -257,8 +280,8 @@ fn report(
          ({} joints, `{}` to `{}`); the tool placed at ({:.3}, {:.3}, {:.3}) m (root frame), \
          tool poses within +-{:.3} m and +-{:.0} deg. Data: {} samples, {:.0}% of draws kept. \
          Every number below is judged through the arm's FK of the joint angles the coupled \
-         model outputs; success: within {:.1} cm and {:.0} deg of the tool with an allowed \
-         thumb, among the trials whose final grasp the cartesian solver (the oracle) reaches.\n",
+         model outputs; success: within {:.1} cm and {:.0} deg of the tool (the thumb's \
+         direction is counted apart), among the trials whose final grasp the cartesian solver (the oracle) reaches.\n",
         cfg.arm,
         cfg.tool.name(),
         cfg.arm,
@@ -298,19 +321,29 @@ fn report(
             100.0 * m.converged_rate,
         );
     }
-    let rates: Vec<String> = attractor
-        .iter()
-        .map(|a| format!("{:.0}%", 100.0 * a.on_tool_rate))
-        .collect();
+    let rates = |runs: &[pipeline::AttractorRun], f: fn(&pipeline::AttractorRun) -> f64| {
+        runs.iter()
+            .map(|a| format!("{:.0}%", 100.0 * f(a)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let _ = writeln!(
         s,
         "\nThe tool ELM alone (first seed), from {} random hand configurations per tool pose \
-         ({} steps): {} end within {:.0} cm of the tool at the poses of the figure.\n\n\
-         ![the tool ELM's runs onto the tool](figures/attractor.svg)",
+         ({} steps): {} end within {:.0} cm of the tool at the poses of the figure, and its \
+         one-step flow points toward the tool at {} of the grid points off it.\n\n\
+         ![the tool ELM's runs onto the tool](figures/attractor.svg)\n\n\
+         Its D1 holds only the grasps the arm reaches. A tool ELM trained the same way on the \
+         whole tool's D1 (no arm, as the paper's D1): {} of the runs end on the tool, the flow \
+         points toward it at {} of the grid points.\n\n\
+         ![a tool ELM on the whole tool](figures/whole_tool_attractor.svg)",
         cfg.attractor.starts,
         cfg.attractor.steps,
-        rates.join(", "),
+        rates(attractor, |a| a.on_tool_rate),
         100.0 * cfg.attractor.within_m,
+        rates(attractor, |a| a.flow_toward_rate),
+        rates(whole, |a| a.on_tool_rate),
+        rates(whole, |a| a.flow_toward_rate),
     );
     let _ = writeln!(
         s,

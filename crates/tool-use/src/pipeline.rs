@@ -289,16 +289,17 @@ pub struct AttractorRun {
     pub flow_toward_rate: f64,
 }
 
-/// Runs the tool ELM of `model` from `cfg.attractor.starts` random hand configurations at each
-/// of its tool poses, judged by the tool's own geometry, and takes its flow field there
-/// ([`AttractorRun::flow`]; `arm`'s rest grasp gives the grid's grasp axes).
+/// Runs `tool_net` (a coupled model's, or [`train_whole_tool_net`]'s) from
+/// `cfg.attractor.starts` random hand configurations at each of its tool poses, judged by the
+/// tool's own geometry, and takes its flow field there ([`AttractorRun::flow`]; `arm`'s rest
+/// grasp gives the grid's grasp axes).
 ///
 /// # Errors
 /// [`ToolUseError::Config`] for a tool pose that is not finite; the arm's FK errors.
 pub fn attractor_runs(
     cfg: &PipelineConfig,
     arm: &ArmDescription,
-    model: &CoupledModel,
+    tool_net: &state_prediction::DynamicElm,
 ) -> Result<Vec<AttractorRun>, ToolUseError> {
     use rand::{RngExt, SeedableRng};
     let a = &cfg.attractor;
@@ -318,7 +319,7 @@ pub fn attractor_runs(
         .map(|p| {
             let pose = ToolConfig::from_slice(p)
                 .map_err(|e| ToolUseError::config("attractor.tool_poses", e.to_string()))?;
-            let mut trial = model.tool_net.trial(p);
+            let mut trial = tool_net.trial(p);
             let mut trajectories = Vec::with_capacity(a.starts);
             let mut ended = Vec::with_capacity(a.starts);
             for _ in 0..a.starts {
@@ -638,13 +639,7 @@ pub fn train(
     }
     let p: Vec<Vec<f64>> = samples.iter().map(GraspSample::p).collect();
     let e: Vec<Vec<f64>> = samples.iter().map(GraspSample::e_tool).collect();
-    let mut tool_cfg = cfg.tool_net.clone();
-    if let Some(scales) = &cfg.tool_input_scales {
-        tool_cfg.elm = tool_cfg
-            .elm
-            .with_input_weight_scales(scales.for_data(&p, &e)?);
-    }
-    let tool_net = crate::coupled::train_tool_net(&tool_cfg, &tool_families, &p, &e, seed)?;
+    let tool_net = train_tool(cfg, &tool_families, &p, &e, seed)?;
     let ik_net = crate::coupled::train_ik_net(
         &cfg.ik_net,
         &ik_families,
@@ -656,6 +651,64 @@ pub fn train(
         CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
             .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL)),
     )
+}
+
+/// The tool ELM of `cfg` (its input scales from the data) with `families` on (p, e).
+fn train_tool(
+    cfg: &PipelineConfig,
+    families: &[&dyn SequenceFamily],
+    p: &[Vec<f64>],
+    e: &[Vec<f64>],
+    seed: u64,
+) -> Result<state_prediction::DynamicElm, ToolUseError> {
+    let mut tool_cfg = cfg.tool_net.clone();
+    if let Some(scales) = &cfg.tool_input_scales {
+        tool_cfg.elm = tool_cfg
+            .elm
+            .with_input_weight_scales(scales.for_data(p, e)?);
+    }
+    crate::coupled::train_tool_net(&tool_cfg, families, p, e, seed)
+}
+
+/// The ChaCha8 stream of [`whole_tool_data`] (the arm's grasp data use streams 0..N).
+pub const WHOLE_TOOL_STREAM: u64 = 1 << 40;
+
+/// D1 of the tool alone, as the paper draws it (Sect. 4.1): `data.n_samples` tool poses uniform
+/// in `data.tool_range`, each with a valid grasp anywhere on the tool, reachable by the arm or
+/// not (seed `data.seed`, stream [`WHOLE_TOOL_STREAM`]); rows p and e, nominal tool frame.
+pub fn whole_tool_data(cfg: &PipelineConfig) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(cfg.data.seed);
+    rng.set_stream(WHOLE_TOOL_STREAM);
+    stick_tool::sample_dataset(
+        &cfg.tool,
+        &cfg.data.tool_range,
+        cfg.data.n_samples,
+        &mut rng,
+    )
+    .into_iter()
+    .map(|(p, g)| (p.to_array().to_vec(), g.to_array().to_vec()))
+    .unzip()
+}
+
+/// The tool ELM of network seed `seed` trained on [`whole_tool_data`]: the tool's own shape in
+/// a net, the closed rim of a wheel where the arm's data hold only the arc it reaches. The
+/// coupled model's tool ELM with the grasp-axis sequences but no approach sequences (those
+/// start at the arm's rest grasp).
+///
+/// # Errors
+/// The training errors.
+pub fn train_whole_tool_net(
+    cfg: &PipelineConfig,
+    seed: u64,
+) -> Result<state_prediction::DynamicElm, ToolUseError> {
+    let (p, e) = whole_tool_data(cfg);
+    let morphology = cfg.morphology_family.map(|m| m.on(&cfg.tool));
+    let families: Vec<&dyn SequenceFamily> = match &morphology {
+        Some(m) => vec![m],
+        None => Vec::new(),
+    };
+    train_tool(cfg, &families, &p, &e, seed)
 }
 
 /// One network seed's model and trials.

@@ -117,7 +117,7 @@ fn a_reduced_panda_run_is_judged_through_fk() {
     assert!(m.median_position_cm.is_finite() && m.mean_axis_deg.is_finite());
     assert_eq!(m.n_trials, 20);
     // The tool ELM alone: one set of runs per configured tool pose, each judged by the tool.
-    let runs = pipeline::attractor_runs(&cfg, &arm, &model).unwrap();
+    let runs = pipeline::attractor_runs(&cfg, &arm, &model.tool_net).unwrap();
     assert_eq!(runs.len(), cfg.attractor.tool_poses.len());
     for r in &runs {
         assert_eq!(r.trajectories.len(), cfg.attractor.starts);
@@ -143,4 +143,31 @@ fn a_reduced_panda_run_is_judged_through_fk() {
         }
         assert!((0.0..=1.0).contains(&r.flow_toward_rate));
     }
+}
+
+#[test]
+fn the_whole_tools_d1_covers_the_rim_the_arm_does_not_reach() {
+    use tool_use::stick_tool::{Grasp, Tool, ToolConfig};
+    let cfg = PipelineConfig::preset("icub-left", "wheel")
+        .unwrap()
+        .patched(serde_json::json!({"data": {"n_samples": 400}}))
+        .unwrap();
+    let (p, e) = pipeline::whole_tool_data(&cfg);
+    assert_eq!((p.len(), e.len()), (400, 400));
+    assert_eq!(pipeline::whole_tool_data(&cfg), (p.clone(), e.clone()));
+    let tool_use::pipeline::ToolSpec::Wheel(wheel) = cfg.tool else {
+        panic!("the wheel preset holds a wheel")
+    };
+    let mut sectors = [0usize; 8];
+    for (p, e) in p.iter().zip(&e) {
+        let pose = ToolConfig::from_slice(p).unwrap();
+        let g = Grasp::from_slice(e).unwrap();
+        assert!(cfg.tool.position_error(&pose, &g) < 1e-12);
+        assert!(cfg.tool.orientation_error(&pose, &g) < 1e-9);
+        assert!(cfg.tool.allows(&pose, &g));
+        let phi = wheel.angle_of(&pose, g.position).to_degrees() + 180.0;
+        sectors[((phi / 45.0) as usize).min(7)] += 1;
+    }
+    // The whole rim, where the left arm reaches only the lower left arc (-178 to -58 deg).
+    assert!(sectors.iter().all(|n| *n > 25), "{sectors:?}");
 }
