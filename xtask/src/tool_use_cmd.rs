@@ -42,6 +42,11 @@ struct Results<'a> {
     timing_s: &'a [(String, f64)],
 }
 
+/// Where the coupled model of network seed `seed` is saved, relative to the output directory.
+fn model_file(seed: u64) -> String {
+    format!("models/seed{seed}.json")
+}
+
 /// The attractor runs without their trajectories.
 fn summary(runs: &[pipeline::AttractorRun]) -> Vec<AttractorSummary<'_>> {
     runs.iter()
@@ -103,13 +108,11 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
     let (samples, stats) = pipeline::generate_data(&cfg, &arm)?;
     phase(format!("grasp data ({} samples)", samples.len()), t);
     let mut runs = Vec::new();
-    let mut models = Vec::new();
     let mut attractor = Vec::new();
     for &seed in &cfg.seeds {
         let t = Instant::now();
         let model = pipeline::train(&cfg, &arm, &samples, seed)?;
-        let name = format!("models/seed{seed}.json");
-        model.save(&arm, &out.join(&name))?;
+        model.save(&arm, &out.join(model_file(seed)))?;
         phase(format!("seed {seed}: train the tool and IK ELMs"), t);
         let t = Instant::now();
         let run = pipeline::run_trials(&cfg, &arm, &model, seed)?;
@@ -117,7 +120,6 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
             format!("seed {seed}: grasp trials ({})", cfg.trials.n_trials),
             t,
         );
-        models.push(name);
         runs.push(run);
         if attractor.is_empty() {
             let t = Instant::now();
@@ -171,9 +173,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
     };
     let json = serde_json::to_string_pretty(&results)?;
     write_atomic(&out.join("results.json"), json.as_bytes())?;
-    let report = report(
-        &cfg, &arm, &stats, &runs, &models, figure, &attractor, &whole,
-    );
+    let report = report(&cfg, &arm, &stats, &runs, figure, &attractor, &whole);
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");
     println!(
@@ -267,7 +267,6 @@ fn report(
     arm: &ArmDescription,
     stats: &GraspDataStats,
     runs: &[SeedRun],
-    models: &[String],
     figure: &str,
     attractor: &[pipeline::AttractorRun],
     whole: &[pipeline::AttractorRun],
@@ -348,9 +347,8 @@ fn report(
     let _ = writeln!(
         s,
         "\n![the arm on the tool]({figure})\n\nModels: {}.",
-        models
-            .iter()
-            .map(|m| format!("`{m}`"))
+        runs.iter()
+            .map(|r| format!("`{}`", model_file(r.seed)))
             .collect::<Vec<_>>()
             .join(", ")
     );
