@@ -108,9 +108,14 @@ impl Elm {
     }
 
     /// The model as a JSON string.
-    pub fn to_json(&self) -> String {
-        // Serialising plain vectors of finite floats cannot fail.
-        serde_json::to_string(&self.to_record()).unwrap_or_default()
+    ///
+    /// # Errors
+    /// [`ElmError::ModelFormat`] for a non-finite number in the model (JSON has none: it would
+    /// be written as `null` and the file would not load).
+    pub fn to_json(&self) -> Result<String, ElmError> {
+        let rec = self.to_record();
+        rec.check_finite()?;
+        serde_json::to_string(&rec).map_err(format_error)
     }
 
     /// Parses a model from a JSON string.
@@ -123,7 +128,7 @@ impl Elm {
 
     /// Writes the model to `path` atomically (temporary file in the same folder, then rename).
     pub fn save(&self, path: &Path) -> Result<(), ElmError> {
-        write_atomic(path, self.to_json().as_bytes())
+        write_atomic(path, self.to_json()?.as_bytes())
     }
 
     /// Reads a model written by [`Elm::save`].
@@ -157,6 +162,30 @@ fn check_header(format: Option<&str>, version: Option<u32>) -> Result<(), ElmErr
     }
 }
 
+impl ElmRecord {
+    /// Checks that every number of the record is finite.
+    ///
+    /// # Errors
+    /// [`ElmError::ModelFormat`] naming the first non-finite entry.
+    pub fn check_finite(&self) -> Result<(), ElmError> {
+        for (what, values) in [
+            ("scaling_scale", &self.scaling_scale),
+            ("scaling_offset", &self.scaling_offset),
+            ("input_weights", &self.input_weights),
+            ("slopes", &self.slopes),
+            ("biases", &self.biases),
+            ("output_weights_t", &self.output_weights_t),
+        ] {
+            if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(ElmError::ModelFormat {
+                    reason: format!("{what}[{i}] is {v}: a model must be finite"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 fn format_error(e: serde_json::Error) -> ElmError {
     ElmError::ModelFormat {
         reason: e.to_string(),
@@ -165,6 +194,10 @@ fn format_error(e: serde_json::Error) -> ElmError {
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder is written,
 /// synced and renamed over `path`, so readers see the old or the new file, never a torn one.
+/// The folder is created if it does not exist. The one atomic write of the workspace.
+///
+/// # Errors
+/// [`ElmError::Io`] naming `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ElmError> {
     let io_err = |source| ElmError::Io {
         path: path.to_owned(),
@@ -174,6 +207,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ElmError> {
         Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
         _ => std::path::PathBuf::from("."),
     };
+    std::fs::create_dir_all(&dir).map_err(io_err)?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -156,18 +156,24 @@ impl ExperimentConfig {
         self.table1.validate_for("table1", arm)
     }
 
-    /// Reads and validates a config file (JSON; unknown fields are errors, missing ones take
-    /// the preset's values).
+    /// Reads and validates a config file: JSON whose fields replace the paper preset's at
+    /// every depth ([`tool_use::patch`]), so a file names only what it changes (e.g.
+    /// `{"table1": {"max_steps": 20000}}`); unknown fields are errors.
     ///
     /// # Errors
-    /// [`ExperimentError::Io`], [`ExperimentError::Json`] naming the file (and the field, line
-    /// and column serde reports), [`ExperimentError::Config`] or [`ExperimentError::Posture`]
-    /// (checked against [`ExperimentConfig::paper_arm`]).
+    /// [`ExperimentError::Io`]; [`ExperimentError::Json`] naming the file, line and column for
+    /// text that is not JSON; [`ExperimentError::Config`] naming the field the config refuses
+    /// (unknown, wrong type) or that [`ExperimentConfig::validate`] rejects;
+    /// [`ExperimentError::Posture`] (checked against [`ExperimentConfig::paper_arm`]).
     pub fn from_file(path: &Path) -> Result<Self, ExperimentError> {
         let text = read_text(path)?;
-        let cfg: Self = serde_json::from_str(&text).map_err(|source| ExperimentError::Json {
-            path: path.to_path_buf(),
-            source,
+        let patch: serde_json::Value =
+            serde_json::from_str(&text).map_err(|source| ExperimentError::Json {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        let cfg = tool_use::patch::patched(&Self::paper(), patch).map_err(|e| {
+            ExperimentError::config(e.field, format!("{} (in {})", e.reason, path.display()))
         })?;
         cfg.validate()?;
         Ok(cfg)

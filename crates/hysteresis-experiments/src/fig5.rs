@@ -299,26 +299,21 @@ pub fn recorded_steps(steps: usize, points: usize) -> Vec<usize> {
     out
 }
 
-/// The median of the finite values (NaN if there are none).
-pub(crate) fn median(values: impl IntoIterator<Item = f64>) -> f64 {
-    quantile(values, 0.5)
+/// The [`median`](crate::stats::median) of the finite values (a run that diverged has no
+/// distance; NaN if there are none).
+pub(crate) fn finite_median(values: impl IntoIterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+    crate::stats::median(&v)
 }
 
-/// The `q` quantile by nearest rank of the finite values (the median averages the middle two).
-pub(crate) fn quantile(values: impl IntoIterator<Item = f64>, q: f64) -> f64 {
+/// The `q` quantile by nearest rank of the finite values (NaN if there are none).
+pub(crate) fn nearest_rank_quantile(values: impl IntoIterator<Item = f64>, q: f64) -> f64 {
     let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return f64::NAN;
     }
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if q == 0.5 {
-        return if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
-    }
     let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
     v[rank - 1]
 }
@@ -489,11 +484,11 @@ pub fn run(
         stick_ends_m: [left.to_array(), right.to_array()],
         recorded_steps: recorded,
         converged_fraction: converged.len() as f64 / trajectories.len() as f64,
-        median_straightness: median(trajectories.iter().map(|t| t.straightness)),
-        p90_straightness: quantile(trajectories.iter().map(|t| t.straightness), 0.9),
+        median_straightness: finite_median(trajectories.iter().map(|t| t.straightness)),
+        p90_straightness: nearest_rank_quantile(trajectories.iter().map(|t| t.straightness), 0.9),
         span: StickSpan::of(&coords, stick.half_length(), cfg.span_bin_m),
         landing_span: StickSpan::of(&landing_coords, stick.half_length(), cfg.span_bin_m),
-        median_landing_step: median(
+        median_landing_step: finite_median(
             trajectories
                 .iter()
                 .filter_map(|t| t.landing_step.map(|k| k as f64)),
@@ -506,8 +501,10 @@ pub fn run(
             .iter()
             .filter(|t| t.solution == Solution::Right)
             .count(),
-        median_position_error_cm: median(trajectories.iter().map(|t| 100.0 * t.position_error_m)),
-        median_orientation_error_deg: median(
+        median_position_error_cm: finite_median(
+            trajectories.iter().map(|t| 100.0 * t.position_error_m),
+        ),
+        median_orientation_error_deg: finite_median(
             trajectories
                 .iter()
                 .map(|t| t.orientation_error_rad.to_degrees()),

@@ -32,7 +32,9 @@ use state_prediction::DynamicElm;
 use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
 
 use crate::ExperimentError;
-use crate::fig5::{Segment, StickSpan, check_tool_net, median, recorded_steps, round5, run_from};
+use crate::fig5::{
+    Segment, StickSpan, check_tool_net, finite_median, recorded_steps, round5, run_from,
+};
 use crate::model::rng_for;
 
 /// ChaCha8 stream base of Fig. 6: start `i` draws from stream `FIG6_STREAM + i` of `seed` (the
@@ -373,7 +375,7 @@ pub fn run(
                 } else {
                     distances_cm.iter().sum::<f64>() / distances_cm.len() as f64
                 },
-                median_distance_cm: median(distances_cm.iter().copied()),
+                median_distance_cm: finite_median(distances_cm.iter().copied()),
                 attractor_angle_deg: principal_angle_deg(&landing_points_m),
                 span: StickSpan::of(
                     &coordinates(&end_points_m),

@@ -12,28 +12,18 @@ use std::path::{Path, PathBuf};
 
 use crate::ExperimentError;
 
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename),
-/// creating the parent folder if needed.
+/// Writes `bytes` to `path` atomically ([`elm_core::io::write_atomic`]: a synced temporary
+/// file in the same folder, then rename), creating the folder if needed.
 ///
 /// # Errors
 /// [`ExperimentError::Io`] naming the path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
-    let io = |source| ExperimentError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        fs::create_dir_all(dir).map_err(io)?;
-    }
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = path.with_file_name(format!(".{file_name}.tmp{}", std::process::id()));
-    fs::write(&tmp, bytes).map_err(io)?;
-    fs::rename(&tmp, path).map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        io(e)
+    elm_core::io::write_atomic(path, bytes).map_err(|e| match e {
+        elm_core::ElmError::Io { path, source } => ExperimentError::Io { path, source },
+        other => ExperimentError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(other.to_string()),
+        },
     })
 }
 

@@ -50,17 +50,6 @@ pub fn fraction_within(values: &[f64], limit: f64) -> f64 {
     values.iter().filter(|&&v| v <= limit).count() as f64 / values.len() as f64
 }
 
-/// The median of `values` (NaN for an empty sample).
-pub fn median(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
+/// The median ([`tool_use::trials::median`]: the mean of the two middle values for an even
+/// count, NaN sorting last).
+pub use tool_use::trials::median;

@@ -31,7 +31,16 @@ struct Header {
 
 impl DynamicElm {
     /// The model as a JSON string.
-    pub fn to_json(&self) -> String {
+    ///
+    /// # Errors
+    /// [`SpError::ModelFormat`] for a non-finite number in the model (it would be written as
+    /// `null` and the file would not load).
+    pub fn to_json(&self) -> Result<String, SpError> {
+        if !self.dt.is_finite() {
+            return Err(SpError::ModelFormat {
+                reason: format!("dt is {}: a model must be finite", self.dt),
+            });
+        }
         let rec = DynamicRecord {
             format: FORMAT_NAME.to_owned(),
             version: FORMAT_VERSION,
@@ -40,7 +49,10 @@ impl DynamicElm {
             unit_blocks: self.unit_blocks.iter().map(|b| [b.start, b.end]).collect(),
             elm: self.elm.to_record(),
         };
-        serde_json::to_string(&rec).unwrap_or_default()
+        rec.elm.check_finite()?;
+        serde_json::to_string(&rec).map_err(|e| SpError::ModelFormat {
+            reason: e.to_string(),
+        })
     }
 
     /// Parses a model written by [`DynamicElm::to_json`].
@@ -78,7 +90,10 @@ impl DynamicElm {
 
     /// Writes the model to `path` atomically.
     pub fn save(&self, path: &Path) -> Result<(), SpError> {
-        Ok(elm_core::io::write_atomic(path, self.to_json().as_bytes())?)
+        Ok(elm_core::io::write_atomic(
+            path,
+            self.to_json()?.as_bytes(),
+        )?)
     }
 
     /// Reads a model written by [`DynamicElm::save`].

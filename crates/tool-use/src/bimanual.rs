@@ -537,8 +537,10 @@ impl BimanualModel {
             reason,
         };
         let value = |net: &DynamicElm| -> Result<serde_json::Value, ToolUseError> {
-            serde_json::from_str(&net.to_json())
-                .map_err(|e| fail(format!("a net does not serialise: {e}")))
+            let json = net
+                .to_json()
+                .map_err(|e| fail(format!("a net does not serialise: {e}")))?;
+            serde_json::from_str(&json).map_err(|e| fail(format!("a net does not serialise: {e}")))
         };
         let file = ModelFile {
             format: FORMAT.into(),

@@ -71,6 +71,7 @@ pub mod data;
 mod error;
 pub mod grasp_axis;
 pub mod graspability;
+pub mod patch;
 pub mod pipeline;
 pub mod placement;
 pub mod trials;

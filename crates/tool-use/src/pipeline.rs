@@ -524,25 +524,7 @@ impl PipelineConfig {
     /// [`ToolUseError::Config`] if the merged config does not deserialise (the message names
     /// the field).
     pub fn patched(&self, patch: serde_json::Value) -> Result<Self, ToolUseError> {
-        fn merge(base: &mut serde_json::Value, patch: serde_json::Value) {
-            match (base, patch) {
-                (serde_json::Value::Object(b), serde_json::Value::Object(p)) => {
-                    for (k, v) in p {
-                        match b.get_mut(&k) {
-                            Some(slot) => merge(slot, v),
-                            None => {
-                                b.insert(k, v);
-                            }
-                        }
-                    }
-                }
-                (slot, v) => *slot = v,
-            }
-        }
-        let mut merged = serde_json::to_value(self)
-            .map_err(|e| ToolUseError::config("config", e.to_string()))?;
-        merge(&mut merged, patch);
-        serde_json::from_value(merged).map_err(|e| ToolUseError::config("config", e.to_string()))
+        crate::patch::patched(self, patch).map_err(|e| ToolUseError::config(e.field, e.reason))
     }
 
     /// Checks every part against the arm.

@@ -386,9 +386,22 @@ pub struct GraspTrialSummary {
     pub gap_to_oracle_cm: f64,
 }
 
-/// The median of finite-or-infinite values (NaN sorts last); NaN for none.
+/// The median: the middle value, or the mean of the two middle ones for an even count, in
+/// the total order of `f64::total_cmp` (infinities at the ends, NaN after +inf, so a NaN
+/// counts as a large value); NaN for none. Every median of the workspace's results is this
+/// one; filter the values first to leave some out.
 pub fn median(values: &[f64]) -> f64 {
-    quantile(values, 0.5)
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 /// The q-quantile (linear interpolation between order statistics); NaN for none.

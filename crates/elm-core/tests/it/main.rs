@@ -588,6 +588,28 @@ fn save_load_round_trip_is_bitwise() {
 }
 
 #[test]
+fn a_model_with_a_non_finite_weight_is_not_written() {
+    let (x, y) = data(200, 3, 2, 52);
+    let elm = Elm::fit(
+        &ElmConfig::paper().with_n_hidden(20),
+        x.as_ref(),
+        y.as_ref(),
+        &mut rng(4),
+    )
+    .unwrap();
+    let mut rec = elm.to_record();
+    rec.output_weights_t[5] = f64::NAN;
+    // A record with NaN may assemble; it must not reach a file (JSON would hold `null`).
+    if let Ok(bad) = Elm::from_record(rec) {
+        let e = bad.to_json().unwrap_err().to_string();
+        assert!(e.contains("output_weights_t[5]"), "{e}");
+        let path = temp_path("nan_model.json");
+        assert!(bad.save(&path).is_err());
+        assert!(!path.exists(), "no file, not even an empty one");
+    }
+}
+
+#[test]
 fn config_serde_round_trip_and_unknown_fields() {
     let cfg = ElmConfig::paper().with_bip(Some(BipConfig::neumann_steil()));
     let json = serde_json::to_string(&cfg).unwrap();
@@ -654,7 +676,8 @@ fn every_error_variant_is_produced() {
     let repeated = Mat::from_fn(50, 3, |_, c| c as f64 * 0.1);
     let model_json = Elm::fit(&cfg, x.as_ref(), y.as_ref(), &mut rng(0))
         .unwrap()
-        .to_json();
+        .to_json()
+        .unwrap();
 
     let hidden = HiddenLayer::random(&cfg, InputScaling::identity(3), &mut rng(0)).unwrap();
     let push_weighted_err = |hidden: &HiddenLayer, w: &[f64]| {

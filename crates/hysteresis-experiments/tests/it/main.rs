@@ -262,7 +262,36 @@ fn config_files_name_the_file_and_the_field() {
         ExperimentConfig::from_file(&path).unwrap().network_seeds,
         vec![9]
     );
-    // An unknown field is a JSON error naming the file and the field.
+    // ... at every depth: a nested object that names one field keeps the preset's others
+    // (here the Table 1 protocol's start posture and tolerances).
+    let path = dir.join("nested.json");
+    write_atomic(
+        &path,
+        br#"{"table1": {"max_steps": 20000}, "tool_use": {"trials": {"n_trials": 7}}}"#,
+    )
+    .unwrap();
+    let cfg = ExperimentConfig::from_file(&path).unwrap();
+    let mut expected = ExperimentConfig::paper();
+    expected.table1.max_steps = 20000;
+    expected.tool_use.trials.n_trials = 7;
+    assert_eq!(cfg, expected);
+    // A wrong type deep inside names its dotted path and the file.
+    let path = dir.join("nested_type.json");
+    write_atomic(&path, br#"{"table1": {"max_steps": "many"}}"#).unwrap();
+    let msg = ExperimentConfig::from_file(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("table1.max_steps") && msg.contains("nested_type.json"),
+        "{msg}"
+    );
+    // Text that is not JSON names the file, line and column.
+    let path = dir.join("broken.json");
+    write_atomic(&path, b"{\n  \"network_seeds\": [9,\n}").unwrap();
+    let msg = ExperimentConfig::from_file(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("broken.json") && msg.contains("line 3"),
+        "{msg}"
+    );
+    // An unknown field is an error naming the file and the field.
     let path = dir.join("typo.json");
     write_atomic(&path, br#"{"network_sedes": [9]}"#).unwrap();
     let msg = ExperimentConfig::from_file(&path).unwrap_err().to_string();

@@ -22,7 +22,7 @@ fn grid(n: usize, lo: f64, hi: f64) -> Mat<f64> {
 }
 
 fn bits_of(net: &DynamicElm) -> String {
-    net.to_json()
+    net.to_json().unwrap()
 }
 
 /// A sampler that returns a fixed perturbation per sequence, to check the formula.
@@ -894,7 +894,7 @@ fn bad_inputs_give_typed_errors() {
     };
     let mut x_nan = x.clone();
     x_nan[(4, 1)] = f64::NAN;
-    let json = toy_net(1).to_json();
+    let json = toy_net(1).to_json().unwrap();
     let fam_err = |f: &dyn SequenceFamily| {
         train_families(&small, p.as_ref(), x.as_ref(), &[f], &mut rng(0)).unwrap_err()
     };

@@ -107,9 +107,8 @@ fn settle<T: Tool>(tool: &T, net: &DynamicElm, n: usize) -> Vec<Run> {
         .collect()
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+fn median(v: Vec<f64>) -> f64 {
+    tool_use::trials::median(&v)
 }
 
 #[test]
