@@ -173,6 +173,18 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
     };
     let json = serde_json::to_string_pretty(&results)?;
     write_atomic(&out.join("results.json"), json.as_bytes())?;
+    // A diverging config must not end as a run with NaN results and exit 0.
+    for r in &runs {
+        let m = &r.summary;
+        if !(m.success_rate_all.is_finite() && m.median_position_cm.is_finite()) {
+            anyhow::bail!(
+                "seed {}: the success rate or the median error is not finite (see {}; a \
+                 diverging config?)",
+                r.seed,
+                out.join("results.json").display()
+            );
+        }
+    }
     let report = report(&cfg, &arm, &stats, &runs, figure, &attractor, &whole);
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");

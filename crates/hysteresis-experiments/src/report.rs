@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
+use crate::ExperimentError;
 use crate::stats::MeanStd;
 
 /// A published "mean ± std".
@@ -98,4 +99,39 @@ pub fn markdown_table(rows: &[Row], n_seeds: usize) -> String {
         );
     }
     out
+}
+
+/// Fails unless every number of the side-by-side table is finite (a config that diverges, such
+/// as `dt = 1e300`, must not end as a run with NaN results and exit 0). `results.json` is
+/// written first, for inspection.
+///
+/// # Errors
+/// [`ExperimentError::Generation`] naming every quantity with a non-finite number.
+pub fn check_finite(rows: &[Row], results_path: &std::path::Path) -> Result<(), ExperimentError> {
+    let bad: Vec<&str> = rows
+        .iter()
+        .filter(|r| {
+            ![
+                r.ours.mean,
+                r.ours.std,
+                r.across_seeds.mean,
+                r.across_seeds.std,
+            ]
+            .iter()
+            .all(|v| v.is_finite())
+        })
+        .map(|r| r.quantity.as_str())
+        .collect();
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(ExperimentError::Generation {
+            what: "the headline numbers".into(),
+            reason: format!(
+                "not finite: {} (see {}; a diverging config?)",
+                bad.join("; "),
+                results_path.display()
+            ),
+        })
+    }
 }

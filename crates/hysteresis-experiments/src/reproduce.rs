@@ -1042,9 +1042,14 @@ pub fn run(
         config: cfg,
     };
     let results_path = opts.out_dir.join("results.json");
-    let mut json = serde_json::to_string_pretty(&results).expect("results serialise");
+    let mut json =
+        serde_json::to_string_pretty(&results).map_err(|source| ExperimentError::Json {
+            path: results_path.clone(),
+            source,
+        })?;
     json.push('\n');
     write_atomic(&results_path, json.as_bytes())?;
+    report::check_finite(&results.comparison, &results_path)?;
     crate::figures::fig9_left_svg(
         &results.fig9_left,
         results

@@ -25,3 +25,29 @@ fn mean_std_median_and_fraction_match_hand_computed_values() {
     assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
     assert_eq!(fraction_within(&[0.1, 0.5, 2.0, 1.0], 1.0), 0.75);
 }
+
+#[test]
+fn a_side_by_side_table_with_a_non_finite_number_fails_naming_the_quantity() {
+    use hysteresis_experiments::report::{Published, Row, check_finite};
+    let row = |q: &str, mean: f64, seeds_std: f64| Row {
+        quantity: q.into(),
+        paper: Published {
+            mean: 0.5,
+            std: 0.1,
+        },
+        ours: MeanStd { mean, std: 0.2 },
+        across_seeds: MeanStd {
+            mean: 0.4,
+            std: seeds_std,
+        },
+    };
+    let path = std::path::Path::new("results.json");
+    assert!(check_finite(&[row("a", 0.3, 0.1), row("b", 1.0, 0.0)], path).is_ok());
+    for (rows, named) in [
+        (vec![row("a", f64::NAN, 0.1), row("b", 1.0, 0.0)], "a"),
+        (vec![row("a", 0.3, 0.1), row("b", 1.0, f64::INFINITY)], "b"),
+    ] {
+        let e = check_finite(&rows, path).unwrap_err().to_string();
+        assert!(e.contains(named) && e.contains("results.json"), "{e}");
+    }
+}
