@@ -17,6 +17,7 @@ use clap::{Parser, Subcommand};
 use hysteresis_experiments::reproduce::{self, Event, ReproduceOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 
+mod golden;
 mod tool_use_cmd;
 
 #[derive(Parser)]
@@ -76,6 +77,16 @@ enum Command {
         /// Where the files go (default target/tool-use/ARM-TOOL).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// The headline numbers of a reduced reproduction (network seed 1) against
+    /// fixtures/golden/headline.json; fails naming every number that moved.
+    Golden {
+        /// Rewrite the golden file from this run instead of comparing.
+        #[arg(long)]
+        bless: bool,
+        /// Why the numbers change (required with --bless; kept in the file).
+        #[arg(long)]
+        why: Option<String>,
     },
     /// Write the iCub left- and right-arm URDF fixtures (torso blocked and torso released) from
     /// the DH tables held in icub-kinematics.
@@ -158,6 +169,7 @@ fn main() -> Result<()> {
             sweep(&root, seeds, config.as_deref(), &out, only.as_deref())?;
         }
         Command::GenUrdf { check } => gen_urdf(&root, check)?,
+        Command::Golden { bless, why } => golden::run(&root, bless, why.as_deref())?,
         Command::ToolUse {
             arm,
             tool,
