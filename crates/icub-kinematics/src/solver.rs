@@ -121,9 +121,35 @@ pub struct SolverConfig {
     pub orientation_weight_m: f64,
     /// λ̄ of the adaptive damping μ = s (E + λ̄), E the half squared task error; default 1e-9.
     pub damping_bias: f64,
-    /// Position-first mode: an attempt ends once the position holds and the orientation error
-    /// has improved by less than this (rad) for 5 accepted steps in a row; default 1e-9.
+    /// Position-first mode: once the position holds, an accepted step that improves the
+    /// orientation error by less than this (rad) counts as a stall; default 1e-9.
     pub stall_tolerance_rad: f64,
+    /// Weighted mode: an accepted step that lowers the merit (half the weighted squared error)
+    /// by less than this fraction of it counts as a stall; default 1e-4, the usual
+    /// sufficient-decrease constant of line searches (Nocedal & Wright, Sect. 3.1).
+    pub min_relative_decrease: f64,
+    /// An attempt ends after this many stalls in a row (accepted steps that barely improve);
+    /// default 5: a restart from another seed is then cheaper than creeping on.
+    pub stall_steps: usize,
+    /// The damping schedule of the scale s in μ = s (E + λ̄): after an accepted step s is
+    /// multiplied by this (Levenberg-Marquardt: trust the Gauss-Newton step more); default 0.3.
+    pub damping_decrease: f64,
+    /// ... but not below this; default 1e-3 (with E -> 0 near a solution the step stays
+    /// damped by s λ̄ alone).
+    pub damping_scale_min: f64,
+    /// After a rejected step s is multiplied by this; default 10 (Marquardt's factor).
+    pub damping_increase: f64,
+    /// An attempt ends once s exceeds this (no step along the damped direction helps);
+    /// default 1e8.
+    pub damping_scale_max: f64,
+    /// Passes of the active set per step: after a pass, the joints on a limit and the
+    /// constraint rows on their bound that its step pushes through are projected out of the
+    /// task and the step is solved again on that face; the last pass's step is taken as it
+    /// is; default 4 (a step rarely meets more than 2-3 bounds at once).
+    pub active_set_passes: usize,
+    /// A constraint row counts as on its bound when `a q - b >= -bound_tolerance`; default
+    /// 1e-10 (the projection onto the constraints leaves rows within rounding of the bound).
+    pub bound_tolerance: f64,
     /// Seed of the ChaCha8 generator drawing restart seeds; default 0. A solve is a pure
     /// function of its inputs and this seed.
     pub rng_seed: u64,
@@ -144,6 +170,14 @@ impl Default for SolverConfig {
             orientation_weight_m: 0.2,
             damping_bias: 1e-9,
             stall_tolerance_rad: 1e-9,
+            min_relative_decrease: 1e-4,
+            stall_steps: 5,
+            damping_decrease: 0.3,
+            damping_scale_min: 1e-3,
+            damping_increase: 10.0,
+            damping_scale_max: 1e8,
+            active_set_passes: 4,
+            bound_tolerance: 1e-10,
             rng_seed: 0,
             constraints: None,
             rest_posture: None,
@@ -200,11 +234,41 @@ impl SolverConfig {
         positive("orientation_weight_m", self.orientation_weight_m)?;
         positive("damping_bias", self.damping_bias)?;
         positive("stall_tolerance_rad", self.stall_tolerance_rad)?;
-        if self.max_iterations == 0 {
-            return Err(KinematicsError::InvalidConfig {
-                field: "max_iterations",
-                message: "must be at least 1".to_owned(),
-            });
+        positive("min_relative_decrease", self.min_relative_decrease)?;
+        positive("damping_scale_min", self.damping_scale_min)?;
+        positive("bound_tolerance", self.bound_tolerance)?;
+        let in_range = |field: &'static str, value: f64, ok: bool, what: &str| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(KinematicsError::InvalidConfig {
+                    field,
+                    message: format!("must be {what}, got {value}"),
+                })
+            }
+        };
+        let d = self.damping_decrease;
+        in_range("damping_decrease", d, d > 0.0 && d < 1.0, "in (0, 1)")?;
+        let u = self.damping_increase;
+        in_range("damping_increase", u, u > 1.0, "finite and > 1")?;
+        let m = self.damping_scale_max;
+        in_range(
+            "damping_scale_max",
+            m,
+            m > self.damping_scale_min && m >= 1.0,
+            "finite, >= 1 and above damping_scale_min",
+        )?;
+        for (field, value) in [
+            ("max_iterations", self.max_iterations),
+            ("stall_steps", self.stall_steps),
+            ("active_set_passes", self.active_set_passes),
+        ] {
+            if value == 0 {
+                return Err(KinematicsError::InvalidConfig {
+                    field,
+                    message: "must be at least 1".to_owned(),
+                });
+            }
         }
         if let Some(constraints) = &self.constraints {
             constraints.validate(dof)?;
@@ -879,7 +943,8 @@ fn run_attempt<K: Kinematics + ?Sized>(
         // pushes against are removed from the step's space (their normals are projected out of
         // the task rows), and the step is solved again on that face; at most a few passes.
         work.n_normals = 0;
-        for pass in 0..4 {
+        let last_pass = config.active_set_passes - 1;
+        for pass in 0..config.active_set_passes {
             let m = build_rows(work, task, &pose, &res, w);
             for r in 0..m {
                 let (normals, rows) = (&work.normals, &mut work.rows);
@@ -907,7 +972,7 @@ fn run_attempt<K: Kinematics + ?Sized>(
                 work.dq.iter_mut().for_each(|d| *d = 0.0);
                 break;
             }
-            if pass == 3 {
+            if pass == last_pass {
                 break;
             }
             let mut any = false;
@@ -924,7 +989,8 @@ fn run_attempt<K: Kinematics + ?Sized>(
             if let Some(c) = constraints {
                 for row in &c.rows {
                     let a = &row.coefficients;
-                    let on_bound = crate::constraints::dot(a, q) - row.bound >= -1e-10;
+                    let on_bound =
+                        crate::constraints::dot(a, q) - row.bound >= -config.bound_tolerance;
                     if on_bound && crate::constraints::dot(a, &work.dq) > 0.0 {
                         any |= add_normal(work, a);
                     }
@@ -950,7 +1016,7 @@ fn run_attempt<K: Kinematics + ?Sized>(
         };
         if accept {
             let progress = if weighted {
-                merit(&res) - merit(&trial) > 1e-4 * merit(&res)
+                merit(&res) - merit(&trial) > config.min_relative_decrease * merit(&res)
             } else if res.position_error_m > tol_p {
                 true
             } else {
@@ -961,11 +1027,11 @@ fn run_attempt<K: Kinematics + ?Sized>(
             std::mem::swap(&mut work.jac, &mut work.jac_trial);
             pose = trial_pose;
             res = trial;
-            scale = (scale * 0.3).max(1e-3);
+            scale = (scale * config.damping_decrease).max(config.damping_scale_min);
         } else {
-            scale *= 10.0;
+            scale *= config.damping_increase;
         }
-        if stalls >= 5 || scale > 1e8 {
+        if stalls >= config.stall_steps || scale > config.damping_scale_max {
             break;
         }
     }

@@ -289,6 +289,29 @@ fn invalid_inputs_are_typed_errors() {
             "{bad:?}"
         );
     }
+    // The schedule's constants, each refused with its name.
+    type Spoil = fn(&mut SolverConfig);
+    let schedule: [(&str, Spoil); 8] = [
+        ("damping_decrease", |c| c.damping_decrease = 1.0),
+        ("damping_increase", |c| c.damping_increase = 0.5),
+        ("damping_scale_min", |c| c.damping_scale_min = 0.0),
+        ("damping_scale_max", |c| c.damping_scale_max = 1e-4),
+        ("min_relative_decrease", |c| {
+            c.min_relative_decrease = f64::NAN
+        }),
+        ("bound_tolerance", |c| c.bound_tolerance = -1e-10),
+        ("stall_steps", |c| c.stall_steps = 0),
+        ("active_set_passes", |c| c.active_set_passes = 0),
+    ];
+    for (name, spoil) in schedule {
+        let mut bad = cfg.clone();
+        spoil(&mut bad);
+        let e = solve(&chain, &ok, &[0.0; 7], &bad).unwrap_err();
+        assert!(
+            matches!(&e, KinematicsError::InvalidConfig { field, .. } if *field == name),
+            "{name}: {e}"
+        );
+    }
 }
 
 #[test]
