@@ -171,3 +171,60 @@ fn the_whole_tools_d1_covers_the_rim_the_arm_does_not_reach() {
     // The whole rim, where the left arm reaches only the lower left arc (-178 to -58 deg).
     assert!(sectors.iter().all(|n| *n > 25), "{sectors:?}");
 }
+
+#[test]
+fn grasp_trial_summary_of_hand_built_trials() {
+    use tool_use::trials::{GraspTrial, GraspTrialSummary, HandOnTool, OracleReach};
+    let hand = |cm: f64, deg: f64, thumb: bool| HandOnTool {
+        position: [0.0; 3],
+        axis: [1.0, 0.0, 0.0],
+        position_cm: cm,
+        axis_deg: deg,
+        thumb_allowed: thumb,
+        family: Some(0),
+    };
+    // (position cm, axis deg, thumb allowed, oracle reached, oracle cm, steps)
+    let table = [
+        (0.2, 1.0, true, true, 0.1, 100),
+        (0.4, 6.0, true, true, 0.1, 300),
+        (3.0, 2.0, false, true, 0.5, 200),
+        (0.3, 0.5, true, false, 4.0, 400),
+    ];
+    let trials: Vec<GraspTrial> = table
+        .iter()
+        .map(|&(cm, deg, thumb, reached, oracle_cm, steps)| GraspTrial {
+            tool_pose: [0.0; 6],
+            q0: vec![0.0; 7],
+            q: vec![0.0; 7],
+            stick: vec![[0.0; 3]; 2],
+            hand: hand(cm, deg, thumb),
+            position_cm: cm,
+            axis_deg: deg,
+            success: cm <= 1.0 && deg <= 5.0,
+            target: [0.0; 6],
+            steps,
+            converged: true,
+            diverged: false,
+            oracle: OracleReach {
+                reached,
+                q: vec![0.0; 7],
+                hand: hand(oracle_cm, 0.0, true),
+            },
+        })
+        .collect();
+    let s = GraspTrialSummary::of(&trials);
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+    assert_eq!((s.n_trials, s.oracle_unreachable), (4, 1));
+    assert!(close(s.oracle_reach_rate, 0.75));
+    // Success among the 3 the oracle reaches: only the first (the second misses the axis, the
+    // third the position); among all 4, the unreachable one succeeds too.
+    assert!(close(s.success_rate, 1.0 / 3.0));
+    assert!(close(s.success_rate_all, 0.5));
+    assert!(close(s.median_position_cm, 0.35));
+    assert!(close(s.mean_position_cm, 0.975));
+    assert!(close(s.thumb_allowed_rate, 0.75));
+    assert!(close(s.median_steps, 250.0));
+    assert!(close(s.oracle_median_position_cm, 0.1));
+    // The gap to the oracle over the reachable trials: (0.1 + 0.3 + 2.5) / 3.
+    assert!(close(s.gap_to_oracle_cm, 2.9 / 3.0));
+}
