@@ -472,7 +472,7 @@ pub fn generate_robot_dataset(
         for d in &draws {
             let st = stats
                 .families
-                .get_mut(family_name(d.family))
+                .get_mut(d.family.name())
                 .expect("both families");
             st.draws += 1;
             st.position_reached += usize::from(d.reached);
@@ -480,7 +480,7 @@ pub fn generate_robot_dataset(
         let last = draws.last().expect("an accepted sample has a draw");
         let st = stats
             .families
-            .get_mut(family_name(sample.family))
+            .get_mut(sample.family.name())
             .expect("both families");
         st.accepted += 1;
         st.accepted_by_axis_sign[last.axis_sign] += 1;
@@ -507,14 +507,6 @@ pub fn generate_robot_dataset(
     Ok((samples, stats))
 }
 
-/// The lower-case name of a family, as written in the CSV files.
-pub fn family_name(family: Family) -> &'static str {
-    match family {
-        Family::Upper => "upper",
-        Family::Lower => "lower",
-    }
-}
-
 /// Formats D2 of `arm` as CSV ([`robot_header`] of the arm's joint count).
 ///
 /// # Errors
@@ -535,7 +527,7 @@ pub fn robot_csv(arm: &ArmDescription, samples: &[RobotSample]) -> Result<String
         &header,
         rows.iter()
             .zip(samples)
-            .map(|(r, s)| (&r[..], Some(family_name(s.family)))),
+            .map(|(r, s)| (&r[..], Some(s.family.name()))),
     ))
 }
 
@@ -560,17 +552,13 @@ pub fn parse_robot_csv(
                 .collect::<Result<Vec<f64>, _>>()?;
             let axis = DVec3::new(v[3], v[4], v[5]);
             check_unit(&table, i, axis.length())?;
-            let family = match table.rows[i].1[6 + dof].as_str() {
-                "upper" => Family::Upper,
-                "lower" => Family::Lower,
-                other => {
-                    return Err(ExperimentError::Dataset {
-                        path: table.path.clone(),
-                        line: table.rows[i].0,
-                        reason: format!("family `{other}`, expected `upper` or `lower`"),
-                    });
-                }
-            };
+            let family: Family = table.rows[i].1[6 + dof].parse().map_err(
+                |e: icub_kinematics::KinematicsError| ExperimentError::Dataset {
+                    path: table.path.clone(),
+                    line: table.rows[i].0,
+                    reason: e.to_string(),
+                },
+            )?;
             Ok(RobotSample {
                 position: DVec3::new(v[0], v[1], v[2]),
                 axis,

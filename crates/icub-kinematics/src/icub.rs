@@ -787,6 +787,18 @@ pub enum Family {
 }
 
 impl Family {
+    /// Both families, upper first.
+    pub const BOTH: [Family; 2] = [Family::Upper, Family::Lower];
+
+    /// The family's name as serde writes it: `upper` or `lower` (also in the CSV files).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Upper => "upper",
+            Self::Lower => "lower",
+        }
+    }
+
     /// The tilt psi of the point axis out of the horizontal (rad): +pi/4 or -pi/4.
     #[must_use]
     pub fn psi_rad(self) -> f64 {
@@ -794,6 +806,27 @@ impl Family {
             Self::Upper => std::f64::consts::FRAC_PI_4,
             Self::Lower => -std::f64::consts::FRAC_PI_4,
         }
+    }
+}
+
+impl std::fmt::Display for Family {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Family {
+    type Err = KinematicsError;
+
+    /// Reads [`Family::name`]'s names.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Family::BOTH
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| KinematicsError::InvalidConfig {
+                field: "family",
+                message: format!("`{s}`, expected `upper` or `lower`"),
+            })
     }
 }
 

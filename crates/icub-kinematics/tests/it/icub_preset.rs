@@ -163,3 +163,17 @@ fn constraints_match_the_reading_notes_in_degrees() {
     let fraction = inside as f64 / n as f64;
     assert!((0.40..0.48).contains(&fraction), "fraction {fraction}");
 }
+
+#[test]
+fn family_names_are_serdes_and_parse_back() {
+    use icub_kinematics::icub::Family;
+    for f in Family::BOTH {
+        assert_eq!(
+            serde_json::to_string(&f).unwrap(),
+            format!("\"{}\"", f.name())
+        );
+        assert_eq!(f.to_string().parse::<Family>().unwrap(), f);
+    }
+    let e = "sideways".parse::<Family>().unwrap_err().to_string();
+    assert!(e.contains("sideways") && e.contains("upper"), "{e}");
+}
