@@ -441,8 +441,7 @@ pub fn run(
             let axis = uniform_on_sphere(&mut rng);
             let start = Grasp::new(position, axis).to_array();
             let run = run_from(net, &config, start, cfg.steps, &recorded, &segment);
-            let x = run.end;
-            let end = Grasp::new(DVec3::new(x[0], x[1], x[2]), DVec3::new(x[3], x[4], x[5]));
+            let end = Grasp::from_array(run.end);
             let position_error_m = stick.position_error(&config, &end);
             let orientation_error_rad = stick.orientation_error(&config, &end);
             let chord = end.position.distance(position);

@@ -341,11 +341,7 @@ pub fn run(
                 .collect();
             let distances_cm: Vec<f64> = runs
                 .iter()
-                .map(|r| {
-                    let e = r.end;
-                    let g = Grasp::new(DVec3::new(e[0], e[1], e[2]), DVec3::new(e[3], e[4], e[5]));
-                    100.0 * stick.position_error(config, &g)
-                })
+                .map(|r| 100.0 * stick.position_error(config, &Grasp::from_array(r.end)))
                 .collect();
             let coordinates = |points: &[[f64; 3]]| -> Vec<f64> {
                 points

@@ -149,7 +149,7 @@ pub fn run_trials(cfg: &Fig7Config, net: &DynamicElm, stick: &Stick) -> Vec<Gras
             for _ in 0..cfg.steps {
                 trial.step(&mut x);
             }
-            let end = Grasp::new(DVec3::new(x[0], x[1], x[2]), DVec3::new(x[3], x[4], x[5]));
+            let end = Grasp::from_array(x);
             GraspTrial {
                 config,
                 start,

@@ -86,7 +86,13 @@ impl Grasp {
         [p.x, p.y, p.z, d.x, d.y, d.z]
     }
 
-    /// The inverse of [`Grasp::to_array`].
+    /// A tool ELM's state as a grasp, as it is: a diverged run's NaN stays NaN, for the error
+    /// functions to judge (see [`Grasp::from_slice`] for checked input).
+    pub fn from_array(e: [f64; 6]) -> Self {
+        Self::new(DVec3::new(e[0], e[1], e[2]), DVec3::new(e[3], e[4], e[5]))
+    }
+
+    /// The inverse of [`Grasp::to_array`], checked.
     ///
     /// # Errors
     /// [`ToolError::WrongLength`] unless `v` has six entries, [`ToolError::NonFinite`] if one is

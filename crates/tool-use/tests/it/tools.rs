@@ -173,8 +173,8 @@ fn grasp_axis_sequences_mirror_where_both_thumbs_are_allowed<T: Tool>(tool: &T, 
     family.validate(6, 6).unwrap();
     assert!(family.validate(6, 7).is_err());
     let k = family.n_steps();
-    let d = DVec3::new(x[3], x[4], x[5]);
-    let at = Grasp::new(DVec3::new(x[0], x[1], x[2]), d);
+    let at = Grasp::from_array(x);
+    let d = at.axis;
     let both = tool.allows(&ToolConfig::NOMINAL, &at)
         && tool.allows(&ToolConfig::NOMINAL, &Grasp::new(at.position, -d));
     let mut rng = ChaCha8Rng::seed_from_u64(4);
