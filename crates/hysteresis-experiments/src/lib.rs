@@ -68,6 +68,7 @@ pub mod plots_arm;
 pub mod plots_ik;
 pub mod plots_tool;
 pub mod report;
+pub mod report_md;
 pub mod reproduce;
 pub mod robot_data;
 pub mod stats;
