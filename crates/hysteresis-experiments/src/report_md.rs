@@ -56,12 +56,18 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
     tool_figures_report(&mut md, results);
     let _ = writeln!(md, "## Fig. 9 left: the motor hysteresis of the tool ELM\n");
     let f9 = &results.config.hysteresis.fig9_left;
+    let w = results
+        .config
+        .tool_data
+        .stick
+        .morphology
+        .indifference_half_width_m;
     let _ = writeln!(
         md,
         "e_1 imposed from {} to {} m and back at p = 0, {} sweeps there and back, each from the \
          state the last one left; switch = e_1 where d_1 changes sign. The morphology allows one \
-         direction only beyond ±0.25 m, so a loop of the paper's kind switches there (*open*: a \
-         flip each way, beyond ±0.25 m). *Persistent*: every sweep switches within {} m of the \
+         direction only beyond ±{w} m, so a loop of the paper's kind switches there (*open*: a \
+         flip each way, beyond ±{w} m). *Persistent*: every sweep switches within {} m of the \
          first. Fig. 7 of each variant beside it (mean over all trials; across seeds).\n",
         f9.e1_range_m[0], f9.e1_range_m[1], f9.repeats, f9.persistence_tolerance_m
     );
