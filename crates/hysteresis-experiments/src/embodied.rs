@@ -33,7 +33,7 @@ use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPos
 use tool_use::{ArmDescription, CoupledConfig, CoupledModel, GraspAxisSequences, Placement};
 
 use crate::ExperimentError;
-use crate::fig9::{Switches, first_crossing, max_drift};
+use crate::fig9::{Switches, first_crossing, max_drift, ramp};
 
 /// Which arm description the embodied experiment uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -452,8 +452,7 @@ pub fn run_sweep(
                      q: &mut Vec<f64>|
      -> Result<Trace, ExperimentError> {
         let mut t: Trace = Default::default();
-        for i in 0..n {
-            let e1 = from + (to - from) * i as f64 / (n - 1) as f64;
+        for (i, e1) in ramp(from, to, n) {
             cascade.first_mut().impose(0, e1);
             for _ in 0..cfg.steps_per_point {
                 cascade.step(e, q);

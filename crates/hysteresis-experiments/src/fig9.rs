@@ -424,6 +424,12 @@ impl Fig9LeftResult {
     }
 }
 
+/// The `n` imposed values of e_1 of one ramp of Fig. 9 left, with their index: evenly spaced
+/// from `from` to `to`, both ends included (`n >= 2`, checked by the configs' `validate`).
+pub(crate) fn ramp(from: f64, to: f64, n: usize) -> impl Iterator<Item = (usize, f64)> {
+    (0..n).map(move |i| (i, from + (to - from) * i as f64 / (n - 1) as f64))
+}
+
 pub(crate) fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
     let sign_ok = |v: f64| if from_positive { v > 0.0 } else { v < 0.0 };
     (1..d1.len()).find_map(|i| {
@@ -487,8 +493,7 @@ pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Result<Fig9LeftResult, Exp
     let mut sweep = |from: f64, to: f64, x: &mut [f64; 6]| {
         let mut e1s = Vec::with_capacity(n);
         let mut d1s = Vec::with_capacity(n);
-        for i in 0..n {
-            let e1 = from + (to - from) * i as f64 / (n - 1) as f64;
+        for (_, e1) in ramp(from, to, n) {
             trial.impose(0, e1);
             for _ in 0..cfg.steps_per_point {
                 trial.step(x);
@@ -742,8 +747,7 @@ pub fn run_coupled(
     let n = cfg.ramp_points;
     let mut sweep = |from: f64, to: f64, e: &mut [f64; 6], q: &mut [f64]| {
         let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for i in 0..n {
-            let e1 = from + (to - from) * i as f64 / (n - 1) as f64;
+        for (_, e1) in ramp(from, to, n) {
             cascade.first_mut().impose(0, e1);
             for _ in 0..cfg.steps_per_point {
                 cascade.step(e, q);
