@@ -32,10 +32,10 @@ use state_prediction::DynamicElm;
 use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
 
 use crate::ExperimentError;
-use crate::fig5::{
+use crate::model::rng_for;
+use crate::tool_runs::{
     Segment, StickSpan, check_tool_net, finite_median, recorded_steps, round5, run_from,
 };
-use crate::model::rng_for;
 
 /// ChaCha8 stream base of Fig. 6: start `i` draws from stream `FIG6_STREAM + i` of `seed` (the
 /// same starts for every configuration).

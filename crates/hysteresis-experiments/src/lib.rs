@@ -74,5 +74,6 @@ pub mod robot_data;
 pub mod stats;
 pub mod sweep;
 pub mod table1;
+pub mod tool_runs;
 
 pub use error::ExperimentError;
