@@ -142,7 +142,8 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         &cfg,
         &attractor,
         &format!(
-            "The {} ELM of the coupled model (seed {first}, D1 = the grasps the arm reaches):              runs from random starts and the flow, tool frame x-y",
+            "The {} ELM of the coupled model (seed {first}, its D1 the grasps the arm reaches): runs \
+             from random starts and its flow, the tool frame from above (x-y) and the side (x-z)",
             cfg.tool.name()
         ),
         &out.join("figures/attractor.svg"),
@@ -151,7 +152,8 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         &cfg,
         &whole,
         &format!(
-            "A {} ELM on the whole tool's D1 (seed {first}, no arm): runs from random starts              and the flow, tool frame x-y",
+            "A {} ELM on the whole tool's D1 (seed {first}, no arm): runs from random starts and \
+             its flow, the tool frame from above (x-y) and the side (x-z)",
             cfg.tool.name()
         ),
         &out.join("figures/whole_tool_attractor.svg"),
@@ -244,33 +246,43 @@ fn draw_attractor(
 ) -> Result<()> {
     use hysteresis_experiments::plots_tool::{AttractorPanel, attractor_svg};
     use tool_use::stick_tool::{Tool, ToolConfig};
-    let panels = runs
-        .iter()
-        .map(|r| {
+    // Two views of every tool pose: the tool frame's x-y plane (with the flow field, taken
+    // there) on top, its x-z plane (a wheel edge-on, which shows it tilting) below.
+    let mut panels = Vec::with_capacity(2 * runs.len());
+    for (view, [a, b]) in [("top", [0, 1]), ("side", [0, 2])] {
+        for r in runs {
             let pose = ToolConfig::from_slice(&r.tool_pose)?;
-            Ok(AttractorPanel {
+            let t = r.tool_pose;
+            panels.push(AttractorPanel {
                 caption: format!(
-                    "p: s = ({:+.0}, {:+.0}, {:+.0}) cm, yaw {:+.0} deg: {:.0}% on the {}",
-                    100.0 * r.tool_pose[0],
-                    100.0 * r.tool_pose[1],
-                    100.0 * r.tool_pose[2],
-                    r.tool_pose[5].to_degrees(),
+                    "{view}: s ({:+.0}, {:+.0}, {:+.0}) cm, theta ({:+.0}, {:+.0}, {:+.0}) deg, \
+                     {:.0}% on it",
+                    100.0 * t[0],
+                    100.0 * t[1],
+                    100.0 * t[2],
+                    t[3].to_degrees(),
+                    t[4].to_degrees(),
+                    t[5].to_degrees(),
                     100.0 * r.on_tool_rate,
-                    cfg.tool.name()
                 ),
-                outline: cfg.tool.outline(&pose).iter().map(|v| [v.x, v.y]).collect(),
+                outline: cfg
+                    .tool
+                    .outline(&pose)
+                    .iter()
+                    .map(|v| [v[a], v[b]])
+                    .collect(),
                 trajectories: r
                     .trajectories
                     .iter()
                     .zip(&r.ended_on_tool)
-                    .map(|(t, on)| (t.iter().map(|v| [v[0], v[1]]).collect(), *on))
+                    .map(|(t, on)| (t.iter().map(|v| [v[a], v[b]]).collect(), *on))
                     .collect(),
-                axes: ["x".into(), "y".into()],
-                flow: r.flow.clone(),
-            })
-        })
-        .collect::<Result<Vec<_>, tool_use::stick_tool::ToolError>>()?;
-    attractor_svg(&panels, title, path)?;
+                axes: [["x", "y", "z"][a].into(), ["x", "y", "z"][b].into()],
+                flow: if b == 1 { r.flow.clone() } else { Vec::new() },
+            });
+        }
+    }
+    attractor_svg(&panels, runs.len(), title, path)?;
     Ok(())
 }
 

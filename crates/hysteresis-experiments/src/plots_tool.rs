@@ -466,22 +466,28 @@ pub struct AttractorPanel {
     pub flow: Vec<[f64; 4]>,
 }
 
-/// Fig. 5- and 6-style trajectories of any tool's ELM: one panel per tool pose, the runs onto
-/// the tool (those ending on it coloured, the others grey), starts hollow, ends filled, the
-/// tool's outline in red; all panels on one square scale that holds the outlines and the starts
-/// (a run leaving it is drawn along its border).
+/// Fig. 5- and 6-style trajectories of any tool's ELM: one panel per tool pose (and view), in
+/// rows of `columns`, the runs onto the tool (those ending on it coloured, the others grey),
+/// starts hollow, ends filled, the tool's outline in red, the flow field as arrows; all panels
+/// on one square scale that holds the outlines and the starts (a run leaving it is drawn along
+/// its border).
 ///
 /// # Errors
-/// [`ExperimentError::Config`] for no panels; [`ExperimentError::Io`] if the file cannot be
-/// written.
+/// [`ExperimentError::Config`] for no panels or no columns; [`ExperimentError::Io`] if the file
+/// cannot be written.
 pub fn attractor_svg(
     panels: &[AttractorPanel],
+    columns: usize,
     title: &str,
     path: &Path,
 ) -> Result<(), ExperimentError> {
-    if panels.is_empty() {
-        return Err(ExperimentError::config("panels", "need at least one panel"));
+    if panels.is_empty() || columns == 0 {
+        return Err(ExperimentError::config(
+            "panels",
+            "need at least one panel and one column",
+        ));
     }
+    let rows = panels.len().div_ceil(columns);
     // The scale holds the outlines and the starts; a run that leaves it is drawn to the
     // border (clamped), so one diverging run cannot shrink the others to a dot.
     let extent = panels
@@ -502,13 +508,14 @@ pub fn attractor_svg(
             0.0
         }
     };
-    let n = u32::try_from(panels.len()).unwrap_or(1);
+    let cols = u32::try_from(columns.min(panels.len())).unwrap_or(1);
+    let height = u32::try_from(rows).unwrap_or(1).saturating_mul(440) + 30;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (420 * n, 470)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (420 * cols, height)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let root = root.titled(title, ("sans-serif", 18)).map_err(plot_error)?;
-        let areas = root.split_evenly((1, panels.len()));
+        let areas = root.split_evenly((rows, columns.min(panels.len())));
         for (area, panel) in areas.iter().zip(panels) {
             let mut chart = ChartBuilder::on(area)
                 .caption(&panel.caption, ("sans-serif", 14))

@@ -231,7 +231,8 @@ impl ToolInputScales {
 #[serde(deny_unknown_fields)]
 pub struct AttractorConfig {
     /// The tool poses p (s in m, theta in rad); the preset: p = 0 and the tool moved by
-    /// (+-2, +-1, 0) cm and turned by +-10 deg about the tool frame's z.
+    /// (+-2, +-1, 0) cm and turned by +-10 deg about the tool frame's z (a stick) or y (the
+    /// wheel, [`AttractorConfig::tilting`]).
     pub tool_poses: Vec<[f64; 6]>,
     /// Starts per tool pose: positions uniform in the tool's box grown by `margin_m` (z within
     /// +-`margin_m`), grasp axes uniform on the sphere; 40.
@@ -250,6 +251,17 @@ pub struct AttractorConfig {
 }
 
 impl AttractorConfig {
+    /// [`AttractorConfig::standard`] with the tool turned about the tool frame's y instead of
+    /// z: a wheel (in the x-y plane) turned about its own axis z looks the same, turned about y
+    /// it tilts, which its side view (x-z, edge-on) shows. The wheel's preset.
+    pub fn tilting() -> Self {
+        let mut c = Self::standard();
+        for p in &mut c.tool_poses {
+            p.swap(4, 5);
+        }
+        c
+    }
+
     /// The preset (field docs).
     pub fn standard() -> Self {
         let turn = 10f64.to_radians();
@@ -512,7 +524,11 @@ impl PipelineConfig {
             coupled: CoupledConfig::standard(),
             trials: GraspTrialConfig::standard(range, 21),
             seeds: vec![1, 2, 3],
-            attractor: AttractorConfig::standard(),
+            attractor: if wheel {
+                AttractorConfig::tilting()
+            } else {
+                AttractorConfig::standard()
+            },
         })
     }
 
