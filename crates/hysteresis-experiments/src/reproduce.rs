@@ -471,6 +471,41 @@ fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
 /// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
 pub const PAPER_LOCAL: &str = fig9::RESERVED_VARIANT_NAME;
 
+/// One network seed's results of the paper's protocols, before the chosen Fig. 9 left variant
+/// and the side pipelines (tool use, both arms) join them into a [`SeedResult`].
+struct PaperSeed {
+    seed: u64,
+    fig7: Fig7Result,
+    table1: Table1Result,
+    fig9_left_paper_local: Fig9LeftResult,
+    fig9_right: Fig9RightResult,
+}
+
+impl PaperSeed {
+    /// The seed's whole result: these, the chosen variant's Fig. 7 and Fig. 9 left, its sweep
+    /// through Eq. 7-8, and the seed's tool-use and bimanual results.
+    fn finish(
+        self,
+        chosen: VariantOutcome,
+        fig9_left_coupled: Fig9CoupledResult,
+        tool_use: EmbodiedSeed,
+        bimanual_trials: BimanualTrials,
+    ) -> SeedResult {
+        SeedResult {
+            seed: self.seed,
+            fig7: self.fig7,
+            table1: self.table1,
+            fig9_left_paper_local: self.fig9_left_paper_local,
+            fig9_left: chosen.fig9,
+            fig7_hysteresis: chosen.fig7,
+            fig9_left_coupled,
+            fig9_right: self.fig9_right,
+            tool_use,
+            bimanual_trials,
+        }
+    }
+}
+
 /// One variant on one seed: its numbers and its net (kept for the coupled run).
 #[derive(Clone)]
 struct VariantOutcome {
@@ -833,14 +868,14 @@ pub fn run(
                 slot.push(run);
             }
         }
-        per_seed.push((
+        let paper = PaperSeed {
             seed,
             fig7,
             table1,
             fig9_left_paper_local,
             fig9_right,
-            (tool_net, ik_net),
-        ));
+        };
+        per_seed.push((paper, tool_net, ik_net));
     }
     let mut summaries = vec![VariantSummary::new(
         PAPER_LOCAL,
@@ -884,14 +919,12 @@ pub fn run(
     )?
     .upper;
     let mut seeds_out = Vec::new();
-    for (i, (seed, fig7, table1, fig9_left_paper_local, fig9_right, nets)) in
-        per_seed.into_iter().enumerate()
-    {
-        let (tool_net, ik_net) = nets;
+    for (i, (paper, tool_net, ik_net)) in per_seed.into_iter().enumerate() {
+        let seed = paper.seed;
         let outcome = match chosen_variant {
             None => VariantOutcome {
-                fig7: fig7.clone(),
-                fig9: fig9_left_paper_local.clone(),
+                fig7: paper.fig7.clone(),
+                fig9: paper.fig9_left_paper_local.clone(),
                 net: tool_net,
             },
             Some(v) if i >= chosen_runs.len() => {
@@ -918,15 +951,7 @@ pub fn run(
         if i >= chosen_runs.len() {
             chosen_runs.push(outcome.clone());
         }
-        seeds_out.push((
-            seed,
-            fig7,
-            table1,
-            fig9_left_paper_local,
-            outcome,
-            fig9_left_coupled,
-            fig9_right,
-        ));
+        seeds_out.push((paper, outcome, fig9_left_coupled));
     }
     let SideRun {
         data: embodied_data,
@@ -955,36 +980,9 @@ pub fn run(
         .into_iter()
         .zip(tool_use_out)
         .zip(bimanual_out)
-        .map(
-            |(
-                (
-                    (
-                        seed,
-                        fig7,
-                        table1,
-                        fig9_left_paper_local,
-                        outcome,
-                        fig9_left_coupled,
-                        fig9_right,
-                    ),
-                    tool_use,
-                ),
-                bimanual_trials,
-            )| {
-                SeedResult {
-                    seed,
-                    fig7,
-                    table1,
-                    fig9_left_paper_local,
-                    fig9_left: outcome.fig9,
-                    fig7_hysteresis: outcome.fig7,
-                    fig9_left_coupled,
-                    fig9_right,
-                    tool_use,
-                    bimanual_trials,
-                }
-            },
-        )
+        .map(|(((paper, outcome, coupled), tool_use), bimanual)| {
+            paper.finish(outcome, coupled, tool_use, bimanual)
+        })
         .collect();
     if n_compare == 0 {
         // No comparison ran: the table holds the Fig. 7 net and the chosen variant, both on
