@@ -164,6 +164,21 @@ pub struct ToolInputScales {
 }
 
 impl ToolInputScales {
+    /// Checks that every scale is finite and positive.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for `tool_input_scales`.
+    pub fn validate(&self) -> Result<(), ToolUseError> {
+        let scales = [self.translation, self.rotation, self.position, self.axis];
+        if scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(ToolUseError::config(
+                "tool_input_scales",
+                "every scale must be finite and > 0",
+            ));
+        }
+        Ok(())
+    }
+
     /// 0.15 on the tool pose and 0.2 on the grasp, the scales of the embodied iCub stick's tool
     /// ELM (`hysteresis_experiments::embodied`) before its per-component ratios.
     pub fn standard() -> Self {
@@ -182,13 +197,7 @@ impl ToolInputScales {
     /// [`ToolUseError::Config`] for a scale that is not finite and positive, no samples, or a
     /// row that is not 6 long.
     pub fn for_data(&self, p: &[Vec<f64>], e: &[Vec<f64>]) -> Result<Vec<f64>, ToolUseError> {
-        let scales = [self.translation, self.rotation, self.position, self.axis];
-        if scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(ToolUseError::config(
-                "tool_input_scales",
-                "every scale must be finite and > 0",
-            ));
-        }
+        self.validate()?;
         if p.is_empty() || p.len() != e.len() || p.iter().chain(e).any(|r| r.len() != 6) {
             return Err(ToolUseError::config(
                 "tool_input_scales",
@@ -552,6 +561,9 @@ impl PipelineConfig {
         self.placement.validate("placement")?;
         self.data.validate("data", arm.dof())?;
         self.approach.validate("approach")?;
+        if let Some(t) = &self.tool_input_scales {
+            t.validate()?;
+        }
         if let Some(m) = &self.morphology_family {
             m.on(&self.tool)
                 .validate(6, 6)

@@ -68,6 +68,14 @@ fn a_patch_changes_only_what_it_names_at_any_depth() {
         .to_string();
     assert!(e.contains("n_trails"), "{e}");
     assert!(preset.patched(serde_json::json!({"seeds": "one"})).is_err());
+    // A bad W_in scale is refused by validate, before any grasp is drawn.
+    let cfg = preset
+        .patched(serde_json::json!({"tool_input_scales": {"axis": 0.0}}))
+        .unwrap();
+    let arm = pipeline::arm(&cfg).unwrap();
+    let e = cfg.validate(&arm).unwrap_err().to_string();
+    assert!(e.contains("tool_input_scales"), "{e}");
+    assert!(pipeline::generate_data(&cfg, &arm).is_err());
     // Another rest posture: taken when the arm allows it, refused outside its limits.
     let q = vec![0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 2.3];
     let cfg = preset
