@@ -33,7 +33,7 @@ use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPos
 use tool_use::{ArmDescription, CoupledConfig, CoupledModel, GraspAxisSequences, Placement};
 
 use crate::ExperimentError;
-use crate::fig9::{Switches, first_crossing, max_drift, ramp};
+use crate::fig9::{Driven, Schedule, Switches, first_crossing, max_drift};
 
 /// Which arm description the embodied experiment uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -435,38 +435,30 @@ pub fn run_sweep(
         let (l, u) = arm.joint_box();
         cascade.second_mut().set_state_box(&l, &u)?;
     }
-    let mut e = [lo, 0.0, 0.0, left_thumb, 0.0, 0.0];
-    let mut q = arm.rest_posture().to_vec();
-    cascade.first_mut().impose(0, lo);
-    for _ in 0..cfg.settle_steps {
-        cascade.step(&mut e, &mut q);
-        model.project_posture(arm, &mut q);
-    }
     let n = cfg.ramp_points;
-    let p0 = stick_tool::ToolConfig::NOMINAL;
-    let strip_at: Vec<usize> = (0..9).map(|k| k * (n - 1) / 8).collect();
-    type Trace = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
-    let mut sweep = |from: f64,
-                     to: f64,
-                     e: &mut [f64; 6],
-                     q: &mut Vec<f64>|
-     -> Result<Trace, ExperimentError> {
+    let mut driven = ArmLoop {
+        cascade,
+        e: [lo, 0.0, 0.0, left_thumb, 0.0, 0.0],
+        q: arm.rest_posture().to_vec(),
+        model,
+        arm,
+        stick,
+        strip_at: (0..9).map(|k| k * (n - 1) / 8).collect(),
+    };
+    let schedule = Schedule {
+        settle_steps: cfg.settle_steps,
+        ramp_points: n,
+        steps_per_point: cfg.steps_per_point,
+    };
+    schedule.settle(lo, &mut driven);
+    let mut sweep = |from: f64, to: f64| -> Result<Trace, ExperimentError> {
         let mut t: Trace = Default::default();
-        for (i, e1) in ramp(from, to, n) {
-            cascade.first_mut().impose(0, e1);
-            for _ in 0..cfg.steps_per_point {
-                cascade.step(e, q);
-                model.project_posture(arm, q);
-            }
-            let (g, _) = arm.grasp_of(q)?;
-            let g = model.placement.grasp_to_tool(&g);
-            t.0.push(e1);
-            t.1.push(g.axis.x / g.axis.length());
-            t.2.push(e[3]);
-            t.3.push(stick_tool::Tool::position_error(stick, &p0, &g));
-            if strip_at.contains(&i) {
-                t.4.push(q.clone());
-            }
+        for r in schedule.sweep(from, to, &mut driven)? {
+            t.0.push(r.e1);
+            t.1.push(r.arm_d1);
+            t.2.push(r.tool_d1);
+            t.3.push(r.error_m);
+            t.4.extend(r.strip_q);
         }
         Ok(t)
     };
@@ -475,8 +467,8 @@ pub fn run_sweep(
     // Going right the arm starts with the left end's thumb and flips away from it.
     let right_from_positive = left_thumb > 0.0;
     for _ in 0..cfg.repeats.max(1) {
-        let r = sweep(lo, hi, &mut e, &mut q)?;
-        let l = sweep(hi, lo, &mut e, &mut q)?;
+        let r = sweep(lo, hi)?;
+        let l = sweep(hi, lo)?;
         repeats.push(Switches {
             forward_m: first_crossing(&r.0, &r.1, right_from_positive),
             backward_m: first_crossing(&l.0, &l.1, !right_from_positive),
@@ -506,6 +498,60 @@ pub fn run_sweep(
         tool_d1_left: l.2,
         arm_error_left_m: l.3,
     })
+}
+
+/// The sweeps' columns: e_1, the arm's d_1, the tool ELM's d_1, the hand's error, the strip
+/// postures.
+type Trace = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
+
+/// What the arm sweep records at one ramp point.
+struct ArmReading {
+    e1: f64,
+    /// The arm's grasp axis (FK) in the nominal tool frame, first component of its direction.
+    arm_d1: f64,
+    tool_d1: f64,
+    /// The arm's grasp error against the stick at the nominal pose (m).
+    error_m: f64,
+    /// The posture, at the strip's ramp points.
+    strip_q: Option<Vec<f64>>,
+}
+
+/// The coupled model in the closed loop on the arm, its postures projected into the joint box
+/// as the model's config says.
+struct ArmLoop<'a, 'b, M: state_prediction::ParamMap> {
+    cascade: state_prediction::Cascade<'a, M>,
+    e: [f64; 6],
+    q: Vec<f64>,
+    model: &'b CoupledModel,
+    arm: &'b ArmDescription,
+    stick: &'b Stick,
+    strip_at: Vec<usize>,
+}
+
+impl<M: state_prediction::ParamMap> Driven for ArmLoop<'_, '_, M> {
+    type Reading = ArmReading;
+    fn impose_e1(&mut self, e1: f64) {
+        self.cascade.first_mut().impose(0, e1);
+    }
+    fn step(&mut self) {
+        self.cascade.step(&mut self.e, &mut self.q);
+        self.model.project_posture(self.arm, &mut self.q);
+    }
+    fn read(&mut self, i: usize, e1: f64) -> Result<ArmReading, ExperimentError> {
+        let (g, _) = self.arm.grasp_of(&self.q)?;
+        let g = self.model.placement.grasp_to_tool(&g);
+        Ok(ArmReading {
+            e1,
+            arm_d1: g.axis.x / g.axis.length(),
+            tool_d1: self.e[3],
+            error_m: stick_tool::Tool::position_error(
+                self.stick,
+                &stick_tool::ToolConfig::NOMINAL,
+                &g,
+            ),
+            strip_q: self.strip_at.contains(&i).then(|| self.q.clone()),
+        })
+    }
 }
 
 /// One network seed's tool use on the arm.
