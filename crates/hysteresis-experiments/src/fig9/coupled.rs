@@ -14,10 +14,10 @@ use crate::placement::Placement;
 /// frame by the nominal stick pose), and the arm's grasp read back through the ground-truth FK.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fig9CoupledResult {
-    /// e_1 of the ramp going right (m) (the same ramp as [`Fig9LeftResult`]).
+    /// e_1 of the ramp going right (m) (the same ramp as [`Fig9LeftResult`](super::Fig9LeftResult)).
     pub e1_forward_m: Vec<f64>,
     /// The tool ELM's d_1 going right: the coupling runs one way, so it equals
-    /// [`Fig9LeftResult::d1_forward`] bit for bit.
+    /// [`Fig9LeftResult::d1_forward`](super::Fig9LeftResult::d1_forward) bit for bit.
     pub tool_d1_forward: Vec<f64>,
     /// The arm's grasp axis through FK, in the nominal tool frame, first component, going right.
     pub arm_d1_forward: Vec<f64>,
@@ -42,7 +42,7 @@ pub struct Fig9CoupledResult {
     pub follow_range_m: Option<[f64; 2]>,
 }
 
-/// Runs Fig. 9 left through Eq. 7-8: the tool ELM at p = 0 with e_1 imposed as in [`run`], the
+/// Runs Fig. 9 left through Eq. 7-8: the tool ELM at p = 0 with e_1 imposed as in [`run`](super::run), the
 /// IK ELM of `arm` from `start_q` following it, one sweep right and back; the arm (its FK and
 /// grasp axis) counts as following where its hand is within `follow_tolerance_m` of the tool
 /// ELM's grasp position.
