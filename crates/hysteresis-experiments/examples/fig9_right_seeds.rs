@@ -10,7 +10,8 @@ use std::time::Instant;
 
 use hysteresis_experiments::config::ExperimentConfig;
 use hysteresis_experiments::fig8::{self, Fig8Config};
-use hysteresis_experiments::fig9_right::{self, Fig9RightConfig, PathStart};
+use hysteresis_experiments::fig9_right::{self, Fig9RightConfig};
+use hysteresis_experiments::start::StartPosture;
 use hysteresis_experiments::{model, plots_ik, robot_data};
 use icub_kinematics::icub::Family;
 
@@ -23,8 +24,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     match args.get(2).map(String::as_str) {
         None | Some("lower") => {}
-        Some("upper") => cfg.start = PathStart::FamilyMean(Family::Upper),
-        Some("mean") => cfg.start = PathStart::TrainingMean,
+        Some("upper") => cfg.start = StartPosture::FamilyMean(Family::Upper),
+        Some("mean") => cfg.start = StartPosture::TrainingMean,
         Some(other) => return Err(format!("unknown start {other}").into()),
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");

@@ -30,6 +30,7 @@ use tool_use::ArmDescription;
 
 use crate::ExperimentError;
 use crate::robot_data::{RobotDataConfig, RobotSample, paper_family, up_of};
+use crate::start::StartPosture;
 
 /// The paper's three path points e^{L,0}, e^{L,50}, e^{L,100} (root frame) (m) (Sect. 5.2).
 pub const PAPER_WAYPOINTS_M: [[f64; 3]; 3] = [
@@ -37,18 +38,6 @@ pub const PAPER_WAYPOINTS_M: [[f64; 3]; 3] = [
     [-0.225, -0.2, 0.025],
     [-0.29, -0.2, 0.29],
 ];
-
-/// The posture the net starts from, before it settles at the first path point.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PathStart {
-    /// The mean joint vector of the D2 samples of one family (as Table 1 starts).
-    FamilyMean(Family),
-    /// The mean joint vector of all of D2 (favours neither family).
-    TrainingMean,
-    /// A given posture (rad), one angle per joint of the arm.
-    Posture(Vec<f64>),
-}
 
 /// The protocol of Fig. 9 right.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -63,7 +52,7 @@ pub struct Fig9RightConfig {
     /// The fixed grasp axis d of every path point (root frame; normalised on use).
     pub grasp_axis_root: DVec3,
     /// The posture before settling.
-    pub start: PathStart,
+    pub start: StartPosture,
     /// Steps at path point 0 before the first forward sweep.
     pub settle_steps: usize,
     /// Steps of Eq. 2 at every path point, from the posture reached at the previous one.
@@ -110,7 +99,7 @@ impl Fig9RightConfig {
             waypoints_m: PAPER_WAYPOINTS_M,
             n_path_steps: 100,
             grasp_axis_root: DVec3::NEG_Y,
-            start: PathStart::FamilyMean(Family::Lower),
+            start: StartPosture::FamilyMean(Family::Lower),
             settle_steps: 500,
             steps_per_point: 30,
             repeats: 3,
@@ -137,10 +126,16 @@ impl Fig9RightConfig {
         if !(self.grasp_axis_root.is_finite() && self.grasp_axis_root.length() > 1e-9) {
             return err("grasp_axis_root", "must be finite and non-zero");
         }
-        if let PathStart::Posture(q) = &self.start
+        if let StartPosture::Posture(q) = &self.start
             && q.iter().any(|v| !v.is_finite())
         {
             return err("start", "must be finite");
+        }
+        if self.start == StartPosture::OwnFamilyMean {
+            return err(
+                "start",
+                "a path has no family of its own: name one, e.g. {\"family_mean\": \"lower\"}",
+            );
         }
         if self.steps_per_point == 0 {
             return err("steps_per_point", "must be at least 1");
@@ -178,7 +173,7 @@ impl Fig9RightConfig {
                 format!("no hand orientation of arm `{}` around it: {e}", arm.name()),
             ));
         }
-        if let PathStart::Posture(q) = &self.start {
+        if let StartPosture::Posture(q) = &self.start {
             ExperimentError::check_dof(arm, format!("{prefix}.start"), q)?;
         }
         Ok(())
@@ -228,23 +223,7 @@ pub fn start_posture(
     arm: &ArmDescription,
     train: &[RobotSample],
 ) -> Result<Vec<f64>, ExperimentError> {
-    let mean = |keep: &dyn Fn(&RobotSample) -> bool| {
-        if !train.iter().any(keep) {
-            return Err(ExperimentError::config(
-                "fig9_right.start",
-                "the training set holds no sample to average for the start posture",
-            ));
-        }
-        crate::table1::mean_posture(arm, train.iter().filter(|s| keep(s)))
-    };
-    match &cfg.start {
-        PathStart::Posture(q) => {
-            ExperimentError::check_dof(arm, "fig9_right.start", q)?;
-            Ok(q.clone())
-        }
-        PathStart::TrainingMean => mean(&|_| true),
-        PathStart::FamilyMean(f) => mean(&|s| s.family == *f),
-    }
+    cfg.start.resolve("fig9_right.start", arm, train, None)
 }
 
 /// The inclusive step ranges `[first, last]` where `flags` holds, for steps `steps`

@@ -20,6 +20,7 @@
 //!   grasp, grasp trials, Fig. 9 left on the arm), drawn by [`plots_arm`];
 //! - [`bimanual`]: both arms on one stick (Sect. 3.1, Fig. 3): the bimanual preset, its trials
 //!   and pictures;
+//! - [`start`]: where an IK ELM run starts (Table 1, Fig. 9 right, Fig. 9 left through Eq. 7-8);
 //! - [`config`], [`reproduce`], [`report`]: everything `cargo xtask reproduce` runs and writes.
 //!
 //! Deliberately ignored: plotting back-ends beyond SVG; the torso in the paper's pipeline and in
@@ -71,6 +72,7 @@ pub mod report;
 pub mod report_md;
 pub mod reproduce;
 pub mod robot_data;
+pub mod start;
 pub mod stats;
 pub mod sweep;
 pub mod table1;

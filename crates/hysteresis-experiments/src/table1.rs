@@ -15,28 +15,15 @@ use tool_use::ArmDescription;
 
 use crate::ExperimentError;
 use crate::robot_data::{RobotSample, paper_family};
+use crate::start::StartPosture;
 use crate::stats::MeanStd;
-
-/// Where each IK ELM run starts.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum IkStart {
-    /// The mean joint vector of the training set (the paper does not say; this start favours
-    /// neither family).
-    TrainingMean,
-    /// The mean joint vector of the training samples of the sample's own family: the start
-    /// selects the solution branch, as the current posture does on the robot.
-    FamilyMean,
-    /// A given posture (rad), one angle per joint of the arm.
-    Posture(Vec<f64>),
-}
 
 /// The protocol of Table 1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Table1Config {
     /// The start posture of every run.
-    pub start: IkStart,
+    pub start: StartPosture,
     /// A run stops after this many steps at the latest.
     pub max_steps: usize,
     /// A run has converged once a step changes q by less than this (Euclidean norm) (rad).
@@ -48,7 +35,7 @@ impl Table1Config {
     /// below 1e-6 rad (0.06 mdeg, far below the errors measured), at most 2000 steps.
     pub fn paper() -> Self {
         Self {
-            start: IkStart::FamilyMean,
+            start: StartPosture::OwnFamilyMean,
             max_steps: 2000,
             tolerance_rad: 1e-6,
         }
@@ -71,7 +58,7 @@ impl Table1Config {
                 "must be > 0",
             ));
         }
-        if let IkStart::Posture(q) = &self.start
+        if let StartPosture::Posture(q) = &self.start
             && q.iter().any(|v| !v.is_finite())
         {
             return Err(ExperimentError::config(
@@ -88,7 +75,7 @@ impl Table1Config {
     /// [`ExperimentError::Config`] naming the field, [`ExperimentError::Posture`].
     pub fn validate_for(&self, prefix: &str, arm: &ArmDescription) -> Result<(), ExperimentError> {
         self.validate(prefix)?;
-        if let IkStart::Posture(q) = &self.start {
+        if let StartPosture::Posture(q) = &self.start {
             ExperimentError::check_dof(arm, format!("{prefix}.start"), q)?;
         }
         Ok(())
@@ -132,52 +119,23 @@ impl StartPostures {
     }
 }
 
-/// The mean joint vector of `samples` (zeros for none), each checked against `arm`.
-pub(crate) fn mean_posture<'a>(
-    arm: &ArmDescription,
-    samples: impl Iterator<Item = &'a RobotSample>,
-) -> Result<Vec<f64>, ExperimentError> {
-    let mut q = vec![0.0; arm.dof()];
-    let mut n = 0usize;
-    for s in samples {
-        ExperimentError::check_dof(arm, "a D2 sample's joint angles", &s.q)?;
-        for (m, v) in q.iter_mut().zip(&s.q) {
-            *m += v;
-        }
-        n += 1;
-    }
-    Ok(q.into_iter().map(|v| v / n.max(1) as f64).collect())
-}
-
 /// The start postures of a protocol for a training set of `arm`.
 ///
 /// # Errors
-/// [`ExperimentError::Posture`] for a given posture or a training sample whose length is not
-/// the arm's joint count.
+/// As [`StartPosture::resolve`]: a given posture or a training sample of the wrong length, a
+/// mean over no sample.
 pub fn start_postures(
     cfg: &Table1Config,
     arm: &ArmDescription,
     train: &[RobotSample],
 ) -> Result<StartPostures, ExperimentError> {
-    Ok(match &cfg.start {
-        IkStart::Posture(q) => {
-            ExperimentError::check_dof(arm, "table1.start", q)?;
-            StartPostures {
-                upper: q.clone(),
-                lower: q.clone(),
-            }
-        }
-        IkStart::TrainingMean => {
-            let q = mean_posture(arm, train.iter())?;
-            StartPostures {
-                upper: q.clone(),
-                lower: q,
-            }
-        }
-        IkStart::FamilyMean => StartPostures {
-            upper: mean_posture(arm, train.iter().filter(|s| s.family == Family::Upper))?,
-            lower: mean_posture(arm, train.iter().filter(|s| s.family == Family::Lower))?,
-        },
+    Ok(StartPostures {
+        upper: cfg
+            .start
+            .resolve("table1.start", arm, train, Some(Family::Upper))?,
+        lower: cfg
+            .start
+            .resolve("table1.start", arm, train, Some(Family::Lower))?,
     })
 }
 

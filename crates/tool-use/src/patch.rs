@@ -3,8 +3,10 @@
 //!
 //! Objects are merged field by field; any other value (a number, a list, `null`) replaces the
 //! preset's, so `null` sets an optional field to none (unlike RFC 7386, where it deletes the
-//! field). The merged value is then read back into the config's type, and a field the type
-//! refuses is named by its dotted path.
+//! field). An enum's variant with data is written as a one-key object (`{"posture": [..]}`), so
+//! a one-key object whose key differs from the preset's one key replaces it: the file chose
+//! another variant. The merged value is then read back into the config's type, and a field the
+//! type refuses is named by its dotted path.
 //!
 //! ```
 //! use tool_use::patch::patched;
@@ -40,8 +42,20 @@ pub struct PatchError {
 }
 
 /// Merges `patch` into `base` (module docs).
+///
+/// ```
+/// use serde_json::json;
+/// let mut base = json!({"start": {"family_mean": "lower"}, "steps": 10});
+/// tool_use::patch::merge(&mut base, json!({"start": {"posture": [0.0, 0.1]}}));
+/// assert_eq!(base, json!({"start": {"posture": [0.0, 0.1]}, "steps": 10}));
+/// ```
 pub fn merge(base: &mut Value, patch: Value) {
     match (base, patch) {
+        (Value::Object(b), Value::Object(p))
+            if b.len() == 1 && p.len() == 1 && b.keys().ne(p.keys()) =>
+        {
+            *b = p;
+        }
         (Value::Object(b), Value::Object(p)) => {
             for (k, v) in p {
                 match b.get_mut(&k) {

@@ -17,6 +17,7 @@ use crate::fig8::{self, Fig8Result};
 use crate::fig9::{self, Fig9CoupledResult, Fig9LeftResult};
 use crate::fig9_right::{self, Fig9RightResult, PathSupport};
 use crate::model;
+use crate::start::StartPosture;
 use crate::table1::{self, StartPostures};
 
 /// What every seed's protocols share: the datasets and what is derived from them alone.
@@ -42,15 +43,12 @@ impl PaperInputs {
         clock: &mut Clock<'_, '_>,
     ) -> Result<Self, ExperimentError> {
         let start = table1::start_postures(&cfg.table1, arm, &data.train)?;
-        let coupled_start = table1::start_postures(
-            &table1::Table1Config {
-                start: table1::IkStart::TrainingMean,
-                ..cfg.table1.clone()
-            },
+        let coupled_start = StartPosture::TrainingMean.resolve(
+            "the start of Fig. 9 left through Eq. 7-8",
             arm,
             &data.train,
-        )?
-        .upper;
+            None,
+        )?;
         let fig8 = fig8::run(&cfg.fig8, &data.train);
         let support = clock.phase(
             "Fig. 9 right: where the families exist along the path",

@@ -7,8 +7,9 @@ use glam::DVec3;
 use hysteresis_experiments::ExperimentError;
 use hysteresis_experiments::config::ExperimentConfig;
 use hysteresis_experiments::fig8::{self, Fig8Config};
-use hysteresis_experiments::fig9_right::{self, Fig9RightConfig, PAPER_WAYPOINTS_M, PathStart};
+use hysteresis_experiments::fig9_right::{self, Fig9RightConfig, PAPER_WAYPOINTS_M};
 use hysteresis_experiments::robot_data::{self, RobotDataConfig, RobotSample};
+use hysteresis_experiments::start::StartPosture;
 use hysteresis_experiments::{model, plots_ik};
 use icub_kinematics::icub::{self, Family};
 
@@ -212,7 +213,7 @@ fn fig9_right_config_errors_name_the_field() {
         ),
         (
             Fig9RightConfig {
-                start: PathStart::Posture(vec![f64::NAN; 7]),
+                start: StartPosture::Posture(vec![f64::NAN; 7]),
                 ..Fig9RightConfig::paper()
             },
             "start",
@@ -241,7 +242,7 @@ fn fig9_right_config_errors_name_the_field() {
     };
     vertical.validate("fig9_right").unwrap();
     let short = Fig9RightConfig {
-        start: PathStart::Posture(vec![0.0; 6]),
+        start: StartPosture::Posture(vec![0.0; 6]),
         ..Fig9RightConfig::paper()
     };
     assert!(matches!(

@@ -6,6 +6,7 @@ mod fig9_variants;
 mod graspability;
 mod ik_figs;
 mod plots_arm;
+mod start;
 mod stats;
 
 use std::path::{Path, PathBuf};
@@ -172,7 +173,8 @@ fn unreachable_box_is_a_generation_error_not_a_hang() {
 
 #[test]
 fn a_posture_of_the_wrong_length_is_a_typed_error_for_d2_and_table_1() {
-    use hysteresis_experiments::table1::{self, IkStart, StartPostures, Table1Config};
+    use hysteresis_experiments::start::StartPosture;
+    use hysteresis_experiments::table1::{self, StartPostures, Table1Config};
     let arm = ExperimentConfig::paper_arm().unwrap();
     let is_6_of_7 = |err: &ExperimentError| {
         matches!(
@@ -204,7 +206,7 @@ fn a_posture_of_the_wrong_length_is_a_typed_error_for_d2_and_table_1() {
     let (train, _) =
         robot_data::generate_robot_dataset(&RobotDataConfig::paper(), &arm, 4, 7).unwrap();
     let t1 = Table1Config {
-        start: IkStart::Posture(vec![0.0; 6]),
+        start: StartPosture::Posture(vec![0.0; 6]),
         ..Table1Config::paper()
     };
     t1.validate("table1").unwrap();

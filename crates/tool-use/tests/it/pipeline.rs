@@ -68,6 +68,26 @@ fn a_patch_changes_only_what_it_names_at_any_depth() {
         .to_string();
     assert!(e.contains("n_trails"), "{e}");
     assert!(preset.patched(serde_json::json!({"seeds": "one"})).is_err());
+    // A one-key object naming another enum variant replaces the preset's variant instead of
+    // merging into a two-key object no enum reads.
+    assert_eq!(
+        preset.tool_net.perturbation.variance,
+        state_prediction::Variance::Isotropic(0.001)
+    );
+    let wide = vec![0.001, 0.001, 0.001, 0.5, 0.5, 0.5];
+    let cfg = preset
+        .patched(serde_json::json!({
+            "tool_net": {"perturbation": {"variance": {"per_component": wide.clone()}}}
+        }))
+        .unwrap();
+    assert_eq!(
+        cfg.tool_net.perturbation.variance,
+        state_prediction::Variance::PerComponent(wide)
+    );
+    assert_eq!(
+        cfg.tool_net.perturbation.space,
+        preset.tool_net.perturbation.space
+    );
     // A bad W_in scale is refused by validate, before any grasp is drawn.
     let cfg = preset
         .patched(serde_json::json!({"tool_input_scales": {"axis": 0.0}}))
