@@ -23,7 +23,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = dataset::read_tool_csv(&root.join("fixtures/datasets/tool_train.csv"))?;
     let cfg = ExperimentConfig::paper();
     let t = Instant::now();
-    let net = model::train_tool_net(&cfg.tool_net, &cfg.tool_families, &data, seed)?;
+    let net = model::train_tool_net(
+        &cfg.tool_net,
+        &cfg.tool_families,
+        &cfg.tool_data.stick,
+        &data,
+        seed,
+    )?;
     println!(
         "trained the tool ELM (seed {seed}) in {:.2} s",
         t.elapsed().as_secs_f64()

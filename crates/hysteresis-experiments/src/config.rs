@@ -3,8 +3,9 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use state_prediction::{GaussianFamily, SpConfig};
+use state_prediction::SpConfig;
 use tool_use::ArmDescription;
+use tool_use::ExtraFamily;
 
 use crate::ExperimentError;
 use crate::bimanual::BimanualConfig;
@@ -35,14 +36,16 @@ pub struct ExperimentConfig {
     pub placement: Placement,
     /// The tool ELM: state prediction and ELM hyperparameters (S, K, Sigma, dt, R, alpha, ...).
     pub tool_net: SpConfig,
-    /// Extra sequence families of the tool ELM (own K, own row weight; not in the paper).
+    /// Extra sequence families of the tool ELM (own K, own row weight; not in the paper):
+    /// Gaussian or grasp-axis ([`ExtraFamily`]).
     #[serde(default)]
-    pub tool_families: Vec<GaussianFamily>,
+    pub tool_families: Vec<ExtraFamily>,
     /// The IK ELM: state prediction and ELM hyperparameters.
     pub ik_net: SpConfig,
-    /// Extra sequence families of the IK ELM (own K, own row weight; not in the paper).
+    /// Extra sequence families of the IK ELM (own K, own row weight; not in the paper):
+    /// Gaussian only (the grasp-axis family needs a tool ELM).
     #[serde(default)]
-    pub ik_families: Vec<GaussianFamily>,
+    pub ik_families: Vec<ExtraFamily>,
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
     /// give the statistics across seeds.
     pub network_seeds: Vec<u64>,
@@ -130,12 +133,12 @@ impl ExperimentConfig {
             sp.validate()
                 .map_err(|e| ExperimentError::config(name, e.to_string()))?;
         }
-        for (name, families, n_params, n_state) in [
-            ("tool_families", &self.tool_families, 6, 6),
-            ("ik_families", &self.ik_families, 6, arm.dof()),
+        for (name, families, n_params, n_state, tool) in [
+            ("tool_families", &self.tool_families, 6, 6, true),
+            ("ik_families", &self.ik_families, 6, arm.dof(), false),
         ] {
             for (i, f) in families.iter().enumerate() {
-                state_prediction::SequenceFamily::validate(f, n_params, n_state)
+                f.validate(n_params, n_state, tool)
                     .map_err(|e| ExperimentError::config(format!("{name}[{i}]"), e.to_string()))?;
             }
         }

@@ -38,7 +38,7 @@
 //! });
 //! let mut sp = SpConfig::paper().with_dt(1.0);
 //! sp.elm = sp.elm.with_n_hidden(100);
-//! let net = model::train_tool_net(&sp, &[], &data, 1)?;
+//! let net = model::train_tool_net(&sp, &[], &stick_tool::Stick::paper(), &data, 1)?;
 //! let cfg = fig7::Fig7Config { trials: 4, steps: 50, ..fig7::Fig7Config::paper() };
 //! let trials = fig7::run_trials(&cfg, &net, &stick_tool::Stick::paper());
 //! let result = fig7::summarize(&trials);

@@ -9,7 +9,9 @@
 //!   ELM's parameters.
 
 use faer::Mat;
-use state_prediction::{DynamicElm, GaussianFamily, SequenceFamily, SpConfig, train_families};
+use state_prediction::{DynamicElm, SequenceFamily, SpConfig, train_families};
+use stick_tool::Stick;
+use tool_use::ExtraFamily;
 
 use crate::ExperimentError;
 use crate::dataset::ToolSample;
@@ -22,25 +24,25 @@ fn matrix<const N: usize>(rows: impl ExactSizeIterator<Item = [f64; N]>) -> Mat<
     Mat::from_fn(rows.len(), N, |i, j| rows[i][j])
 }
 
-fn as_dyn(families: &[GaussianFamily]) -> Vec<&dyn SequenceFamily> {
-    families.iter().map(|f| f as &dyn SequenceFamily).collect()
-}
-
-/// Trains the tool ELM on D1 with network seed `seed`: the standard sequences of `cfg` plus the
-/// extra sequence `families` (each with its own K and row weight).
+/// Trains the tool ELM on D1 (grasps on `stick`) with network seed `seed`: the standard
+/// sequences of `cfg` plus the extra sequence `families` (each with its own K and row weight).
 ///
 /// # Errors
 /// The state-prediction errors (config, non-finite data, a singular system).
 pub fn train_tool_net(
     cfg: &SpConfig,
-    families: &[GaussianFamily],
+    families: &[ExtraFamily],
+    stick: &Stick,
     data: &[ToolSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
-    train_tool_net_with(cfg, &as_dyn(families), data, seed)
+    let families: Vec<_> = families.iter().map(|f| f.on(stick)).collect();
+    let families: Vec<&dyn SequenceFamily> = families.iter().map(AsRef::as_ref).collect();
+    train_tool_net_with(cfg, &families, data, seed)
 }
 
-/// [`train_tool_net`] with any sequence families (e.g. [`tool_use::grasp_axis::GraspAxisFamily`]).
+/// [`train_tool_net`] with any sequence families, as trait objects (e.g. a
+/// [`tool_use::grasp_axis::GraspAxisFamily`] on another tool).
 ///
 /// # Errors
 /// As [`train_tool_net`].
@@ -91,14 +93,26 @@ pub fn train_tool_net_weights(
 /// state has as many components as the samples have joint angles.
 ///
 /// # Errors
-/// [`ExperimentError::Generation`] if the samples' joint vectors differ in length; the
+/// [`ExperimentError::Config`] for a family that needs a tool, [`ExperimentError::Generation`] if the samples' joint vectors differ in length; the
 /// state-prediction errors (config, non-finite data, a singular system).
 pub fn train_ik_net(
     cfg: &SpConfig,
-    families: &[GaussianFamily],
+    families: &[ExtraFamily],
     data: &[RobotSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
+    let families = families
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            f.without_tool().ok_or_else(|| {
+                ExperimentError::config(
+                    format!("ik_families[{i}]"),
+                    "the grasp-axis family needs a tool ELM (the IK ELM's state is q)",
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let e = matrix(data.iter().map(RobotSample::e));
     let dof = data.first().map_or(0, |s| s.q.len());
     if let Some((i, s)) = data.iter().enumerate().find(|(_, s)| s.q.len() != dof) {
@@ -116,7 +130,7 @@ pub fn train_ik_net(
         cfg,
         e.as_ref(),
         q.as_ref(),
-        &as_dyn(families),
+        &families,
         &mut rng,
     )?)
 }

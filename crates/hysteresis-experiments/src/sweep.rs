@@ -1,11 +1,14 @@
 //! `cargo xtask sweep`: one-at-a-time sweeps of the hyperparameters the paper leaves open, around
 //! the preset, on the committed datasets. Each point retrains one network and re-runs its
-//! protocol (Fig. 7 for the tool ELM, Table 1 for the IK ELM) for each sweep seed.
+//! protocols (Fig. 7 and Fig. 9 left for the tool ELM, Table 1 for the IK ELM) for each sweep
+//! seed. A point may add any extra sequence family ([`ExtraFamily`]), the grasp-axis one
+//! included.
 
 use elm_core::BipConfig;
 use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, PerturbationSpace, SpConfig, Variance, WideMixture};
 use stick_tool::Stick;
+use tool_use::{ExtraFamily, GraspAxisSequences};
 
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
@@ -13,7 +16,7 @@ use crate::dataset::ToolSample;
 use crate::reproduce::{Event, table1_result};
 use crate::robot_data::RobotSample;
 use crate::stats::MeanStd;
-use crate::{fig7, model, table1};
+use crate::{fig7, fig9, model, table1};
 
 /// Which network a sweep point varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -37,7 +40,7 @@ pub struct SweepPoint {
     /// The full network config.
     pub config: SpConfig,
     /// Its extra sequence families.
-    pub families: Vec<GaussianFamily>,
+    pub families: Vec<ExtraFamily>,
 }
 
 /// The scores of one sweep point (means over the sweep seeds of the per-seed means).
@@ -63,7 +66,7 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
         (Net::Ik, &base.ik_net, &base.ik_families),
     ] {
         let mut add_with =
-            |parameter: &str, value: String, config: SpConfig, families: Vec<GaussianFamily>| {
+            |parameter: &str, value: String, config: SpConfig, families: Vec<ExtraFamily>| {
                 points.push(SweepPoint {
                     net,
                     parameter: parameter.to_owned(),
@@ -159,6 +162,24 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                 }
             }
         }
+        if net == Net::Tool {
+            // The great-circle grasp-axis sequences that teach the stick's end morphology
+            // (Fig. 9 left), beside the preset's: what their row weight costs in Fig. 7 and
+            // whether the loop opens.
+            for weight in [0.02, 0.05, 0.1] {
+                let mut families = fams.clone();
+                families.push(ExtraFamily::GraspAxis(GraspAxisSequences {
+                    weight,
+                    ..GraspAxisSequences::standard()
+                }));
+                add_with(
+                    "grasp-axis family (3 seq., K = 10, row weight)",
+                    format!("w = {weight}"),
+                    sp.clone(),
+                    families,
+                );
+            }
+        }
         if net == Net::Ik {
             // The paper's 7 local sequences at full weight plus a down-weighted wide family:
             // basins grow without the wide rows pulling the attractors.
@@ -171,13 +192,13 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                     "wide family (3 seq., variance 0.3, K, row weight)",
                     format!("K = {k}, w = {weight}"),
                     paper_local.clone(),
-                    vec![GaussianFamily {
+                    vec![ExtraFamily::Gaussian(GaussianFamily {
                         n_sequences: 3,
                         n_steps: k,
                         weight,
                         variance: Variance::Isotropic(0.3),
                         unit_blocks: Vec::new(),
-                    }],
+                    })],
                 );
             }
         }
@@ -205,9 +226,13 @@ fn score_point(
 ) -> Result<Vec<(String, f64)>, ExperimentError> {
     Ok(match point.net {
         Net::Tool => {
-            let net = model::train_tool_net(&point.config, &point.families, data.tool, seed)?;
             let stick: Stick = base.tool_data.stick;
+            let net =
+                model::train_tool_net(&point.config, &point.families, &stick, data.tool, seed)?;
             let r = fig7::summarize(&fig7::run_trials(&base.fig7, &net, &stick));
+            let f9 = fig9::run(&base.hysteresis.fig9_left, &net)?;
+            let half_width = stick.morphology.indifference_half_width_m;
+            let looped = f9.switches().open_beyond(half_width) && f9.persistent;
             vec![
                 ("left position [cm]".into(), r.left.position_cm.mean),
                 ("left orientation [deg]".into(), r.left.orientation_deg.mean),
@@ -219,6 +244,10 @@ fn score_point(
                 (
                     "within 1 cm and 1 deg [%]".into(),
                     100.0 * r.within_1cm_1deg,
+                ),
+                (
+                    "Fig. 9 left loop open and persistent [%]".into(),
+                    if looped { 100.0 } else { 0.0 },
                 ),
             ]
         }
@@ -314,7 +343,7 @@ pub fn markdown(rows: &[SweepRow], n_seeds: usize) -> String {
         let of: Vec<&SweepRow> = rows.iter().filter(|r| r.point.net == net).collect();
         let Some(first) = of.first() else { continue };
         let title = match net {
-            Net::Tool => "Tool ELM (Fig. 7 protocol)",
+            Net::Tool => "Tool ELM (Fig. 7 and Fig. 9 left protocols)",
             Net::Ik => "IK ELM (Table 1 protocol)",
         };
         let _ = writeln!(md, "\n## {title}\n");

@@ -21,7 +21,8 @@
 //! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick or a wheel)
 //!   end to end, the library side of `cargo xtask tool-use`; [`ApproachConfig`]: the approach
 //!   sequences from the rest posture that both nets train with; [`GraspAxisSequences`]: the
-//!   sequences that teach a tool ELM the tool's thumb morphology, for any tool.
+//!   sequences that teach a tool ELM the tool's thumb morphology, for any tool;
+//!   [`ExtraFamily`]: an extra sequence family as a config names it (Gaussian or grasp-axis).
 //!
 //! Deliberately ignored: the paper's protocols (they live in `hysteresis-experiments`),
 //! dynamics and contact (a grasp is a hand pose), plotting.
@@ -69,6 +70,7 @@ pub mod bimanual;
 pub mod coupled;
 pub mod data;
 mod error;
+pub mod families;
 pub mod grasp_axis;
 pub mod graspability;
 pub mod patch;
@@ -80,6 +82,7 @@ pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
 pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};
 pub use error::ToolUseError;
+pub use families::ExtraFamily;
 pub use grasp_axis::GraspAxisSequences;
 pub use placement::Placement;
 

@@ -29,7 +29,7 @@ use crate::ExperimentError;
 pub use coupled::{Fig9CoupledResult, run_coupled};
 pub(crate) use variants::pooled;
 pub use variants::{
-    HysteresisConfig, RESERVED_VARIANT_NAME, ToolFamily, ToolNetVariant, VariantChoice, VariantRun,
+    HysteresisConfig, RESERVED_VARIANT_NAME, ToolNetVariant, VariantChoice, VariantRun,
     VariantSummary, select_variant,
 };
 

@@ -2,52 +2,14 @@
 //! reports, and each scheme's summary over the compared seeds.
 
 use serde::{Deserialize, Serialize};
-use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance, WideMixture};
+use state_prediction::{SequenceFamily, SpConfig, Variance, WideMixture};
 use stick_tool::Stick;
-use tool_use::GraspAxisSequences;
+use tool_use::{ExtraFamily, GraspAxisSequences};
 
 use super::{Fig9LeftConfig, Fig9LeftResult, Switches, range_of};
 use crate::ExperimentError;
 use crate::fig7::Fig7Result;
 use crate::stats::MeanStd;
-
-/// One extra sequence family of a tool-ELM variant.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ToolFamily {
-    /// Gaussian sequences with their own S, K, Sigma and row weight.
-    Gaussian(GaussianFamily),
-    /// The great-circle sequences of [`GraspAxisSequences`], on the run's stick.
-    GraspAxis(GraspAxisSequences),
-}
-
-impl ToolFamily {
-    /// Its row weight.
-    pub fn weight(&self) -> f64 {
-        match self {
-            ToolFamily::Gaussian(f) => f.weight,
-            ToolFamily::GraspAxis(f) => f.weight,
-        }
-    }
-
-    /// The same family with another row weight.
-    pub fn with_weight(&self, weight: f64) -> Self {
-        let mut f = self.clone();
-        match &mut f {
-            ToolFamily::Gaussian(g) => g.weight = weight,
-            ToolFamily::GraspAxis(g) => g.weight = weight,
-        }
-        f
-    }
-
-    /// The family on `stick` as the trait object the trainer takes.
-    pub fn on<'a>(&'a self, stick: &'a Stick) -> Box<dyn SequenceFamily + 'a> {
-        match self {
-            ToolFamily::Gaussian(f) => Box::new(f.clone()),
-            ToolFamily::GraspAxis(f) => Box::new(f.on(stick)),
-        }
-    }
-}
 
 /// A tool-ELM training scheme compared in Fig. 9 left: its state prediction and ELM, and the
 /// extra sequence families beside the standard ones.
@@ -62,7 +24,7 @@ pub struct ToolNetVariant {
     pub tool_net: SpConfig,
     /// Extra sequence families (own K, own row weight).
     #[serde(default)]
-    pub families: Vec<ToolFamily>,
+    pub families: Vec<ExtraFamily>,
 }
 
 impl ToolNetVariant {
@@ -81,7 +43,7 @@ impl ToolNetVariant {
 
     /// The families' row weights.
     pub fn weights(&self) -> Vec<f64> {
-        self.families.iter().map(ToolFamily::weight).collect()
+        self.families.iter().map(ExtraFamily::weight).collect()
     }
 
     /// The extra families on `stick` as trait objects.
@@ -104,7 +66,7 @@ impl ToolNetVariant {
             .validate()
             .map_err(|e| ExperimentError::config(format!("{prefix}.tool_net"), e.to_string()))?;
         for (i, f) in self.families.iter().enumerate() {
-            f.on(&Stick::paper()).validate(6, 6).map_err(|e| {
+            f.validate(6, 6, true).map_err(|e| {
                 ExperimentError::config(format!("{prefix}.families[{i}]"), e.to_string())
             })?;
         }
@@ -163,7 +125,7 @@ fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
              sample's hemisphere in the range of indifference)"
         ),
         tool_net: tool_sp(0.15, 0.2),
-        families: vec![ToolFamily::GraspAxis(GraspAxisSequences {
+        families: vec![ExtraFamily::GraspAxis(GraspAxisSequences {
             weight,
             ..GraspAxisSequences::standard()
         })],

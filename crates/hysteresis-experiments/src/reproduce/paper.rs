@@ -96,7 +96,7 @@ pub(super) fn run_seed(
         tool, train, test, ..
     } = &inputs.data;
     let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {
-        model::train_tool_net(&cfg.tool_net, &cfg.tool_families, tool, seed)
+        model::train_tool_net(&cfg.tool_net, &cfg.tool_families, stick, tool, seed)
     })?;
     let fig7 = clock.phase(
         &format!("seed {seed}: Fig. 7 ({} trials)", cfg.fig7.trials),

@@ -22,7 +22,7 @@ fn net() -> &'static DynamicElm {
         });
         let mut sp = SpConfig::paper().with_dt(1.0);
         sp.elm = sp.elm.with_n_hidden(200).with_input_weight_scale(0.2);
-        model::train_tool_net(&sp, &[], &data, 1).unwrap()
+        model::train_tool_net(&sp, &[], &Stick::paper(), &data, 1).unwrap()
     })
 }
 

@@ -8,6 +8,7 @@ use hysteresis_experiments::fig9::{
 };
 use hysteresis_experiments::model;
 use hysteresis_experiments::stats::MeanStd;
+use stick_tool::Stick;
 
 fn fig7_with(within: f64, orientation_deg: f64) -> Fig7Result {
     let s = SolutionStats {
@@ -200,7 +201,7 @@ fn the_coupled_sweep_leaves_the_tool_elm_unchanged_and_reads_the_arm_through_fk(
     });
     let mut sp = ExperimentConfig::paper().tool_net;
     sp.elm = sp.elm.with_n_hidden(60);
-    let tool = model::train_tool_net(&sp, &[], &data, 3).unwrap();
+    let tool = model::train_tool_net(&sp, &[], &Stick::paper(), &data, 3).unwrap();
     let arm = ExperimentConfig::paper_arm().unwrap();
     let robot_cfg = hysteresis_experiments::robot_data::RobotDataConfig::paper();
     let (train, _) =
@@ -284,4 +285,44 @@ fn drift_is_the_largest_switch_change_and_a_gained_or_lost_flip_breaks_the_loop(
         None
     );
     assert_eq!(fig9::max_drift(&[]), Some(0.0));
+}
+
+#[test]
+fn extra_families_are_one_type_for_the_paper_nets_the_variants_and_the_sweep() {
+    use hysteresis_experiments::sweep::{self, Net};
+    use tool_use::{ExtraFamily, GraspAxisSequences};
+    let arm = ExperimentConfig::paper_arm().unwrap();
+    let axis = ExtraFamily::GraspAxis(GraspAxisSequences::standard());
+    // The tool ELM takes the grasp-axis family, the IK ELM refuses it by field.
+    let mut cfg = ExperimentConfig::paper();
+    cfg.tool_families = vec![axis.clone()];
+    cfg.validate_for(&arm).unwrap();
+    cfg.ik_families = vec![axis.clone()];
+    let e = cfg.validate_for(&arm).unwrap_err();
+    assert!(
+        matches!(&e, hysteresis_experiments::ExperimentError::Config { field, .. } if field == "ik_families[0]"),
+        "{e}"
+    );
+    // The chosen Fig. 9 left variant's family is the same type.
+    let hyst = ExperimentConfig::paper().hysteresis;
+    assert!(hyst.variants.iter().any(|v| v.families.contains(&axis)));
+    // The sweep varies the grasp-axis family's row weight on the tool ELM, beside the preset's
+    // families and nothing else.
+    let base = ExperimentConfig::paper();
+    let points = sweep::default_points(&base);
+    let axis_points: Vec<_> = points
+        .iter()
+        .filter(|p| p.families.iter().any(ExtraFamily::needs_tool))
+        .collect();
+    assert_eq!(axis_points.len(), 3);
+    for p in &axis_points {
+        assert_eq!(p.net, Net::Tool);
+        assert_eq!(p.config, base.tool_net);
+        assert_eq!(p.families.len(), base.tool_families.len() + 1);
+    }
+    let weights: Vec<f64> = axis_points
+        .iter()
+        .map(|p| p.families.last().unwrap().weight())
+        .collect();
+    assert_eq!(weights, [0.02, 0.05, 0.1]);
 }

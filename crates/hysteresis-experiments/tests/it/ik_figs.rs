@@ -12,6 +12,7 @@ use hysteresis_experiments::robot_data::{self, RobotDataConfig, RobotSample};
 use hysteresis_experiments::start::StartPosture;
 use hysteresis_experiments::{model, plots_ik};
 use icub_kinematics::icub::{self, Family};
+use stick_tool::Stick;
 
 use crate::scratch_dir;
 
@@ -430,7 +431,7 @@ fn fig9_right_rejects_a_net_of_the_wrong_shape() {
     });
     let mut sp = SpConfig::paper().with_dt(1.0);
     sp.elm = sp.elm.with_n_hidden(30);
-    let tool_net = model::train_tool_net(&sp, &[], &data, 1).unwrap();
+    let tool_net = model::train_tool_net(&sp, &[], &Stick::paper(), &data, 1).unwrap();
     let arm = arm();
     let train: Vec<RobotSample> = d2().into_iter().take(20).collect();
     let cfg = Fig9RightConfig {

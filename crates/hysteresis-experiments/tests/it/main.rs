@@ -343,7 +343,7 @@ fn fig9_left_switches_are_read_from_the_traces_and_the_figure_is_written() {
     let data = dataset::generate_tool_dataset(&small_tool_config());
     let mut sp = SpConfig::paper().with_dt(1.0);
     sp.elm = sp.elm.with_n_hidden(60);
-    let net = model::train_tool_net(&sp, &[], &data, 1).unwrap();
+    let net = model::train_tool_net(&sp, &[], &Stick::paper(), &data, 1).unwrap();
     let cfg = Fig9LeftConfig {
         settle_steps: 10,
         ramp_points: 20,

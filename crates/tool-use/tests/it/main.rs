@@ -2,6 +2,7 @@
 //! typed errors of bad input.
 
 mod bimanual;
+mod families;
 mod grasp_command;
 mod panda;
 mod pipeline;
