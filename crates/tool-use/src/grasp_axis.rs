@@ -126,8 +126,8 @@ impl<T: Tool> SequenceFamily for GraspAxisFamily<'_, T> {
     }
 
     /// Draws: the start direction (3 normals, normalised), then the position perturbation
-    /// (3 normals). A p that is not a tool configuration (not finite) is read as the nominal
-    /// pose; the trainer's data are checked before any sequence is drawn.
+    /// (3 normals). The tool pose is p as given: [`SequenceFamily::validate`] has checked its
+    /// length, and the trainer refuses non-finite data before any sequence is drawn.
     fn sequence(
         &self,
         _n: usize,
@@ -141,7 +141,7 @@ impl<T: Tool> SequenceFamily for GraspAxisFamily<'_, T> {
         let d_n = DVec3::new(x[3], x[4], x[5]).normalize_or_zero();
         let mut d0 = normal3(rng).normalize_or(DVec3::X);
         let nu = normal3(rng) * self.sequences.position_variance.sqrt();
-        let config = ToolConfig::from_slice(p).unwrap_or_default();
+        let config = ToolConfig::new(DVec3::new(p[0], p[1], p[2]), DVec3::new(p[3], p[4], p[5]));
         let both = self.tool.allows(&config, &Grasp::new(pos_n, d_n))
             && self.tool.allows(&config, &Grasp::new(pos_n, -d_n));
         if both && d0.dot(d_n) < 0.0 {

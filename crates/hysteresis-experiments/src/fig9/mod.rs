@@ -29,8 +29,8 @@ use crate::ExperimentError;
 pub use coupled::{Fig9CoupledResult, run_coupled};
 pub(crate) use variants::pooled;
 pub use variants::{
-    HysteresisConfig, RESERVED_VARIANT_NAME, ToolNetVariant, VariantChoice, VariantRun,
-    VariantSummary, select_variant,
+    FIG7_NET, HysteresisConfig, ToolNetVariant, VariantChoice, VariantRun, VariantSummary,
+    select_variant,
 };
 
 /// The protocol of Fig. 9 left.

@@ -74,9 +74,10 @@ impl ToolNetVariant {
     }
 }
 
-/// The name under which the Fig. 7 tool ELM enters the Fig. 9 left comparison; no variant may
-/// use it.
-pub const RESERVED_VARIANT_NAME: &str = "Fig. 7 preset";
+/// The one name of the Fig. 7 tool ELM (the paper's local sequences) wherever it stands beside
+/// the variants: in the Fig. 9 left comparison, as the reported choice, in `report.md`. No
+/// variant may use it.
+pub const FIG7_NET: &str = "Fig. 7 preset";
 
 /// How `reproduce` picks the variant it reports as Fig. 9 left.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -117,18 +118,21 @@ fn tool_sp(scales_p: f64, scales_x: f64) -> SpConfig {
 }
 
 fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
+    let w_in_p = 0.15;
+    let family = GraspAxisSequences {
+        weight,
+        ..GraspAxisSequences::standard()
+    };
     ToolNetVariant {
         name: format!("grasp-axis family w {weight}"),
         description: format!(
-            "local sequences on the sphere, W_in 0.15 on p, plus 3 great-circle sequences per \
-             sample from a random direction (K = 10, row weight {weight}; mirrored into the \
-             sample's hemisphere in the range of indifference)"
+            "local sequences on the sphere, W_in {w_in_p} on p, plus {} great-circle sequences \
+             per sample from a random direction (K = {}, row weight {weight}; mirrored into the \
+             sample's hemisphere in the range of indifference)",
+            family.n_sequences, family.n_steps
         ),
-        tool_net: tool_sp(0.15, 0.2),
-        families: vec![ExtraFamily::GraspAxis(GraspAxisSequences {
-            weight,
-            ..GraspAxisSequences::standard()
-        })],
+        tool_net: tool_sp(w_in_p, 0.2),
+        families: vec![ExtraFamily::GraspAxis(family)],
     }
 }
 
@@ -144,38 +148,44 @@ impl HysteresisConfig {
     pub fn paper() -> Self {
         let mut raw = SpConfig::paper().with_dt(1.0);
         raw.elm = raw.elm.with_input_weight_scale(0.2);
+        let (position, axis) = (0.001, 0.5);
         let mut per_block = tool_sp(0.2, 0.2);
         per_block.perturbation.variance =
-            Variance::PerComponent(vec![0.001, 0.001, 0.001, 0.5, 0.5, 0.5]);
+            Variance::PerComponent([[position; 3], [axis; 3]].concat());
+        let (local, wide, wide_axis) = (7, 3, 2.0);
         let mut mix = tool_sp(0.2, 0.2);
-        mix.n_sequences = 10;
+        mix.n_sequences = local + wide;
         mix.perturbation.wide = Some(WideMixture {
-            n_sequences: 3,
-            variance: Variance::PerComponent(vec![0.001, 0.001, 0.001, 2.0, 2.0, 2.0]),
+            n_sequences: wide,
+            variance: Variance::PerComponent([[position; 3], [wide_axis; 3]].concat()),
         });
         Self {
             variants: vec![
                 ToolNetVariant {
                     name: "paper-local, raw".into(),
-                    description: "the paper's 7 local sequences exactly: perturbed grasp axes \
-                                  left off the unit sphere"
-                        .into(),
+                    description: format!(
+                        "the paper's {} local sequences exactly: perturbed grasp axes left off \
+                         the unit sphere",
+                        SpConfig::paper().n_sequences
+                    ),
                     tool_net: raw,
                     families: Vec::new(),
                 },
                 ToolNetVariant {
                     name: "per-block Sigma".into(),
-                    description: "one Sigma per state block: 0.001 on the position, 0.5 on the \
-                                  grasp axis, so sequences start far from the sample's direction"
-                        .into(),
+                    description: format!(
+                        "one Sigma per state block: {position} on the position, {axis} on the \
+                         grasp axis, so sequences start far from the sample's direction"
+                    ),
                     tool_net: per_block,
                     families: Vec::new(),
                 },
                 ToolNetVariant {
                     name: "local + wide mix".into(),
-                    description: "7 local sequences plus 3 per sample with grasp-axis variance 2 \
-                                  (row weight 1)"
-                        .into(),
+                    description: format!(
+                        "{local} local sequences plus {wide} per sample with grasp-axis variance \
+                         {wide_axis} (row weight 1)"
+                    ),
                     tool_net: mix,
                     families: Vec::new(),
                 },
@@ -198,10 +208,10 @@ impl HysteresisConfig {
     pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
         for (i, v) in self.variants.iter().enumerate() {
             v.validate(&format!("{prefix}.variants[{i}]"))?;
-            if v.name == RESERVED_VARIANT_NAME {
+            if v.name == FIG7_NET {
                 return Err(ExperimentError::config(
                     format!("{prefix}.variants[{i}].name"),
-                    format!("`{RESERVED_VARIANT_NAME}` names the Fig. 7 net in the comparison"),
+                    format!("`{FIG7_NET}` names the Fig. 7 net in the comparison"),
                 ));
             }
             if self.variants[..i].iter().any(|w| w.name == v.name) {

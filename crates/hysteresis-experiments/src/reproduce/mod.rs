@@ -32,7 +32,7 @@ pub use schema::{
     ArmInfo, BimanualRun, DatasetStats, Results, SeedResult, Seeds, Table1Family, Table1Result,
     ToolUseRun, table1_result,
 };
-pub use variants::{COMPARE_CONFIG, PAPER_LOCAL};
+pub use variants::COMPARE_CONFIG;
 
 /// What to do.
 #[derive(Clone, Debug)]

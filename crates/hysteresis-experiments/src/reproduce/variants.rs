@@ -16,9 +16,6 @@ use crate::fig9::{
 };
 use crate::model;
 
-/// The name under which the paper-local Fig. 7 net enters the Fig. 9 left comparison.
-pub const PAPER_LOCAL: &str = fig9::RESERVED_VARIANT_NAME;
-
 /// One variant on one seed: its numbers and its net (kept for the coupled run).
 #[derive(Clone)]
 pub(super) struct VariantOutcome {
@@ -199,7 +196,7 @@ impl Selection {
             })
             .collect();
         let mut summaries = vec![VariantSummary::new(
-            PAPER_LOCAL,
+            fig9::FIG7_NET,
             "the Fig. 7 tool ELM: the paper's 7 local sequences (Sigma = 0.001 I), perturbed \
              grasp axes put back on the unit sphere (as the closed loop keeps them)",
             paper_local_runs,
@@ -290,7 +287,7 @@ impl Selection {
         }
         Reported {
             summaries,
-            chosen: variant.map_or_else(|| PAPER_LOCAL.to_owned(), |v| v.name.clone()),
+            chosen: variant.map_or_else(|| fig9::FIG7_NET.to_owned(), |v| v.name.clone()),
             reason: self.reason,
         }
     }

@@ -4,7 +4,7 @@ use hysteresis_experiments::config::ExperimentConfig;
 use hysteresis_experiments::dataset::{self, ToolDataConfig};
 use hysteresis_experiments::fig7::{Fig7Result, SolutionStats};
 use hysteresis_experiments::fig9::{
-    self, Fig9LeftConfig, HysteresisConfig, Switches, VariantChoice, VariantRun, VariantSummary,
+    self, Fig9LeftConfig, Switches, VariantChoice, VariantRun, VariantSummary,
 };
 use hysteresis_experiments::model;
 use hysteresis_experiments::stats::MeanStd;
@@ -121,37 +121,51 @@ fn the_rule_picks_the_most_accurate_variant_with_an_open_persistent_loop_on_ever
 }
 
 #[test]
-fn repeated_sweeps_report_every_switch_and_the_drift_between_them() {
-    let data = dataset::generate_tool_dataset(&ToolDataConfig {
-        n_samples: 60,
-        ..ToolDataConfig::paper()
-    });
-    let v = &HysteresisConfig::paper().variants[3];
-    let mut sp = v.tool_net.clone();
-    sp.elm = sp.elm.with_n_hidden(80);
-    let stick = stick_tool::Stick::paper();
-    let families = v.families_on(&stick);
-    let families: Vec<&dyn state_prediction::SequenceFamily> =
-        families.iter().map(AsRef::as_ref).collect();
-    let net = model::train_tool_net_with(&sp, &families, &data, 2).unwrap();
-    let cfg = Fig9LeftConfig {
-        settle_steps: 10,
-        ramp_points: 30,
-        steps_per_point: 4,
-        repeats: 3,
-        ..Fig9LeftConfig::paper()
+fn the_chosen_variant_opens_a_persistent_loop_beyond_the_zones_and_the_fig7_net_does_not() {
+    // The paper's D1 and the presets' nets: the property, not the published numbers.
+    let data = dataset::generate_tool_dataset(&ToolDataConfig::paper());
+    let cfg = ExperimentConfig::paper();
+    let stick = cfg.tool_data.stick;
+    let half_width = stick.morphology.indifference_half_width_m;
+    let protocol = &cfg.hysteresis.fig9_left;
+    let VariantChoice::Named(name) = &cfg.hysteresis.choice else {
+        panic!("the preset names its variant")
     };
-    let r = fig9::run(&cfg, &net).unwrap();
-    assert_eq!(r.repeats.len(), 3);
-    assert_eq!(r.repeats[0], r.switches());
-    assert_eq!(r.max_drift_m, fig9::max_drift(&r.repeats));
-    assert_eq!(
-        r.persistent,
-        r.max_drift_m
-            .is_some_and(|d| d <= cfg.persistence_tolerance_m)
-    );
-    // Deterministic: the same net gives the same sweeps.
-    assert_eq!(fig9::run(&cfg, &net).unwrap(), r);
+    let chosen = cfg
+        .hysteresis
+        .variants
+        .iter()
+        .find(|v| &v.name == name)
+        .unwrap();
+    for seed in [1, 2] {
+        let sp = chosen.tool_net.clone();
+        let families = chosen.families_on(&stick);
+        let families: Vec<&dyn state_prediction::SequenceFamily> =
+            families.iter().map(AsRef::as_ref).collect();
+        let net = model::train_tool_net_with(&sp, &families, &data, seed).unwrap();
+        let r = fig9::run(protocol, &net).unwrap();
+        assert_eq!(r.repeats.len(), protocol.repeats);
+        assert_eq!(r.repeats[0], r.switches());
+        // Every sweep flips each way only beyond the range of indifference, and the later
+        // sweeps retrace the first within the tolerance.
+        for sw in &r.repeats {
+            assert!(sw.open_beyond(half_width), "seed {seed}: {sw:?}");
+            let (f, b) = (sw.forward_m.unwrap(), sw.backward_m.unwrap());
+            assert!(
+                (f - r.repeats[0].forward_m.unwrap()).abs() <= protocol.persistence_tolerance_m
+            );
+            assert!(
+                (b - r.repeats[0].backward_m.unwrap()).abs() <= protocol.persistence_tolerance_m
+            );
+        }
+        assert!(r.persistent, "seed {seed}");
+        // The Fig. 7 net, trained from the paper's local sequences only, has no such loop.
+        let local = model::train_tool_net(&cfg.tool_net, &[], &stick, &data, seed).unwrap();
+        let l = fig9::run(protocol, &local).unwrap();
+        assert!(!l.switches().open_beyond(half_width), "seed {seed}: {l:?}");
+        // Deterministic: the same net gives the same sweeps.
+        assert_eq!(fig9::run(protocol, &net).unwrap(), r);
+    }
 }
 
 #[test]
