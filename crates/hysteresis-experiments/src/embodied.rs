@@ -323,29 +323,24 @@ pub fn train(
     seed: u64,
 ) -> Result<CoupledModel, ExperimentError> {
     let arm = &data.arm;
-    let a = &cfg.approach;
-    let (rest, _) = arm.grasp_of(arm.rest_posture())?;
-    let tool_approach = a.grasp_family(&[cfg.placement.grasp_to_tool(&rest)]);
-    let ik_approach = a.posture_family(arm.rest_posture());
-    let mut ik_families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
-    if let Some(w) = &cfg.ik_wide_family {
-        ik_families.push(w);
-    }
-    let morphology = cfg.morphology_family.map(|m| m.on(&cfg.stick));
-    let mut tool_families: Vec<&dyn SequenceFamily> = vec![&tool_approach];
-    if let Some(m) = &morphology {
-        tool_families.push(m);
-    }
+    let families = tool_use::coupled::CoupledFamilies::new(
+        &cfg.approach,
+        arm,
+        &cfg.placement,
+        cfg.ik_wide_family.as_ref(),
+        cfg.morphology_family,
+        &cfg.stick,
+    )?;
     let tool_net = tool_use::coupled::train_tool_net(
         &cfg.tool_net,
-        &tool_families,
+        &families.tool(),
         &data.d1.iter().map(GraspSample::p).collect::<Vec<_>>(),
         &data.d1.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
         seed,
     )?;
     let ik_net = tool_use::coupled::train_ik_net(
         &cfg.ik_net,
-        &ik_families,
+        &families.ik(),
         &data.d2.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
         &data.d2.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
         seed,

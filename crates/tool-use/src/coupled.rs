@@ -152,6 +152,59 @@ pub fn matrix(what: &str, rows: &[Vec<f64>]) -> Result<Mat<f64>, ToolUseError> {
     Ok(Mat::from_fn(rows.len(), n, |i, j| rows[i][j]))
 }
 
+/// The extra sequence families of a coupled model's two nets, as the one-arm tool-use configs
+/// name them: approach sequences from the arm's rest posture for both nets (first), then the IK
+/// ELM's wide family and the tool ELM's grasp-axis family on the tool, where given.
+pub struct CoupledFamilies<'a, T> {
+    tool_approach: state_prediction::ApproachFamily,
+    ik_approach: state_prediction::ApproachFamily,
+    ik_wide: Option<&'a state_prediction::GaussianFamily>,
+    morphology: Option<crate::grasp_axis::GraspAxisFamily<'a, T>>,
+}
+
+impl<'a, T: stick_tool::Tool> CoupledFamilies<'a, T> {
+    /// The families for `arm` holding `tool` placed at `placement`: the tool ELM's approach
+    /// starts at the rest posture's grasp in the nominal tool frame, the IK ELM's at the rest
+    /// posture.
+    ///
+    /// # Errors
+    /// A kinematics error for a rest posture the arm's FK refuses.
+    pub fn new(
+        approach: &crate::ApproachConfig,
+        arm: &ArmDescription,
+        placement: &Placement,
+        ik_wide: Option<&'a state_prediction::GaussianFamily>,
+        morphology: Option<crate::GraspAxisSequences>,
+        tool: &'a T,
+    ) -> Result<Self, ToolUseError> {
+        let (rest, _) = arm.grasp_of(arm.rest_posture())?;
+        Ok(Self {
+            tool_approach: approach.grasp_family(&[placement.grasp_to_tool(&rest)]),
+            ik_approach: approach.posture_family(arm.rest_posture()),
+            ik_wide,
+            morphology: morphology.map(|m| m.on(tool)),
+        })
+    }
+
+    /// The tool ELM's families, in training order.
+    pub fn tool(&self) -> Vec<&dyn SequenceFamily> {
+        let mut out: Vec<&dyn SequenceFamily> = vec![&self.tool_approach];
+        if let Some(m) = &self.morphology {
+            out.push(m);
+        }
+        out
+    }
+
+    /// The IK ELM's families, in training order.
+    pub fn ik(&self) -> Vec<&dyn SequenceFamily> {
+        let mut out: Vec<&dyn SequenceFamily> = vec![&self.ik_approach];
+        if let Some(w) = self.ik_wide {
+            out.push(w);
+        }
+        out
+    }
+}
+
 /// Trains a tool ELM by state prediction on pairs (p, e) (e in the nominal tool frame): the
 /// standard sequences of `cfg` plus `families`, network seed `seed` (stream
 /// [`TOOL_NET_STREAM`]); the grasp axis (state 3..6) is renormalised after every step.

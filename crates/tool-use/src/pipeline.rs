@@ -633,26 +633,20 @@ pub fn train(
     samples: &[GraspSample],
     seed: u64,
 ) -> Result<CoupledModel, ToolUseError> {
-    let (rest, _) = arm.grasp_of(arm.rest_posture())?;
-    let tool_approach = cfg
-        .approach
-        .grasp_family(&[cfg.placement.grasp_to_tool(&rest)]);
-    let ik_approach = cfg.approach.posture_family(arm.rest_posture());
-    let mut ik_families: Vec<&dyn SequenceFamily> = vec![&ik_approach];
-    if let Some(w) = &cfg.ik_wide_family {
-        ik_families.push(w);
-    }
-    let morphology = cfg.morphology_family.map(|m| m.on(&cfg.tool));
-    let mut tool_families: Vec<&dyn SequenceFamily> = vec![&tool_approach];
-    if let Some(m) = &morphology {
-        tool_families.push(m);
-    }
+    let families = crate::coupled::CoupledFamilies::new(
+        &cfg.approach,
+        arm,
+        &cfg.placement,
+        cfg.ik_wide_family.as_ref(),
+        cfg.morphology_family,
+        &cfg.tool,
+    )?;
     let p: Vec<Vec<f64>> = samples.iter().map(GraspSample::p).collect();
     let e: Vec<Vec<f64>> = samples.iter().map(GraspSample::e_tool).collect();
-    let tool_net = train_tool(cfg, &tool_families, &p, &e, seed)?;
+    let tool_net = train_tool(cfg, &families.tool(), &p, &e, seed)?;
     let ik_net = crate::coupled::train_ik_net(
         &cfg.ik_net,
-        &ik_families,
+        &families.ik(),
         &samples.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
         &samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>(),
         seed,
