@@ -3,7 +3,9 @@
 //! a change that moves a result fails CI instead of passing unnoticed.
 //!
 //! `--bless --why "..."` rewrites the file from the current run, with the reason and the commit
-//! it was blessed on; a commit that re-blesses says why in its message too.
+//! it was blessed on; a commit that re-blesses says why in its message too. `--same-as FILE`
+//! also requires the run's `results.json` to equal another run's bit for bit (wall times
+//! aside): CI runs it again on one thread (`RAYON_NUM_THREADS=1`) against the run on two.
 
 use std::path::Path;
 
@@ -103,12 +105,52 @@ fn agrees(golden: &Value, now: &Value, tol: f64) -> bool {
     }
 }
 
+/// The paths (JSON pointers) where `a` and `b` differ, `timing_s` (wall times) aside; numbers
+/// are compared bit for bit.
+fn differences(a: &Value, b: &Value, at: &str, out: &mut Vec<String>) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for k in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
+                let path = format!("{at}/{k}");
+                if path == "/timing_s" {
+                    continue;
+                }
+                match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => differences(u, v, &path, out),
+                    _ => out.push(format!("{path}: present in one file only")),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                differences(u, v, &format!("{at}/{i}"), out);
+            }
+        }
+        _ if a == b => {}
+        _ => out.push(format!("{at}: {a} vs {b}")),
+    }
+}
+
+/// Where the reduced reproduction writes, what it is compared with.
+pub struct Options<'a> {
+    /// Rewrite the golden file instead of comparing.
+    pub bless: bool,
+    /// Why (required with `bless`).
+    pub why: Option<&'a str>,
+    /// The output folder (relative to the workspace).
+    pub out: &'a Path,
+    /// Another run's `results.json` that this run's must equal bit for bit (`timing_s` aside),
+    /// e.g. one made with another thread count.
+    pub same_as: Option<&'a Path>,
+}
+
 /// Runs the reduced reproduction and compares (or with `bless`, rewrites) the golden file.
-pub fn run(root: &Path, bless: bool, why: Option<&str>) -> Result<()> {
+pub fn run(root: &Path, o: &Options<'_>) -> Result<()> {
+    let (bless, why) = (o.bless, o.why);
     if bless && why.is_none_or(|w| w.trim().is_empty()) {
         bail!("--bless needs --why \"...\": the reason is kept in {GOLDEN}");
     }
-    let out = root.join("target/golden");
+    let out = root.join(o.out);
     let opts = ReproduceOptions {
         fixtures_dir: root.join("fixtures/datasets"),
         out_dir: out.clone(),
@@ -120,6 +162,31 @@ pub fn run(root: &Path, bless: bool, why: Option<&str>) -> Result<()> {
     let text = std::fs::read_to_string(&summary.results_path)
         .with_context(|| format!("reading {}", summary.results_path.display()))?;
     let results: Value = serde_json::from_str(&text)?;
+    if let Some(other) = o.same_as {
+        let other = root.join(other);
+        let text = std::fs::read_to_string(&other)
+            .with_context(|| format!("reading {}", other.display()))?;
+        let mut diff = Vec::new();
+        differences(&serde_json::from_str(&text)?, &results, "", &mut diff);
+        if !diff.is_empty() {
+            bail!(
+                "{} values differ from {} ({} threads here):\n  {}",
+                diff.len(),
+                other.display(),
+                rayon::current_num_threads(),
+                diff.iter()
+                    .take(20)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join("\n  ")
+            );
+        }
+        println!(
+            "golden: results.json is the same bit for bit as {} ({} threads here)",
+            other.display(),
+            rayon::current_num_threads()
+        );
+    }
     let now = headline(&results)?;
     let path = root.join(GOLDEN);
     if bless {

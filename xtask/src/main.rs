@@ -87,6 +87,13 @@ enum Command {
         /// Why the numbers change (required with --bless; kept in the file).
         #[arg(long)]
         why: Option<String>,
+        /// Where the reduced reproduction writes (relative to the workspace).
+        #[arg(long, default_value = "target/golden")]
+        out: PathBuf,
+        /// Another run's results.json that this run's must equal bit for bit (wall times
+        /// aside), e.g. one made with another RAYON_NUM_THREADS.
+        #[arg(long)]
+        same_as: Option<PathBuf>,
     },
     /// Write the iCub left- and right-arm URDF fixtures (torso blocked and torso released) from
     /// the DH tables held in icub-kinematics.
@@ -169,7 +176,20 @@ fn main() -> Result<()> {
             sweep(&root, seeds, config.as_deref(), &out, only.as_deref())?;
         }
         Command::GenUrdf { check } => gen_urdf(&root, check)?,
-        Command::Golden { bless, why } => golden::run(&root, bless, why.as_deref())?,
+        Command::Golden {
+            bless,
+            why,
+            out,
+            same_as,
+        } => golden::run(
+            &root,
+            &golden::Options {
+                bless,
+                why: why.as_deref(),
+                out: &out,
+                same_as: same_as.as_deref(),
+            },
+        )?,
         Command::ToolUse {
             arm,
             tool,
