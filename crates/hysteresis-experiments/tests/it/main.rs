@@ -388,3 +388,23 @@ fn fig9_left_switches_are_read_from_the_traces_and_the_figure_is_written() {
             .contains("fig9_left.ramp_points")
     );
 }
+
+#[test]
+fn every_committed_experiment_config_reads_and_validates() {
+    // The files `cargo xtask reproduce --config` and `golden` take: a config that stops parsing
+    // (a renamed field, a changed shape) fails here, not in a reader's hands.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("fixtures/configs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.push(root.join("fixtures/golden/config.json"));
+    assert!(files.len() >= 3, "{files:?}");
+    let arm = ExperimentConfig::paper_arm().unwrap();
+    for f in &files {
+        let cfg = ExperimentConfig::from_file(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        cfg.validate_for(&arm)
+            .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+    }
+}

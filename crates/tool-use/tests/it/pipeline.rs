@@ -256,3 +256,36 @@ fn grasp_trial_summary_of_hand_built_trials() {
     // The gap to the oracle over the reachable trials: (0.1 + 0.3 + 2.5) / 3.
     assert!(close(s.gap_to_oracle_cm, 2.9 / 3.0));
 }
+
+#[test]
+fn every_committed_tool_use_config_patches_its_preset_and_validates() {
+    // fixtures/configs/tool-use/ARM-TOOL-what.json is a `--config` for `--arm ARM --tool TOOL`.
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/configs/tool-use");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (arm, tool) = [
+            "icub-left-torso",
+            "icub-left",
+            "icub-right-torso",
+            "icub-right",
+            "panda",
+        ]
+        .iter()
+        .flat_map(|a| ["stick", "wheel"].map(|t| (*a, t)))
+        .find(|(a, t)| name.starts_with(&format!("{a}-{t}-")))
+        .unwrap_or_else(|| panic!("{name}: no ARM-TOOL- prefix"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let patch: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let cfg = PipelineConfig::preset(arm, tool)
+            .unwrap()
+            .patched(patch)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        cfg.validate(&ArmDescription::preset(arm).unwrap())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        n += 1;
+    }
+    assert!(n >= 8, "{n} files");
+}
