@@ -88,6 +88,8 @@ impl ExtraFamily {
                 reason: "the grasp-axis family needs a tool ELM (its state is a grasp on the tool)"
                     .into(),
             }),
+            // The grasp-axis checks (dimensions, variance) do not depend on the tool: any tool
+            // stands in for the one the family will run on.
             Self::GraspAxis(f) => f
                 .on(&stick_tool::Stick::paper())
                 .validate(n_params, n_state),
