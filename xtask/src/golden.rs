@@ -31,6 +31,7 @@ const POINTERS: &[&str] = &[
     "/table1/lower/train/position_median_cm",
     "/table1/lower/test/position_median_cm",
     "/per_seed/0/fig7/within_1cm_1deg",
+    "/per_seed/0/fig7/beyond_ends",
     "/per_seed/0/grasp_trials/success_rate",
     "/per_seed/0/grasp_trials/median_position_cm",
     "/per_seed/0/grasp_trials_from_d2/success_rate",

@@ -61,6 +61,9 @@ enum Command {
         /// Only points whose parameter contains this text (e.g. "wide").
         #[arg(long)]
         only: Option<String>,
+        /// Only the points of one network: `tool` (Fig. 7 and Fig. 9 left) or `ik` (Table 1).
+        #[arg(long, value_parser = ["tool", "ik"])]
+        net: Option<String>,
     },
     /// One arm and one tool end to end: grasp data, the tool and IK ELMs, grasp trials through
     /// FK beside the oracle; writes target/tool-use/ARM-TOOL/.
@@ -167,13 +170,18 @@ fn main() -> Result<()> {
             config,
             out,
             only,
+            net,
         } => {
             let out = if out.is_absolute() {
                 out
             } else {
                 root.join(out)
             };
-            sweep(&root, seeds, config.as_deref(), &out, only.as_deref())?;
+            let net = net.map(|n| match n.as_str() {
+                "tool" => hysteresis_experiments::sweep::Net::Tool,
+                _ => hysteresis_experiments::sweep::Net::Ik,
+            });
+            sweep(&root, seeds, config.as_deref(), &out, only.as_deref(), net)?;
         }
         Command::GenUrdf { check } => gen_urdf(&root, check)?,
         Command::Golden {
@@ -249,6 +257,7 @@ fn sweep(
     config: Option<&Path>,
     out: &Path,
     only: Option<&str>,
+    net: Option<hysteresis_experiments::sweep::Net>,
 ) -> Result<()> {
     use hysteresis_experiments::{config::ExperimentConfig, dataset, robot_data, sweep};
     let cfg = match config {
@@ -269,6 +278,7 @@ fn sweep(
     let points: Vec<_> = sweep::default_points(&cfg)
         .into_iter()
         .filter(|p| only.is_none_or(|o| p.parameter.contains(o) || p.parameter == "preset"))
+        .filter(|p| net.is_none_or(|n| p.net == n))
         .collect();
     let seed_list: Vec<u64> = (1..=seeds.max(1)).collect();
     let mut progress = Progress::default();

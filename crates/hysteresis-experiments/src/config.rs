@@ -5,7 +5,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use state_prediction::SpConfig;
 use tool_use::ArmDescription;
-use tool_use::ExtraFamily;
+use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 
 use crate::ExperimentError;
 use crate::bimanual::BimanualConfig;
@@ -37,13 +37,14 @@ pub struct ExperimentConfig {
     /// The tool ELM: state prediction and ELM hyperparameters (S, K, Sigma, dt, R, alpha, ...).
     pub tool_net: SpConfig,
     /// Extra sequence families of the tool ELM (own K, own row weight; not in the paper):
-    /// Gaussian or grasp-axis ([`ExtraFamily`]).
+    /// Gaussian, along-axis or grasp-axis ([`ExtraFamily`]); the preset's are
+    /// [`tool_families_preset`].
     #[serde(default)]
     pub tool_families: Vec<ExtraFamily>,
     /// The IK ELM: state prediction and ELM hyperparameters.
     pub ik_net: SpConfig,
     /// Extra sequence families of the IK ELM (own K, own row weight; not in the paper):
-    /// Gaussian only (the grasp-axis family needs a tool ELM).
+    /// Gaussian only (the along-axis and grasp-axis families need a tool ELM).
     #[serde(default)]
     pub ik_families: Vec<ExtraFamily>,
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
@@ -71,21 +72,55 @@ pub struct ExperimentConfig {
     pub bimanual: BimanualConfig,
 }
 
+/// The tool ELM of Fig. 5-7 and Fig. 9 left (one net for all of them): the paper's 7 local
+/// sequences (Sigma = 0.001, K = 10) with the perturbed grasp axes put back on the unit sphere,
+/// where the closed loop keeps them, dt = 1, R = 1000, alpha = 1e-6, and input weights drawn
+/// from U(-0.06, 0.06) on the tool pose p and U(-0.2, 0.2) on the state e. The small scale on p
+/// makes the flow change slowly with the tool pose, so that the 1000 samples of D1 cover the
+/// poses between them: Fig. 7's errors and spread fall by half or more against 0.2 on p
+/// (`docs/REPRODUCTION.md`, "Fig. 7 and Fig. 9 left from one tool ELM").
+pub fn tool_net_preset() -> SpConfig {
+    let mut sp = tool_use::coupled::tool_net_preset();
+    sp.elm = sp
+        .elm
+        .with_input_weight_scales([[0.06; 6], [0.2; 6]].concat());
+    sp
+}
+
+/// The tool ELM's extra families ([`tool_net_preset`]):
+/// - 3 along-axis sequences per sample ([`AlongAxisSequences`]: variance 0.02 m^2 along the
+///   grasp axis, i.e. along the stick, row weight 0.3): starts up to decimetres past the stick
+///   ends run back, where the paper's sequences leave fixpoints beyond the ends;
+/// - 3 grasp-axis sequences per sample ([`GraspAxisSequences`], row weight 0.03): the forbidden
+///   thumb direction flows into the allowed one in the end zones, which opens Fig. 9 left's
+///   loop.
+pub fn tool_families_preset() -> Vec<ExtraFamily> {
+    vec![
+        ExtraFamily::AlongAxis(AlongAxisSequences {
+            weight: 0.3,
+            along_variance: 0.02,
+            ..AlongAxisSequences::standard()
+        }),
+        ExtraFamily::GraspAxis(GraspAxisSequences {
+            weight: 0.03,
+            ..GraspAxisSequences::standard()
+        }),
+    ]
+}
+
 impl ExperimentConfig {
     /// The reproduction's preset.
     pub fn paper() -> Self {
-        // The tool ELM: the paper's sequences with the perturbed grasp axes put back on the unit
-        // sphere, where the closed loop keeps them; the IK ELM: the paper's 7 local sequences plus
-        // 3 wide ones, so that runs from a family's mean posture fall into the sample's basin
-        // (docs/REPRODUCTION.md for the sweep). The presets live with the coupled model.
-        let tool_net = tool_use::coupled::tool_net_preset();
+        // The IK ELM: the paper's 7 local sequences plus 3 wide ones, so that runs from a
+        // family's mean posture fall into the sample's basin (docs/REPRODUCTION.md for the
+        // sweep); its preset lives with the coupled model. The tool ELM: `tool_net_preset`.
         let ik_net = tool_use::coupled::ik_net_preset();
         Self {
             tool_data: ToolDataConfig::paper(),
             robot_data: RobotDataConfig::paper(),
             placement: Placement::paper(),
-            tool_net,
-            tool_families: Vec::new(),
+            tool_net: tool_net_preset(),
+            tool_families: tool_families_preset(),
             ik_net,
             ik_families: Vec::new(),
             network_seeds: vec![1, 2, 3, 4, 5],

@@ -87,6 +87,9 @@ pub struct GraspTrial {
     pub solution: Solution,
     /// Whether the thumb direction is one the morphology allows where the hand ended.
     pub respects_morphology: bool,
+    /// How far (m) the end lies beyond the nearer stick end along the stick's axis (0 on the
+    /// stick; [`Stick::distance_beyond_ends`]).
+    pub beyond_end_m: f64,
 }
 
 /// Statistics of one solution.
@@ -111,7 +114,14 @@ pub struct Fig7Result {
     pub within_1cm_1deg: f64,
     /// Fraction of all trials whose end thumb direction the morphology forbids there.
     pub morphology_violations: f64,
+    /// Fraction of all trials that end more than [`BEYOND_END_M`] beyond a stick end (on a
+    /// fixpoint past the stick, where no training sample lies).
+    pub beyond_ends: f64,
 }
+
+/// How far past a stick end (m) a trial's end must lie to count in [`Fig7Result::beyond_ends`]:
+/// the 1 cm of the accuracy criterion, so that a grasp on the very end does not count.
+pub const BEYOND_END_M: f64 = 0.01;
 
 /// A direction uniform on the unit sphere (normalised standard normals; shared with Fig. 5).
 pub(crate) fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
@@ -158,6 +168,7 @@ pub fn run_trials(cfg: &Fig7Config, net: &DynamicElm, stick: &Stick) -> Vec<Gras
                 orientation_error_rad: stick.orientation_error(&config, &end),
                 solution: stick.solution_of(&config, &end),
                 respects_morphology: stick.respects_morphology(&config, &end),
+                beyond_end_m: stick.distance_beyond_ends(&config, end.position),
             }
         })
         .collect()
@@ -192,5 +203,6 @@ pub fn summarize(trials: &[GraspTrial]) -> Fig7Result {
             t.position_error_m <= 0.01 && t.orientation_error_rad.to_degrees() <= 1.0
         }),
         morphology_violations: fraction(&|t| !t.respects_morphology),
+        beyond_ends: fraction(&|t| t.beyond_end_m > BEYOND_END_M),
     }
 }

@@ -108,7 +108,10 @@ pub fn train_ik_net(
             f.without_tool().ok_or_else(|| {
                 ExperimentError::config(
                     format!("ik_families[{i}]"),
-                    "the grasp-axis family needs a tool ELM (the IK ELM's state is q)",
+                    format!(
+                        "the {} family needs a tool ELM (the IK ELM's state is q)",
+                        f.name()
+                    ),
                 )
             })
         })

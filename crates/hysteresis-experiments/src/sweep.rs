@@ -8,7 +8,7 @@ use elm_core::BipConfig;
 use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, PerturbationSpace, SpConfig, Variance, WideMixture};
 use stick_tool::Stick;
-use tool_use::{ExtraFamily, GraspAxisSequences};
+use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
@@ -163,20 +163,58 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
             }
         }
         if net == Net::Tool {
+            // The input weights on the tool pose p alone (the state's stay): how fast the flow
+            // may change with the pose.
+            for scale in [0.03, 0.1, 0.2] {
+                add(
+                    "W_in scale on p (W_in ~ U(-w, w) on the 6 pose inputs)",
+                    format!("{scale}"),
+                    vary(sp, |c| {
+                        let e = c
+                            .elm
+                            .input_weight_scales
+                            .as_ref()
+                            .and_then(|s| s.get(6).copied())
+                            .unwrap_or(c.elm.input_weight_scale);
+                        c.elm.input_weight_scales = Some([[scale; 6], [e; 6]].concat());
+                    }),
+                );
+            }
             // The great-circle grasp-axis sequences that teach the stick's end morphology
-            // (Fig. 9 left), beside the preset's: what their row weight costs in Fig. 7 and
-            // whether the loop opens.
-            for weight in [0.02, 0.05, 0.1] {
-                let mut families = fams.clone();
-                families.push(ExtraFamily::GraspAxis(GraspAxisSequences {
-                    weight,
-                    ..GraspAxisSequences::standard()
-                }));
+            // (Fig. 9 left): what their row weight costs in Fig. 7 and whether the loop opens.
+            // The preset's family is varied where it has one, else one is added.
+            for weight in [0.0, 0.02, 0.05, 0.1] {
+                let family = |w| {
+                    ExtraFamily::GraspAxis(GraspAxisSequences {
+                        weight: w,
+                        ..GraspAxisSequences::standard()
+                    })
+                };
                 add_with(
                     "grasp-axis family (3 seq., K = 10, row weight)",
                     format!("w = {weight}"),
                     sp.clone(),
-                    families,
+                    with_family(fams, family(weight), |f| {
+                        matches!(f, ExtraFamily::GraspAxis(_)).then(|| f.with_weight(weight))
+                    }),
+                );
+            }
+            // The along-axis sequences that run back from past the stick ends: their reach.
+            for along_variance in [0.005, 0.01, 0.04] {
+                let with = |f: AlongAxisSequences| {
+                    ExtraFamily::AlongAxis(AlongAxisSequences {
+                        along_variance,
+                        ..f
+                    })
+                };
+                add_with(
+                    "along-axis family (3 seq., K = 10, variance along the axis)",
+                    format!("{along_variance} m^2"),
+                    sp.clone(),
+                    with_family(fams, with(AlongAxisSequences::standard()), |f| match f {
+                        ExtraFamily::AlongAxis(a) => Some(with(*a)),
+                        _ => None,
+                    }),
                 );
             }
         }
@@ -206,6 +244,32 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
     points
 }
 
+/// `families` with every family that `change` maps replaced by its image, or `added` appended
+/// when `change` maps none.
+fn with_family(
+    families: &[ExtraFamily],
+    added: ExtraFamily,
+    change: impl Fn(&ExtraFamily) -> Option<ExtraFamily>,
+) -> Vec<ExtraFamily> {
+    let mut changed = false;
+    let mut out: Vec<ExtraFamily> = families
+        .iter()
+        .map(|f| {
+            change(f).map_or_else(
+                || f.clone(),
+                |g| {
+                    changed = true;
+                    g
+                },
+            )
+        })
+        .collect();
+    if !changed {
+        out.push(added);
+    }
+    out
+}
+
 /// The data a sweep runs on.
 pub struct SweepData<'a> {
     /// D1.
@@ -233,23 +297,29 @@ fn score_point(
             let f9 = fig9::run(&base.hysteresis.fig9_left, &net)?;
             let half_width = stick.morphology.indifference_half_width_m;
             let looped = f9.switches().open_beyond(half_width) && f9.persistent;
-            vec![
-                ("left position [cm]".into(), r.left.position_cm.mean),
-                ("left orientation [deg]".into(), r.left.orientation_deg.mean),
-                ("right position [cm]".into(), r.right.position_cm.mean),
-                (
-                    "right orientation [deg]".into(),
-                    r.right.orientation_deg.mean,
-                ),
+            // Fig. 7's four cells as the paper gives them: the mean and the std over trials.
+            let mut scores = Vec::new();
+            for (side, stats) in [("left", &r.left), ("right", &r.right)] {
+                for (what, unit, m) in [
+                    ("position", "cm", stats.position_cm),
+                    ("orientation", "deg", stats.orientation_deg),
+                ] {
+                    scores.push((format!("{side} {what} [{unit}]"), m.mean));
+                    scores.push((format!("{side} {what} std [{unit}]"), m.std));
+                }
+            }
+            scores.extend([
                 (
                     "within 1 cm and 1 deg [%]".into(),
                     100.0 * r.within_1cm_1deg,
                 ),
+                ("beyond a stick end [%]".into(), 100.0 * r.beyond_ends),
                 (
                     "Fig. 9 left loop open and persistent [%]".into(),
                     if looped { 100.0 } else { 0.0 },
                 ),
-            ]
+            ]);
+            scores
         }
         Net::Ik => {
             let net = model::train_ik_net(&point.config, &point.families, data.train, seed)?;

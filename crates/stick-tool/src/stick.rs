@@ -169,6 +169,13 @@ impl Stick {
         (point - config.s).dot(self.axis(config)).clamp(-h, h)
     }
 
+    /// How far (m) `point` lies beyond the nearer end of the stick placed by `config`, measured
+    /// along the stick's axis: 0 for a point whose projection falls on the stick.
+    pub fn distance_beyond_ends(&self, config: &ToolConfig, point: DVec3) -> f64 {
+        let t = (point - config.s).dot(self.axis(config));
+        (t.abs() - self.half_length()).max(0.0)
+    }
+
     /// Which solution a grasp axis is: the side its thumb points to.
     pub fn solution_of(&self, config: &ToolConfig, grasp: &Grasp) -> Solution {
         if grasp.axis.dot(self.axis(config)) < 0.0 {

@@ -20,6 +20,8 @@ use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, SequenceFamily, SpError};
 use stick_tool::Tool;
 
+use crate::AlongAxisSequences;
+
 use crate::GraspAxisSequences;
 
 /// One extra sequence family (module docs).
@@ -31,6 +33,9 @@ pub enum ExtraFamily {
     /// The great-circle grasp-axis sequences of [`GraspAxisSequences`] (a tool ELM: its state
     /// is a grasp on the tool).
     GraspAxis(GraspAxisSequences),
+    /// The sequences of [`AlongAxisSequences`] that start along the sample's grasp axis (a tool
+    /// ELM: its state is a grasp).
+    AlongAxis(AlongAxisSequences),
 }
 
 impl ExtraFamily {
@@ -39,6 +44,36 @@ impl ExtraFamily {
         match self {
             Self::Gaussian(f) => f.weight,
             Self::GraspAxis(f) => f.weight,
+            Self::AlongAxis(f) => f.weight,
+        }
+    }
+
+    /// One line for a report: what the family adds, with its numbers.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Gaussian(f) => format!(
+                "{} Gaussian sequences per sample (K = {}, row weight {})",
+                f.n_sequences, f.n_steps, f.weight
+            ),
+            Self::GraspAxis(f) => format!(
+                "{} grasp-axis sequences per sample (great circles from a random direction, \
+                 K = {}, row weight {})",
+                f.n_sequences, f.n_steps, f.weight
+            ),
+            Self::AlongAxis(f) => format!(
+                "{} along-axis sequences per sample (variance {} m^2 along the grasp axis, K = \
+                 {}, row weight {})",
+                f.n_sequences, f.along_variance, f.n_steps, f.weight
+            ),
+        }
+    }
+
+    /// Its name in a config (the serde tag).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Gaussian(_) => "gaussian",
+            Self::GraspAxis(_) => "grasp_axis",
+            Self::AlongAxis(_) => "along_axis",
         }
     }
 
@@ -49,13 +84,15 @@ impl ExtraFamily {
         match &mut f {
             Self::Gaussian(g) => g.weight = weight,
             Self::GraspAxis(g) => g.weight = weight,
+            Self::AlongAxis(g) => g.weight = weight,
         }
         f
     }
 
-    /// Whether the family only makes sense on a tool ELM of a tool ([`ExtraFamily::on`]).
+    /// Whether the family only makes sense on a tool ELM, whose state is a grasp
+    /// ([`ExtraFamily::on`]).
     pub fn needs_tool(&self) -> bool {
-        matches!(self, Self::GraspAxis(_))
+        matches!(self, Self::GraspAxis(_) | Self::AlongAxis(_))
     }
 
     /// The family for a tool ELM of `tool`, as the trait object the trainer takes.
@@ -63,6 +100,7 @@ impl ExtraFamily {
         match self {
             Self::Gaussian(f) => Box::new(f.clone()),
             Self::GraspAxis(f) => Box::new(f.on(tool)),
+            Self::AlongAxis(f) => Box::new(*f),
         }
     }
 
@@ -71,7 +109,7 @@ impl ExtraFamily {
     pub fn without_tool(&self) -> Option<&dyn SequenceFamily> {
         match self {
             Self::Gaussian(f) => Some(f),
-            Self::GraspAxis(_) => None,
+            Self::GraspAxis(_) | Self::AlongAxis(_) => None,
         }
     }
 
@@ -83,16 +121,19 @@ impl ExtraFamily {
     pub fn validate(&self, n_params: usize, n_state: usize, tool: bool) -> Result<(), SpError> {
         match self {
             Self::Gaussian(f) => f.validate(n_params, n_state),
-            Self::GraspAxis(_) if !tool => Err(SpError::InvalidConfig {
-                field: "grasp_axis",
-                reason: "the grasp-axis family needs a tool ELM (its state is a grasp on the tool)"
-                    .into(),
+            _ if !tool && self.needs_tool() => Err(SpError::InvalidConfig {
+                field: self.name(),
+                reason: format!(
+                    "the {} family needs a tool ELM (its state is a grasp on the tool)",
+                    self.name()
+                ),
             }),
             // The grasp-axis checks (dimensions, variance) do not depend on the tool: any tool
             // stands in for the one the family will run on.
             Self::GraspAxis(f) => f
                 .on(&stick_tool::Stick::paper())
                 .validate(n_params, n_state),
+            Self::AlongAxis(f) => f.validate(n_params, n_state),
         }
     }
 }

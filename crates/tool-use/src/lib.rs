@@ -64,6 +64,7 @@
 //! None. The crates whose types appear in the API are re-exported (`faer`, `glam`, `rand`,
 //! `rand_chacha`, `icub_kinematics`, `state_prediction`, `stick_tool`).
 
+pub mod along_axis;
 pub mod approach;
 pub mod arm;
 pub mod bimanual;
@@ -78,6 +79,7 @@ pub mod pipeline;
 pub mod placement;
 pub mod trials;
 
+pub use along_axis::AlongAxisSequences;
 pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
 pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};

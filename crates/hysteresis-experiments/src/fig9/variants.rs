@@ -74,9 +74,9 @@ impl ToolNetVariant {
     }
 }
 
-/// The one name of the Fig. 7 tool ELM (the paper's local sequences) wherever it stands beside
-/// the variants: in the Fig. 9 left comparison, as the reported choice, in `report.md`. No
-/// variant may use it.
+/// The one name of the Fig. 7 tool ELM (`ExperimentConfig::tool_net` and `tool_families`)
+/// wherever it stands beside the variants: in the Fig. 9 left comparison, as the reported
+/// choice (the preset's), in `report.md`. No variant may use it.
 pub const FIG7_NET: &str = "Fig. 7 preset";
 
 /// How `reproduce` picks the variant it reports as Fig. 9 left.
@@ -86,7 +86,8 @@ pub enum VariantChoice {
     /// By the rule of [`select_variant`]: among the variants whose loop is open and persistent
     /// on every compared seed, the one with the most Fig. 7 trials within 1 cm and 1 deg.
     Rule,
-    /// The variant of this name, whatever the rule says.
+    /// The variant of this name (or [`FIG7_NET`], the Fig. 7 net itself), whatever the rule
+    /// says.
     Named(String),
 }
 
@@ -94,12 +95,13 @@ pub enum VariantChoice {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default = "HysteresisConfig::paper", deny_unknown_fields)]
 pub struct HysteresisConfig {
-    /// The training schemes compared (the paper-local Fig. 7 net is always compared too).
+    /// The training schemes compared (the Fig. 7 net, [`FIG7_NET`], is always compared too).
     pub variants: Vec<ToolNetVariant>,
-    /// How the reported variant is chosen.
+    /// How the reported net is chosen; the preset names the Fig. 7 net, so that one tool ELM
+    /// gives Fig. 5-7 and Fig. 9 left.
     pub choice: VariantChoice,
     /// The comparison runs on the first this many network seeds; the chosen variant on all.
-    /// 0: no comparison, the variant named by `choice` only (the default: the comparison costs
+    /// 0: no comparison, the net named by `choice` only (the default: the comparison costs
     /// about 25 s; `fixtures/configs/fig9_variants.json` runs it on 3 seeds).
     pub compare_seeds: usize,
     /// The protocol.
@@ -137,10 +139,13 @@ fn grasp_axis_variant(weight: f64) -> ToolNetVariant {
 }
 
 impl HysteresisConfig {
-    /// The compared variants, and the one the rule chose over them on 3 seeds (`grasp-axis
-    /// family w 0.05`), named so that `reproduce` trains only that one.
+    /// The compared variants, and the Fig. 7 net ([`FIG7_NET`]) as the reported one: with its
+    /// along-axis and grasp-axis families it has the loop on every seed, so `reproduce` trains
+    /// no variant.
     ///
-    /// - `paper-local, raw`: the paper's sequences with the grasp-axis points left off the sphere.
+    /// - `paper-local`: the paper's sequences on the unit sphere, W_in 0.2 on every input, no
+    ///   extra family (the Fig. 7 net before the families; no loop).
+    /// - `paper-local, raw`: the same with the grasp-axis points left off the sphere.
     /// - `per-block Sigma`: Sigma = diag(0.001 I_3, 0.5 I_3), wide on the grasp axis only.
     /// - `local + wide mix`: 7 local and 3 wide sequences (grasp-axis variance 2).
     /// - `grasp-axis family w 0.1` .. `w 0.02`: [`GraspAxisSequences`] at four row weights (the
@@ -161,6 +166,15 @@ impl HysteresisConfig {
         });
         Self {
             variants: vec![
+                ToolNetVariant {
+                    name: "paper-local".into(),
+                    description: format!(
+                        "the paper's {} local sequences with the perturbed grasp axes put back                          on the unit sphere, W_in 0.2 on every input, no extra family",
+                        SpConfig::paper().n_sequences
+                    ),
+                    tool_net: tool_sp(0.2, 0.2),
+                    families: Vec::new(),
+                },
                 ToolNetVariant {
                     name: "paper-local, raw".into(),
                     description: format!(
@@ -194,7 +208,7 @@ impl HysteresisConfig {
                 grasp_axis_variant(0.03),
                 grasp_axis_variant(0.02),
             ],
-            choice: VariantChoice::Named(grasp_axis_variant(0.05).name),
+            choice: VariantChoice::Named(FIG7_NET.into()),
             compare_seeds: 0,
             fig9_left: Fig9LeftConfig::paper(),
             coupled_follow_tolerance_m: 0.02,
@@ -222,6 +236,7 @@ impl HysteresisConfig {
             }
         }
         if let VariantChoice::Named(name) = &self.choice
+            && name != FIG7_NET
             && !self.variants.iter().any(|v| &v.name == name)
         {
             return Err(ExperimentError::config(

@@ -2,7 +2,7 @@
 //! config's rule or name, and that one run on every seed.
 
 use rayon::prelude::*;
-use state_prediction::{DynamicElm, SequenceFamily};
+use state_prediction::{DynamicElm, SequenceFamily, Variance};
 use stick_tool::Stick;
 
 use super::Clock;
@@ -151,6 +151,42 @@ fn choose_uncompared(
     ))
 }
 
+/// What the Fig. 7 net is, from the config: its standard sequences, input weights and extra
+/// families.
+fn fig7_net_description(cfg: &ExperimentConfig) -> String {
+    let sp = &cfg.tool_net;
+    let elm = &sp.elm;
+    let scales = match elm.input_weight_scales.as_deref() {
+        Some(s)
+            if s.len() == 12
+                && s[..6].iter().all(|&v| v == s[0])
+                && s[6..].iter().all(|&v| v == s[6]) =>
+        {
+            format!("W_in {} on p, {} on e", s[0], s[6])
+        }
+        Some(_) => "per-input W_in scales".to_owned(),
+        None => format!("W_in {} on every input", elm.input_weight_scale),
+    };
+    let sigma = match &sp.perturbation.variance {
+        Variance::Isotropic(v) => format!("{v} I"),
+        Variance::PerComponent(v) => format!("diag {v:?}"),
+    };
+    let mut d = format!(
+        "the Fig. 7 tool ELM: the paper's {} local sequences (Sigma = {sigma}){}, {scales}",
+        sp.n_sequences,
+        if sp.unit_blocks.is_empty() {
+            ""
+        } else {
+            " with the perturbed grasp axes put back on the unit sphere"
+        }
+    );
+    for f in &cfg.tool_families {
+        d.push_str(", plus ");
+        d.push_str(&f.describe());
+    }
+    d
+}
+
 /// The config file, relative to the repository, that runs the Fig. 9 left variant comparison.
 pub const COMPARE_CONFIG: &str = "fixtures/configs/fig9_variants.json";
 
@@ -197,8 +233,7 @@ impl Selection {
             .collect();
         let mut summaries = vec![VariantSummary::new(
             fig9::FIG7_NET,
-            "the Fig. 7 tool ELM: the paper's 7 local sequences (Sigma = 0.001 I), perturbed \
-             grasp axes put back on the unit sphere (as the closed loop keeps them)",
+            &fig7_net_description(cfg),
             paper_local_runs,
             half_width,
         )];

@@ -27,6 +27,7 @@ fn fig7_with(within: f64, orientation_deg: f64) -> Fig7Result {
         right: s,
         within_1cm_1deg: within,
         morphology_violations: 0.0,
+        beyond_ends: 0.0,
     }
 }
 
@@ -121,28 +122,29 @@ fn the_rule_picks_the_most_accurate_variant_with_an_open_persistent_loop_on_ever
 }
 
 #[test]
-fn the_chosen_variant_opens_a_persistent_loop_beyond_the_zones_and_the_fig7_net_does_not() {
-    // The paper's D1 and the presets' nets: the property, not the published numbers.
+fn the_fig7_net_opens_a_persistent_loop_beyond_the_zones_and_not_without_its_grasp_axis_family() {
+    // The paper's D1 and the preset's tool ELM, which the preset reports as Fig. 9 left: the
+    // property, not the published numbers.
+    use tool_use::ExtraFamily;
     let data = dataset::generate_tool_dataset(&ToolDataConfig::paper());
     let cfg = ExperimentConfig::paper();
+    assert_eq!(
+        cfg.hysteresis.choice,
+        VariantChoice::Named(fig9::FIG7_NET.into())
+    );
     let stick = cfg.tool_data.stick;
     let half_width = stick.morphology.indifference_half_width_m;
     let protocol = &cfg.hysteresis.fig9_left;
-    let VariantChoice::Named(name) = &cfg.hysteresis.choice else {
-        panic!("the preset names its variant")
-    };
-    let chosen = cfg
-        .hysteresis
-        .variants
+    let without_axis: Vec<ExtraFamily> = cfg
+        .tool_families
         .iter()
-        .find(|v| &v.name == name)
-        .unwrap();
+        .filter(|f| !matches!(f, ExtraFamily::GraspAxis(_)))
+        .cloned()
+        .collect();
+    assert_eq!(without_axis.len() + 1, cfg.tool_families.len());
     for seed in [1, 2] {
-        let sp = chosen.tool_net.clone();
-        let families = chosen.families_on(&stick);
-        let families: Vec<&dyn state_prediction::SequenceFamily> =
-            families.iter().map(AsRef::as_ref).collect();
-        let net = model::train_tool_net_with(&sp, &families, &data, seed).unwrap();
+        let net =
+            model::train_tool_net(&cfg.tool_net, &cfg.tool_families, &stick, &data, seed).unwrap();
         let r = fig9::run(protocol, &net).unwrap();
         assert_eq!(r.repeats.len(), protocol.repeats);
         assert_eq!(r.repeats[0], r.switches());
@@ -159,8 +161,9 @@ fn the_chosen_variant_opens_a_persistent_loop_beyond_the_zones_and_the_fig7_net_
             );
         }
         assert!(r.persistent, "seed {seed}");
-        // The Fig. 7 net, trained from the paper's local sequences only, has no such loop.
-        let local = model::train_tool_net(&cfg.tool_net, &[], &stick, &data, seed).unwrap();
+        // Without the grasp-axis family the same net has no such loop: that family opens it.
+        let local =
+            model::train_tool_net(&cfg.tool_net, &without_axis, &stick, &data, seed).unwrap();
         let l = fig9::run(protocol, &local).unwrap();
         assert!(!l.switches().open_beyond(half_width), "seed {seed}: {l:?}");
         // Deterministic: the same net gives the same sweeps.
@@ -317,26 +320,50 @@ fn extra_families_are_one_type_for_the_paper_nets_the_variants_and_the_sweep() {
         matches!(&e, hysteresis_experiments::ExperimentError::Config { field, .. } if field == "ik_families[0]"),
         "{e}"
     );
-    // The chosen Fig. 9 left variant's family is the same type.
-    let hyst = ExperimentConfig::paper().hysteresis;
-    assert!(hyst.variants.iter().any(|v| v.families.contains(&axis)));
-    // The sweep varies the grasp-axis family's row weight on the tool ELM, beside the preset's
-    // families and nothing else.
+    // The preset's tool ELM and the Fig. 9 left variants hold the same type.
     let base = ExperimentConfig::paper();
+    let is_axis = |f: &ExtraFamily| matches!(f, ExtraFamily::GraspAxis(_));
+    assert!(base.tool_families.iter().any(is_axis));
+    assert!(
+        base.hysteresis
+            .variants
+            .iter()
+            .any(|v| v.families.contains(&axis))
+    );
+    // The sweep varies the preset's grasp-axis row weight in place on the tool ELM, the rest
+    // of the net as the preset's.
     let points = sweep::default_points(&base);
     let axis_points: Vec<_> = points
         .iter()
-        .filter(|p| p.families.iter().any(ExtraFamily::needs_tool))
+        .filter(|p| p.parameter.starts_with("grasp-axis family"))
         .collect();
-    assert_eq!(axis_points.len(), 3);
+    assert_eq!(axis_points.len(), 4);
     for p in &axis_points {
         assert_eq!(p.net, Net::Tool);
         assert_eq!(p.config, base.tool_net);
-        assert_eq!(p.families.len(), base.tool_families.len() + 1);
+        assert_eq!(p.families.len(), base.tool_families.len());
+        for (f, g) in p.families.iter().zip(&base.tool_families) {
+            assert_eq!(f.with_weight(1.0), g.with_weight(1.0));
+            if !is_axis(f) {
+                assert_eq!(f, g);
+            }
+        }
     }
     let weights: Vec<f64> = axis_points
         .iter()
-        .map(|p| p.families.last().unwrap().weight())
+        .map(|p| p.families.iter().find(|f| is_axis(f)).unwrap().weight())
         .collect();
-    assert_eq!(weights, [0.02, 0.05, 0.1]);
+    assert_eq!(weights, [0.0, 0.02, 0.05, 0.1]);
+    // On a centre without one, the family is added.
+    let mut bare = ExperimentConfig::paper();
+    bare.tool_families.clear();
+    let added: Vec<_> = sweep::default_points(&bare)
+        .into_iter()
+        .filter(|p| p.parameter.starts_with("grasp-axis family"))
+        .collect();
+    assert!(
+        added
+            .iter()
+            .all(|p| p.families.len() == 1 && is_axis(&p.families[0]))
+    );
 }

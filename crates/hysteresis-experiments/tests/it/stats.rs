@@ -57,18 +57,18 @@ fn fig7_summary_of_hand_built_trials() {
     use glam::DVec3;
     use hysteresis_experiments::fig7::{GraspTrial, summarize};
     use stick_tool::{Grasp, Solution, ToolConfig};
-    // (solution, position error m, orientation error deg, thumb allowed)
+    // (solution, position error m, orientation error deg, thumb allowed, beyond an end m)
     let table = [
-        (Solution::Left, 0.004, 0.5, true),
-        (Solution::Left, 0.020, 0.5, true),
-        (Solution::Right, 0.006, 2.0, false),
-        (Solution::Right, 0.008, 0.2, true),
-        (Solution::Right, 0.001, 0.8, true),
+        (Solution::Left, 0.004, 0.5, true, 0.0),
+        (Solution::Left, 0.020, 0.5, true, 0.02),
+        (Solution::Right, 0.006, 2.0, false, 0.0),
+        (Solution::Right, 0.008, 0.2, true, 0.008),
+        (Solution::Right, 0.001, 0.8, true, 0.0),
     ];
     let g = Grasp::new(DVec3::ZERO, DVec3::X);
     let trials: Vec<GraspTrial> = table
         .iter()
-        .map(|&(solution, p, o, ok)| GraspTrial {
+        .map(|&(solution, p, o, ok, beyond)| GraspTrial {
             config: ToolConfig::NOMINAL,
             start: g,
             end: g,
@@ -76,6 +76,7 @@ fn fig7_summary_of_hand_built_trials() {
             orientation_error_rad: f64::to_radians(o),
             solution,
             respects_morphology: ok,
+            beyond_end_m: beyond,
         })
         .collect();
     let r = summarize(&trials);
@@ -89,6 +90,8 @@ fn fig7_summary_of_hand_built_trials() {
     // Within 1 cm and 1 deg: trials 1, 4 and 5; the morphology is violated once.
     assert!(close(r.within_1cm_1deg, 0.6));
     assert!(close(r.morphology_violations, 0.2));
+    // Beyond an end by more than 1 cm: trial 2 only (trial 4 ends 8 mm past, within the 1 cm).
+    assert!(close(r.beyond_ends, 0.2));
     // No trials: no numbers, not zeros.
     let empty = summarize(&[]);
     assert_eq!(empty.left.trials, 0);

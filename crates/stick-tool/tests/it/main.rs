@@ -366,3 +366,23 @@ fn bad_bimanual_sticks_are_errors_naming_the_field() {
         }
     }
 }
+
+#[test]
+fn distance_beyond_ends_along_a_turned_stick() {
+    let stick = Stick::paper();
+    let p = ToolConfig::new(DVec3::new(0.1, -0.2, 0.05), DVec3::new(0.3, -0.4, 0.7));
+    let axis = stick.axis(&p);
+    let normal = axis.any_orthonormal_vector();
+    // (coordinate along the stick, offset across it, expected distance beyond an end)
+    for (t, across, beyond) in [
+        (0.0, 0.0, 0.0),
+        (0.5, 0.3, 0.0),
+        (-0.5, 0.0, 0.0),
+        (0.53, 0.1, 0.03),
+        (-0.62, -0.2, 0.12),
+    ] {
+        let point = p.s + t * axis + across * normal;
+        let d = stick.distance_beyond_ends(&p, point);
+        assert!((d - beyond).abs() < 1e-12, "t = {t}: {d}");
+    }
+}
