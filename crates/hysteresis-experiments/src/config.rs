@@ -73,7 +73,7 @@ pub struct ExperimentConfig {
 }
 
 /// The tool ELM of Fig. 5-7 and Fig. 9 left (one net for all of them): the paper's 7 local
-/// sequences (Sigma = 0.001, K = 10) with the perturbed grasp axes put back on the unit sphere,
+/// sequences (Sigma = 0.001, K = 5) with the perturbed grasp axes put back on the unit sphere,
 /// where the closed loop keeps them, dt = 1, R = 1000, alpha = 1e-6, and input weights drawn
 /// from U(-0.06, 0.06) on the tool pose p and U(-0.2, 0.2) on the state e. The small scale on p
 /// makes the flow change slowly with the tool pose, so that the 1000 samples of D1 cover the

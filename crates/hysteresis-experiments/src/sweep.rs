@@ -81,9 +81,12 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
         add("preset", "-".into(), sp.clone());
         for w in [0.1, 0.5, 1.0] {
             add(
-                "input weight scale w (W_in ~ U(-w, w))",
+                "input weight scale w (W_in ~ U(-w, w) on every input)",
                 format!("{w}"),
-                vary(sp, |c| c.elm.input_weight_scale = w),
+                vary(sp, |c| {
+                    c.elm.input_weight_scale = w;
+                    c.elm.input_weight_scales = None;
+                }),
             );
         }
         for r in [500, 1500] {

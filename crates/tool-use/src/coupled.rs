@@ -111,10 +111,12 @@ pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
-/// The tool ELM's preset (the reproduction's Fig. 7 tool ELM): the paper's S = 7, K = 5,
-/// Sigma = 0.001 I (Sect. 2.2), dt = 1 (the increments replayed), the grasp axis (state 3..6)
-/// renormalised in every training point as the closed loop keeps it, R = 1000, alpha = 1e-6,
-/// W_in ~ U(-0.2, 0.2) (`docs/REPRODUCTION.md`, "The sweep").
+/// The tool ELM's base preset: the paper's S = 7, K = 5, Sigma = 0.001 I (Sect. 2.2), dt = 1
+/// (the increments replayed), the grasp axis (state 3..6) renormalised in every training point
+/// as the closed loop keeps it, R = 1000, alpha = 1e-6, W_in ~ U(-0.2, 0.2)
+/// (`docs/REPRODUCTION.md`, "The sweep"). The tool ELMs on the arms build on it; the
+/// reproduction's Fig. 7 tool ELM adds W_in 0.06 on the pose inputs and two extra families
+/// (`hysteresis_experiments::config::tool_net_preset`).
 pub fn tool_net_preset() -> SpConfig {
     let mut sp = SpConfig::paper().with_dt(1.0).with_unit_block(3..6);
     sp.elm = sp.elm.with_input_weight_scale(0.2);

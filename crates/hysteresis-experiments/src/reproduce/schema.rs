@@ -43,17 +43,17 @@ pub struct Table1Result {
 pub struct SeedResult {
     /// The network seed.
     pub seed: u64,
-    /// Fig. 7 (paper-local tool ELM).
+    /// Fig. 7 (the Fig. 7 tool ELM).
     pub fig7: Fig7Result,
     /// Table 1.
     pub table1: Table1Result,
-    /// Fig. 9 left with the paper-local tool ELM.
+    /// Fig. 9 left with the Fig. 7 tool ELM (the key keeps its first name).
     pub fig9_left_paper_local: Fig9LeftResult,
-    /// Fig. 9 left with the chosen variant.
+    /// Fig. 9 left with the reported net (`fig9_chosen`; the preset's: the Fig. 7 net).
     pub fig9_left: Fig9LeftResult,
-    /// Fig. 7 of the chosen variant (its accuracy cost).
+    /// Fig. 7 of the reported Fig. 9 left net (equal to `fig7` when that is the Fig. 7 net).
     pub fig7_hysteresis: Fig7Result,
-    /// Fig. 9 left of the chosen variant through Eq. 7-8, the arm read back by FK.
+    /// Fig. 9 left of the reported net through Eq. 7-8, the arm read back by FK.
     pub fig9_left_coupled: Fig9CoupledResult,
     /// Fig. 9 right: the IK ELM along the path and back.
     pub fig9_right: Fig9RightResult,
