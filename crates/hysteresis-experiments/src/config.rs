@@ -18,6 +18,7 @@ use crate::fig8::Fig8Config;
 use crate::fig9::HysteresisConfig;
 use crate::fig9_right::Fig9RightConfig;
 use crate::io::read_text;
+use crate::model::StartSequences;
 use crate::placement::Placement;
 use crate::robot_data::RobotDataConfig;
 use crate::table1::Table1Config;
@@ -47,6 +48,9 @@ pub struct ExperimentConfig {
     /// Gaussian only (the along-axis and grasp-axis families need a tool ELM).
     #[serde(default)]
     pub ik_families: Vec<ExtraFamily>,
+    /// Extra sequences of the IK ELM from each sample's family's start posture (`table1.start`)
+    /// to the sample (not in the paper; `null`: none).
+    pub ik_start_sequences: Option<StartSequences>,
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
     /// give the statistics across seeds.
     pub network_seeds: Vec<u64>,
@@ -123,6 +127,7 @@ impl ExperimentConfig {
             tool_families: tool_families_preset(),
             ik_net,
             ik_families: Vec::new(),
+            ik_start_sequences: Some(StartSequences::preset()),
             network_seeds: vec![1, 2, 3, 4, 5],
             fig5: Fig5Config::paper(),
             fig6: Fig6Config::paper(),
@@ -176,6 +181,9 @@ impl ExperimentConfig {
                 f.validate(n_params, n_state, tool)
                     .map_err(|e| ExperimentError::config(format!("{name}[{i}]"), e.to_string()))?;
             }
+        }
+        if let Some(s) = &self.ik_start_sequences {
+            s.validate("ik_start_sequences")?;
         }
         if self.network_seeds.is_empty() {
             return Err(ExperimentError::config(

@@ -9,13 +9,17 @@
 //!   ELM's parameters.
 
 use faer::Mat;
-use state_prediction::{DynamicElm, SequenceFamily, SpConfig, train_families};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use state_prediction::{DynamicElm, SequenceFamily, SpConfig, SpError, train_families};
 use stick_tool::Stick;
 use tool_use::ExtraFamily;
 
 use crate::ExperimentError;
 use crate::dataset::ToolSample;
 use crate::robot_data::RobotSample;
+use crate::table1::StartPostures;
 
 pub use tool_use::coupled::{IK_NET_STREAM, TOOL_NET_STREAM, rng_for, tool_to_root_map};
 
@@ -89,15 +93,141 @@ pub fn train_tool_net_weights(
         .collect()
 }
 
+/// Extra sequences for the IK ELM that start where the protocols start: at the start posture of
+/// each sample's family (`table1.start`, the family's mean posture in the preset), perturbed by
+/// `N(0, variance I)`, and run to the sample as the standard sequences do,
+/// `q^(k) = q_n + (1 - k/K)^2 (q_0 - q_n)`. Not in the paper: Table 1's runs start there, far
+/// from the paper's local perturbations, and 5-18% of them fell into another family's basin
+/// without these (`docs/REPRODUCTION.md`, "Table 1").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSequences {
+    /// Sequences per sample.
+    pub n_sequences: usize,
+    /// K, points per sequence (at least 2).
+    pub n_steps: usize,
+    /// Row weight in the ridge sums (the standard sequences have 1).
+    pub weight: f64,
+    /// Variance of the start's perturbation (rad^2, every joint).
+    pub variance: f64,
+}
+
+impl StartSequences {
+    /// 3 sequences per sample, K = 10, row weight 0.3, variance 0.05 rad^2.
+    pub fn preset() -> Self {
+        Self {
+            n_sequences: 3,
+            n_steps: 10,
+            weight: 0.3,
+            variance: 0.05,
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `prefix` and the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        if self.n_steps < 2 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.n_steps"),
+                format!("K must be at least 2, got {}", self.n_steps),
+            ));
+        }
+        for (field, v) in [("weight", self.weight), ("variance", self.variance)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ExperimentError::config(
+                    format!("{prefix}.{field}"),
+                    format!("must be finite and >= 0, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// [`StartSequences`] on one training set: the start of every sample, by its family.
+struct FromStarts<'a> {
+    sequences: StartSequences,
+    start_of: Vec<&'a [f64]>,
+}
+
+impl SequenceFamily for FromStarts<'_> {
+    fn n_sequences(&self) -> usize {
+        self.sequences.n_sequences
+    }
+
+    fn n_steps(&self) -> usize {
+        self.sequences.n_steps
+    }
+
+    fn weight(&self) -> f64 {
+        self.sequences.weight
+    }
+
+    fn validate(&self, _n_params: usize, n_state: usize) -> Result<(), SpError> {
+        match self.start_of.iter().find(|s| s.len() != n_state) {
+            Some(s) => Err(SpError::DimensionMismatch {
+                what: "start posture of the start sequences (X)",
+                expected: n_state,
+                found: s.len(),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Draws X normals (the start's perturbation, in joint order).
+    fn sequence(
+        &self,
+        n: usize,
+        _s: usize,
+        _p: &[f64],
+        x: &[f64],
+        rng: &mut dyn Rng,
+        points: &mut [f64],
+    ) {
+        let dim = x.len();
+        let sigma = self.sequences.variance.sqrt();
+        // The start's offset from the sample goes into the first point; the points are written
+        // from the last one back, so that no work space is needed.
+        for (i, v) in points[..dim].iter_mut().enumerate() {
+            let z: f64 = StandardNormal.sample(rng);
+            *v = self.start_of[n][i] + sigma * z - x[i];
+        }
+        let k_max = self.sequences.n_steps as f64;
+        for k in (1..=self.sequences.n_steps).rev() {
+            let c = (1.0 - k as f64 / k_max).powi(2);
+            for i in 0..dim {
+                points[(k - 1) * dim + i] = x[i] + c * points[i];
+            }
+        }
+    }
+}
+
 /// Trains the IK ELM on D2 with network seed `seed` (standard sequences plus `families`); its
 /// state has as many components as the samples have joint angles.
 ///
 /// # Errors
-/// [`ExperimentError::Config`] for a family that needs a tool, [`ExperimentError::Generation`] if the samples' joint vectors differ in length; the
-/// state-prediction errors (config, non-finite data, a singular system).
+/// As [`train_ik_net_from_starts`].
 pub fn train_ik_net(
     cfg: &SpConfig,
     families: &[ExtraFamily],
+    data: &[RobotSample],
+    seed: u64,
+) -> Result<DynamicElm, ExperimentError> {
+    train_ik_net_from_starts(cfg, families, None, data, seed)
+}
+
+/// [`train_ik_net`] with, where given, the [`StartSequences`] from each sample's family's start
+/// posture in `start` (after the other families).
+///
+/// # Errors
+/// [`ExperimentError::Config`] for a family that needs a tool, [`ExperimentError::Generation`] if the samples' joint vectors differ in length; the
+/// state-prediction errors (config, non-finite data, a singular system).
+pub fn train_ik_net_from_starts(
+    cfg: &SpConfig,
+    families: &[ExtraFamily],
+    start: Option<(&StartSequences, &StartPostures)>,
     data: &[RobotSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
@@ -116,6 +246,14 @@ pub fn train_ik_net(
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let from_starts = start.map(|(sequences, postures)| FromStarts {
+        sequences: *sequences,
+        start_of: data.iter().map(|s| postures.of(s.family)).collect(),
+    });
+    let mut families = families;
+    if let Some(f) = &from_starts {
+        families.push(f);
+    }
     let e = matrix(data.iter().map(RobotSample::e));
     let dof = data.first().map_or(0, |s| s.q.len());
     if let Some((i, s)) = data.iter().enumerate().find(|(_, s)| s.q.len() != dof) {

@@ -13,6 +13,7 @@ use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::ToolSample;
+use crate::model::StartSequences;
 use crate::reproduce::{Event, table1_result};
 use crate::robot_data::RobotSample;
 use crate::stats::MeanStd;
@@ -41,6 +42,9 @@ pub struct SweepPoint {
     pub config: SpConfig,
     /// Its extra sequence families.
     pub families: Vec<ExtraFamily>,
+    /// The IK ELM's start sequences (`ExperimentConfig::ik_start_sequences`; none on a tool
+    /// ELM).
+    pub start_sequences: Option<StartSequences>,
 }
 
 /// The scores of one sweep point (means over the sweep seeds of the per-seed means).
@@ -61,19 +65,32 @@ fn vary(base: &SpConfig, f: impl FnOnce(&mut SpConfig)) -> SpConfig {
 /// The default sweep: each open parameter of each network, one at a time around the preset.
 pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
     let mut points = Vec::new();
-    for (net, sp, fams) in [
-        (Net::Tool, &base.tool_net, &base.tool_families),
-        (Net::Ik, &base.ik_net, &base.ik_families),
+    for (net, sp, fams, starts) in [
+        (Net::Tool, &base.tool_net, &base.tool_families, None),
+        (
+            Net::Ik,
+            &base.ik_net,
+            &base.ik_families,
+            base.ik_start_sequences,
+        ),
     ] {
+        let mut add_full = |parameter: &str,
+                            value: String,
+                            config: SpConfig,
+                            families: Vec<ExtraFamily>,
+                            start_sequences: Option<StartSequences>| {
+            points.push(SweepPoint {
+                net,
+                parameter: parameter.to_owned(),
+                value,
+                config,
+                families,
+                start_sequences,
+            });
+        };
         let mut add_with =
             |parameter: &str, value: String, config: SpConfig, families: Vec<ExtraFamily>| {
-                points.push(SweepPoint {
-                    net,
-                    parameter: parameter.to_owned(),
-                    value,
-                    config,
-                    families,
-                });
+                add_full(parameter, value, config, families, starts);
             };
         let mut add = |parameter: &str, value: String, config: SpConfig| {
             add_with(parameter, value, config, fams.clone());
@@ -242,6 +259,19 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                     })],
                 );
             }
+            // The sequences from each family's start posture: their row weight (0: none).
+            for weight in [0.0, 0.1, 1.0] {
+                add_full(
+                    "start sequences (3 seq., K = 10, from the family's start posture, row weight)",
+                    format!("w = {weight}"),
+                    sp.clone(),
+                    fams.clone(),
+                    (weight > 0.0).then(|| StartSequences {
+                        weight,
+                        ..starts.unwrap_or_else(StartSequences::preset)
+                    }),
+                );
+            }
         }
     }
     points
@@ -325,8 +355,14 @@ fn score_point(
             scores
         }
         Net::Ik => {
-            let net = model::train_ik_net(&point.config, &point.families, data.train, seed)?;
             let start = table1::start_postures(&base.table1, data.arm, data.train)?;
+            let net = model::train_ik_net_from_starts(
+                &point.config,
+                &point.families,
+                point.start_sequences.as_ref().map(|s| (s, &start)),
+                data.train,
+                seed,
+            )?;
             let a = table1::run_samples(&base.table1, &net, data.arm, &start, data.train)?;
             let b = table1::run_samples(&base.table1, &net, data.arm, &start, data.test)?;
             let t = table1_result(&a, &b);

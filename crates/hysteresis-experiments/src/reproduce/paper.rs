@@ -121,7 +121,13 @@ pub(super) fn run_seed(
         None
     };
     let ik_net = clock.phase(&format!("seed {seed}: train IK ELM"), || {
-        model::train_ik_net(&cfg.ik_net, &cfg.ik_families, train, seed)
+        model::train_ik_net_from_starts(
+            &cfg.ik_net,
+            &cfg.ik_families,
+            cfg.ik_start_sequences.as_ref().map(|s| (s, &inputs.start)),
+            train,
+            seed,
+        )
     })?;
     let table1 = clock.phase(
         &format!("seed {seed}: Table 1 ({} runs)", train.len() + test.len()),

@@ -229,6 +229,57 @@ fn a_posture_of_the_wrong_length_is_a_typed_error_for_d2_and_table_1() {
 }
 
 #[test]
+fn start_sequences_need_start_postures_of_the_state_length_and_change_the_ik_net() {
+    use hysteresis_experiments::model::{StartSequences, train_ik_net, train_ik_net_from_starts};
+    use hysteresis_experiments::table1::{self, Table1Config};
+    let arm = ExperimentConfig::paper_arm().unwrap();
+    let (train, _) =
+        robot_data::generate_robot_dataset(&RobotDataConfig::paper(), &arm, 6, 7).unwrap();
+    let mut sp = ExperimentConfig::paper().ik_net;
+    sp.elm = sp.elm.with_n_hidden(30);
+    let seq = StartSequences::preset();
+    seq.validate("ik_start_sequences").unwrap();
+    let starts = table1::start_postures(&Table1Config::paper(), &arm, &train).unwrap();
+    let with = |s: &StartSequences| {
+        train_ik_net_from_starts(&sp, &[], Some((s, &starts)), &train, 1).unwrap()
+    };
+    // Deterministic, and another net than without them (their rows enter the ridge sums).
+    let a = with(&seq);
+    assert_eq!(a.to_json().unwrap(), with(&seq).to_json().unwrap());
+    let plain = train_ik_net(&sp, &[], &train, 1).unwrap();
+    assert_ne!(a.to_json().unwrap(), plain.to_json().unwrap());
+    // A start posture of the wrong length is refused before anything is drawn.
+    let short = table1::StartPostures {
+        upper: vec![0.0; 6],
+        lower: vec![0.0; 6],
+    };
+    assert!(train_ik_net_from_starts(&sp, &[], Some((&seq, &short)), &train, 1).is_err());
+    // Bad values are refused by field, in the experiment config too.
+    for (bad, field) in [
+        (StartSequences { n_steps: 1, ..seq }, "n_steps"),
+        (
+            StartSequences {
+                variance: -1.0,
+                ..seq
+            },
+            "variance",
+        ),
+        (
+            StartSequences {
+                weight: f64::NAN,
+                ..seq
+            },
+            "weight",
+        ),
+    ] {
+        let mut cfg = ExperimentConfig::paper();
+        cfg.ik_start_sequences = Some(bad);
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains(&format!("ik_start_sequences.{field}")), "{e}");
+    }
+}
+
+#[test]
 fn placement_maps_the_nominal_stick_in_front_of_the_left_shoulder() {
     let pl = Placement::paper();
     pl.validate("placement").unwrap();
