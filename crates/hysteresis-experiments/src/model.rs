@@ -188,19 +188,12 @@ impl SequenceFamily for FromStarts<'_> {
     ) {
         let dim = x.len();
         let sigma = self.sequences.variance.sqrt();
-        // The start's offset from the sample goes into the first point; the points are written
-        // from the last one back, so that no work space is needed.
+        // The start's offset from the sample goes into the first point (`decay_onto`).
         for (i, v) in points[..dim].iter_mut().enumerate() {
             let z: f64 = StandardNormal.sample(rng);
             *v = self.start_of[n][i] + sigma * z - x[i];
         }
-        let k_max = self.sequences.n_steps as f64;
-        for k in (1..=self.sequences.n_steps).rev() {
-            let c = (1.0 - k as f64 / k_max).powi(2);
-            for i in 0..dim {
-                points[(k - 1) * dim + i] = x[i] + c * points[i];
-            }
-        }
+        state_prediction::decay_onto(x, points);
     }
 }
 

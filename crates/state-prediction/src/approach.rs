@@ -83,8 +83,8 @@ impl SequenceFamily for ApproachFamily {
     ) {
         let dim = x.len();
         let start = &self.starts[rng.random_range(0..self.starts.len())];
-        // The start (perturbed) goes into the first point; the points are written from the last
-        // one back, so that no work space is needed.
+        // The start's (perturbed) offset from the sample goes into the first point
+        // ([`crate::decay_onto`]).
         for i in 0..dim {
             let var = match &self.variance {
                 Variance::Isotropic(v) => *v,
@@ -93,14 +93,7 @@ impl SequenceFamily for ApproachFamily {
             let z: f64 = rng.sample(StandardNormal);
             points[i] = start[i] + var.sqrt() * z - x[i];
         }
-        let k_max = self.n_steps as f64;
-        for k in (1..=self.n_steps).rev() {
-            let c = 1.0 - k as f64 / k_max;
-            let c = c * c;
-            for i in 0..dim {
-                points[(k - 1) * dim + i] = x[i] + c * points[i];
-            }
-        }
+        crate::decay_onto(x, points);
         for point in points.chunks_exact_mut(dim) {
             project_unit_blocks(&self.unit_blocks, point);
         }

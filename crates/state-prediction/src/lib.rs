@@ -62,6 +62,6 @@ pub use dynamic::{DynamicElm, RunReport, StepScratch, Trial, project_unit_blocks
 pub use error::SpError;
 pub use synth::{
     GaussianFamily, GaussianPerturbation, PerturbationSampler, SequenceFamily, SpDataset,
-    fit_scaling, synthesize, synthesize_families, train, train_families,
+    decay_onto, fit_scaling, synthesize, synthesize_families, train, train_families,
     train_families_with_sampler, train_family_weights, train_with_sampler,
 };

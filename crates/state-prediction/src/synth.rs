@@ -191,9 +191,7 @@ impl SequenceFamily for GaussianFamily {
         points: &mut [f64],
     ) {
         let dim = x.len();
-        let k_max = self.n_steps;
-        // nu is drawn into the first point and the points are written from the last one
-        // back, so that no work space is needed.
+        // nu is drawn into the first point ([`decay_onto`]).
         for (i, v) in points[..dim].iter_mut().enumerate() {
             let var = match &self.variance {
                 Variance::Isotropic(v) => *v,
@@ -202,16 +200,38 @@ impl SequenceFamily for GaussianFamily {
             let z: f64 = rng.sample(StandardNormal);
             *v = var.sqrt() * z;
         }
-        for k in (1..=k_max).rev() {
-            let c = 1.0 - k as f64 / k_max as f64;
-            let c = c * c;
-            for i in 0..dim {
-                let nu = points[i];
-                points[(k - 1) * dim + i] = x[i] + c * nu;
-            }
-        }
+        decay_onto(x, points);
         for point in points.chunks_exact_mut(dim) {
             project_unit_blocks(&self.unit_blocks, point);
+        }
+    }
+}
+
+/// Writes the K points of a sequence that decays onto the sample `x` as the paper's Eq. 4,
+/// `x^(k) = x + (1 - k/K)^2 nu` for k = 1..K (K = `points.len() / x.len()`, the last point `x`
+/// itself), where `points` holds the offset `nu` in its first `x.len()` entries on entry. The
+/// points are written from the last one back, so no work space is needed; a family's
+/// [`SequenceFamily::sequence`] draws `nu` into the first point and calls it.
+///
+/// ```
+/// let mut points = vec![0.0; 4 * 2];
+/// points[..2].copy_from_slice(&[1.0, -2.0]); // nu
+/// state_prediction::decay_onto(&[0.5, 0.5], &mut points);
+/// assert_eq!(&points[..2], &[0.5 + 0.5625, 0.5 - 1.125]); // (1 - 1/4)^2 = 0.5625
+/// assert_eq!(&points[6..], &[0.5, 0.5]);
+/// ```
+pub fn decay_onto(x: &[f64], points: &mut [f64]) {
+    let dim = x.len();
+    if dim == 0 {
+        return;
+    }
+    let k_max = points.len() / dim;
+    for k in (1..=k_max).rev() {
+        let c = 1.0 - k as f64 / k_max as f64;
+        let c = c * c;
+        for i in 0..dim {
+            let nu = points[i];
+            points[(k - 1) * dim + i] = x[i] + c * nu;
         }
     }
 }
