@@ -1,0 +1,143 @@
+//! Fig. 7 and Fig. 9 left from a committee of M tool ELMs: the preset's tool ELM trained with M
+//! network seeds (`seed + 100 j`, j = 0..M), run in one closed loop whose step is the mean of
+//! the M nets' steps from the same state, the grasp axis put back on the unit sphere.
+//!
+//! `cargo run --release -p hysteresis-experiments --example committee -- M` prints, per network
+//! seed 1-5, Fig. 7's mean position and orientation errors over all trials, the trials within
+//! 1 cm and 1 deg and those ending more than 1 cm past a stick end, and the Fig. 9 left switches
+//! of every sweep (going right, going left; the midpoint of the ramp step where d_1 changes
+//! sign). M = 1 gives the preset's numbers (`fig7`, `fig9_left` of `results.json`; the switches
+//! within half a ramp step, as `fig9::run` interpolates).
+
+use std::path::Path;
+
+use glam::DVec3;
+use hysteresis_experiments::config::ExperimentConfig;
+use hysteresis_experiments::model::rng_for;
+use hysteresis_experiments::{dataset, model};
+use rand::RngExt;
+use rand_distr::{Distribution, StandardNormal};
+use state_prediction::{DynamicElm, Trial};
+use stick_tool::{Grasp, Tool};
+
+/// One committee step from `x`: the mean of every trial's step, the axis renormalised.
+fn step(trials: &mut [Trial<'_>], x: &mut [f64; 6]) {
+    let n = trials.len() as f64;
+    let mut mean = [0.0; 6];
+    for t in trials.iter_mut() {
+        let mut y = *x;
+        t.step(&mut y);
+        for (m, v) in mean.iter_mut().zip(y) {
+            *m += v / n;
+        }
+    }
+    let d = DVec3::new(mean[3], mean[4], mean[5]).normalize_or_zero();
+    *x = [mean[0], mean[1], mean[2], d.x, d.y, d.z];
+}
+
+/// The Fig. 9 left protocol on the committee: the switches of every sweep.
+fn fig9_left(cfg: &ExperimentConfig, nets: &[DynamicElm]) -> Vec<Option<f64>> {
+    let h = &cfg.hysteresis.fig9_left;
+    let [lo, hi] = h.e1_range_m;
+    let mut trials: Vec<_> = nets.iter().map(|n| n.trial(&[0.0; 6])).collect();
+    let mut x = [lo, 0.0, 0.0, 1.0, 0.0, 0.0];
+    let hold = |trials: &mut Vec<Trial<'_>>, x: &mut [f64; 6], e1: f64, steps: usize| {
+        for t in trials.iter_mut() {
+            t.impose(0, e1);
+        }
+        for _ in 0..steps {
+            step(trials, x);
+        }
+    };
+    hold(&mut trials, &mut x, lo, h.settle_steps);
+    let mut switches = Vec::new();
+    for _ in 0..h.repeats {
+        for (from, to) in [(lo, hi), (hi, lo)] {
+            let mut last: Option<(f64, f64)> = None;
+            let mut flip = None;
+            for i in 0..h.ramp_points {
+                let e1 = from + (to - from) * i as f64 / (h.ramp_points - 1) as f64;
+                hold(&mut trials, &mut x, e1, h.steps_per_point);
+                if let Some((e0, d0)) = last
+                    && flip.is_none()
+                    && d0.signum() != x[3].signum()
+                {
+                    flip = Some(0.5 * (e0 + e1));
+                }
+                last = Some((e1, x[3]));
+            }
+            switches.push(flip);
+        }
+    }
+    switches
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let m: u64 = std::env::args().nth(1).map_or(Ok(3), |s| s.parse())?;
+    let cfg = ExperimentConfig::paper();
+    let data = dataset::read_tool_csv(Path::new("fixtures/datasets/tool_train.csv"))?;
+    let stick = cfg.tool_data.stick;
+    let f7 = &cfg.fig7;
+    for seed in cfg.network_seeds.iter().copied() {
+        let nets = (0..m.max(1))
+            .map(|j| {
+                model::train_tool_net(
+                    &cfg.tool_net,
+                    &cfg.tool_families,
+                    &stick,
+                    &data,
+                    seed + 100 * j,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        // Fig. 7's trials, drawn as `fig7::run_trials` draws them.
+        let (mut position_cm, mut orientation_deg, mut within, mut beyond) = (0.0, 0.0, 0, 0);
+        for i in 0..f7.trials {
+            let mut rng = rng_for(f7.seed, i as u64);
+            let config = f7.range.sample(&mut rng);
+            let b = f7.start_box_m;
+            let mut u = || {
+                if b > 0.0 {
+                    rng.random_range(-b..=b)
+                } else {
+                    0.0
+                }
+            };
+            let position = DVec3::new(u(), u(), u());
+            let axis = loop {
+                let v = DVec3::new(
+                    StandardNormal.sample(&mut rng),
+                    StandardNormal.sample(&mut rng),
+                    StandardNormal.sample(&mut rng),
+                );
+                if let Some(a) = v.try_normalize() {
+                    break a;
+                }
+            };
+            let p = config.to_array();
+            let mut trials: Vec<_> = nets.iter().map(|n| n.trial(&p)).collect();
+            let mut x = Grasp::new(position, axis).to_array();
+            for _ in 0..f7.steps {
+                step(&mut trials, &mut x);
+            }
+            let end = Grasp::from_array(x);
+            let pe = stick.position_error(&config, &end);
+            let oe = stick.orientation_error(&config, &end).to_degrees();
+            position_cm += 100.0 * pe / f7.trials as f64;
+            orientation_deg += oe / f7.trials as f64;
+            within += usize::from(pe <= 0.01 && oe <= 1.0);
+            beyond += usize::from(stick.distance_beyond_ends(&config, end.position) > 0.01);
+        }
+        let switches: Vec<String> = fig9_left(&cfg, &nets)
+            .iter()
+            .map(|s| s.map_or("none".into(), |v| format!("{v:+.3}")))
+            .collect();
+        println!(
+            "M = {m}, seed {seed}: Fig. 7 {position_cm:.2} cm, {orientation_deg:.2} deg, {within} of {} \
+             within 1 cm and 1 deg, {beyond} past an end; Fig. 9 left switches {}",
+            f7.trials,
+            switches.join(" ")
+        );
+    }
+    Ok(())
+}
