@@ -1,6 +1,7 @@
-//! Fig. 7 and Fig. 9 left from a committee of M tool ELMs: the preset's tool ELM trained with M
-//! network seeds (`seed + 100 j`, j = 0..M), run in one closed loop whose step is the mean of
-//! the M nets' steps from the same state, the grasp axis put back on the unit sphere.
+//! Fig. 7 and Fig. 9 left from a committee of M tool ELMs ([`state_prediction::Committee`]):
+//! the preset's tool ELM trained with M network seeds (`seed + 100 j`, j = 0..M), run in one
+//! closed loop whose velocity is the mean of the M nets' (the grasp axis put back on the unit
+//! sphere after every step).
 //!
 //! `cargo run --release -p hysteresis-experiments --example committee -- M` prints, per network
 //! seed 1-5, Fig. 7's mean position and orientation errors over all trials, the trials within
@@ -17,39 +18,22 @@ use hysteresis_experiments::model::rng_for;
 use hysteresis_experiments::{dataset, model};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
-use state_prediction::{DynamicElm, Trial};
+use state_prediction::{Committee, CommitteeTrial};
 use stick_tool::{Grasp, Tool};
 
-/// One committee step from `x`: the mean of every trial's step, the axis renormalised.
-fn step(trials: &mut [Trial<'_>], x: &mut [f64; 6]) {
-    let n = trials.len() as f64;
-    let mut mean = [0.0; 6];
-    for t in trials.iter_mut() {
-        let mut y = *x;
-        t.step(&mut y);
-        for (m, v) in mean.iter_mut().zip(y) {
-            *m += v / n;
-        }
-    }
-    let d = DVec3::new(mean[3], mean[4], mean[5]).normalize_or_zero();
-    *x = [mean[0], mean[1], mean[2], d.x, d.y, d.z];
-}
-
 /// The Fig. 9 left protocol on the committee: the switches of every sweep.
-fn fig9_left(cfg: &ExperimentConfig, nets: &[DynamicElm]) -> Vec<Option<f64>> {
+fn fig9_left(cfg: &ExperimentConfig, committee: &Committee) -> Vec<Option<f64>> {
     let h = &cfg.hysteresis.fig9_left;
     let [lo, hi] = h.e1_range_m;
-    let mut trials: Vec<_> = nets.iter().map(|n| n.trial(&[0.0; 6])).collect();
+    let mut trial = committee.trial(&[0.0; 6]);
     let mut x = [lo, 0.0, 0.0, 1.0, 0.0, 0.0];
-    let hold = |trials: &mut Vec<Trial<'_>>, x: &mut [f64; 6], e1: f64, steps: usize| {
-        for t in trials.iter_mut() {
-            t.impose(0, e1);
-        }
+    let hold = |trial: &mut CommitteeTrial<'_>, x: &mut [f64; 6], e1: f64, steps: usize| {
+        trial.impose(0, e1);
         for _ in 0..steps {
-            step(trials, x);
+            trial.step(x);
         }
     };
-    hold(&mut trials, &mut x, lo, h.settle_steps);
+    hold(&mut trial, &mut x, lo, h.settle_steps);
     let mut switches = Vec::new();
     for _ in 0..h.repeats {
         for (from, to) in [(lo, hi), (hi, lo)] {
@@ -57,7 +41,7 @@ fn fig9_left(cfg: &ExperimentConfig, nets: &[DynamicElm]) -> Vec<Option<f64>> {
             let mut flip = None;
             for i in 0..h.ramp_points {
                 let e1 = from + (to - from) * i as f64 / (h.ramp_points - 1) as f64;
-                hold(&mut trials, &mut x, e1, h.steps_per_point);
+                hold(&mut trial, &mut x, e1, h.steps_per_point);
                 if let Some((e0, d0)) = last
                     && flip.is_none()
                     && d0.signum() != x[3].signum()
@@ -90,6 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let committee = Committee::new(nets)?;
         // Fig. 7's trials, drawn as `fig7::run_trials` draws them.
         let (mut position_cm, mut orientation_deg, mut within, mut beyond) = (0.0, 0.0, 0, 0);
         for i in 0..f7.trials {
@@ -115,10 +100,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             };
             let p = config.to_array();
-            let mut trials: Vec<_> = nets.iter().map(|n| n.trial(&p)).collect();
+            let mut trial = committee.trial(&p);
             let mut x = Grasp::new(position, axis).to_array();
             for _ in 0..f7.steps {
-                step(&mut trials, &mut x);
+                trial.step(&mut x);
             }
             let end = Grasp::from_array(x);
             let pe = stick.position_error(&config, &end);
@@ -128,7 +113,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             within += usize::from(pe <= 0.01 && oe <= 1.0);
             beyond += usize::from(stick.distance_beyond_ends(&config, end.position) > 0.01);
         }
-        let switches: Vec<String> = fig9_left(&cfg, &nets)
+        let switches: Vec<String> = fig9_left(&cfg, &committee)
             .iter()
             .map(|s| s.map_or("none".into(), |v| format!("{v:+.3}")))
             .collect();

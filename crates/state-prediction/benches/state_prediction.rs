@@ -1,6 +1,7 @@
 //! `sp_train/1000`: SP synthesis plus training, N = 1000 samples (28,000 rows), P = X = 6,
 //! R = 500. `elm_step/500`: one closed-loop step of Eq. 2 (6 parameters + 6 state, R = 500,
-//! O = 6) through a per-trial context.
+//! O = 6) through a per-trial context. `committee_step/3x500`: the same step for a committee of
+//! three such nets (the mean of their velocities).
 
 #![allow(missing_docs)]
 
@@ -11,7 +12,7 @@ use elm_core::ElmConfig;
 use faer::Mat;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use state_prediction::{SpConfig, train};
+use state_prediction::{Committee, SpConfig, train};
 
 fn samples(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -67,5 +68,36 @@ fn bench_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_train, bench_step);
+fn bench_committee_step(c: &mut Criterion) {
+    let (p, x) = samples(200, 12);
+    let nets = (2..5)
+        .map(|seed| {
+            train(
+                &cfg(),
+                p.as_ref(),
+                x.as_ref(),
+                &mut ChaCha8Rng::seed_from_u64(seed),
+            )
+            .unwrap()
+        })
+        .collect();
+    let committee = Committee::new(nets).unwrap();
+    let params: Vec<f64> = (0..6).map(|j| p[(0, j)]).collect();
+    let start: Vec<f64> = (0..6).map(|j| x[(0, j)] + 0.03).collect();
+    let mut trial = committee.trial(&params);
+    let mut state = start.clone();
+    let mut group = c.benchmark_group("committee_step");
+    group.bench_function("3x500", |b| {
+        b.iter(|| {
+            let norm = trial.step(black_box(&mut state));
+            if norm < 1e-12 {
+                state.copy_from_slice(&start);
+            }
+            norm
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_train, bench_step, bench_committee_step);
 criterion_main!(benches);

@@ -49,6 +49,7 @@
 
 mod approach;
 mod cascade;
+mod committee;
 mod config;
 mod dynamic;
 mod error;
@@ -57,6 +58,7 @@ mod synth;
 
 pub use approach::ApproachFamily;
 pub use cascade::{Cascade, CascadeReport, Identity, ParamMap};
+pub use committee::{Committee, CommitteeTrial};
 pub use config::{PerturbationConfig, PerturbationSpace, SpConfig, Variance, WideMixture};
 pub use dynamic::{DynamicElm, RunReport, StepScratch, Trial, project_unit_blocks};
 pub use error::SpError;

@@ -1381,3 +1381,83 @@ fn approach_sequences_run_from_the_start_to_the_sample() {
     bad.unit_blocks = vec![1..3];
     assert!(SequenceFamily::validate(&bad, 1, 2).is_err());
 }
+
+// ---------------------------------------------------------------------------------------
+// Committees.
+
+/// A net on a 2-D state trained on points of the unit circle (the state a unit block, or not).
+fn circle_net(seed: u64, hidden: usize, unit: bool) -> DynamicElm {
+    let mut cfg = SpConfig::paper().with_dt(1.0);
+    if unit {
+        cfg = cfg.with_unit_block(0..2);
+    }
+    cfg.elm = cfg.elm.with_n_hidden(hidden);
+    let n = 40;
+    let p = grid(n, -1.0, 1.0);
+    let x = Mat::from_fn(n, 2, |i, j| {
+        let a = 3.0 * p[(i, 0)];
+        if j == 0 { a.cos() } else { a.sin() }
+    });
+    train(&cfg, p.as_ref(), x.as_ref(), &mut rng(seed)).unwrap()
+}
+
+#[test]
+fn a_committee_of_one_steps_as_its_net_and_of_several_by_the_mean_velocity() {
+    use state_prediction::Committee;
+    let p = [0.3];
+    let x0 = [0.6, -0.8];
+    // One net: the same bits as its own trial, step by step, imposed components included.
+    let a = circle_net(1, 30, true);
+    let one = Committee::new(vec![a.clone()]).unwrap();
+    let (mut t1, mut t) = (one.trial(&p), a.trial(&p));
+    t1.impose(1, 0.25);
+    t.impose(1, 0.25);
+    let (mut x1, mut x) = (x0, x0);
+    for _ in 0..50 {
+        assert_eq!(t1.step(&mut x1).to_bits(), t.step(&mut x).to_bits());
+        assert_eq!(x1.map(f64::to_bits), x.map(f64::to_bits));
+    }
+    // Three nets (of different R, no unit block): x + dt times the mean of their velocities,
+    // where each net's own step from x0 is x0 + dt y (dt = 1).
+    let raw: Vec<DynamicElm> = [(1, 30), (2, 30), (3, 25)]
+        .map(|(seed, r)| circle_net(seed, r, false))
+        .into();
+    let three = Committee::new(raw.clone()).unwrap();
+    assert_eq!(
+        (three.n_params(), three.n_state(), three.nets().len()),
+        (1, 2, 3)
+    );
+    let mut x = x0;
+    three.trial(&p).step(&mut x);
+    let mut expected = [0.0; 2];
+    for net in &raw {
+        let mut y = x0;
+        net.trial(&p).step(&mut y);
+        for k in 0..2 {
+            expected[k] += y[k] / 3.0;
+        }
+    }
+    assert!((x[0] - expected[0]).abs() < 1e-12 && (x[1] - expected[1]).abs() < 1e-12);
+    // With unit blocks the mean step is projected back onto the circle.
+    let units: Vec<DynamicElm> = [1, 2].map(|seed| circle_net(seed, 30, true)).into();
+    let mut x = [3.0, 4.0];
+    Committee::new(units).unwrap().trial(&p).step(&mut x);
+    assert!((x[0].hypot(x[1]) - 1.0).abs() < 1e-12);
+    // Nets that do not fit together are refused.
+    assert!(Committee::new(Vec::new()).is_err());
+    assert!(matches!(
+        Committee::new(vec![a.clone(), raw[0].clone()]),
+        Err(SpError::InvalidConfig { .. })
+    ));
+    let wider = {
+        let mut cfg = SpConfig::paper();
+        cfg.elm = cfg.elm.with_n_hidden(10);
+        let p = grid(20, -1.0, 1.0);
+        let x = Mat::from_fn(20, 3, |i, _| p[(i, 0)]);
+        train(&cfg, p.as_ref(), x.as_ref(), &mut rng(5)).unwrap()
+    };
+    assert!(matches!(
+        Committee::new(vec![raw[0].clone(), wider]),
+        Err(SpError::DimensionMismatch { .. })
+    ));
+}
