@@ -114,7 +114,7 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
     }
     let _ = writeln!(
         md,
-        "\n![Fig. 9 left](figures/fig9_left.svg)\n\nThe chosen variant on every network seed \
+        "\n![Fig. 9 left](figures/fig9_left.svg)\n\nThe reported net on every network seed \
          (sweep 1; the drift is the largest change of a switch over the {} sweeps):\n",
         f9.repeats
     );

@@ -174,7 +174,7 @@ pub struct Results {
     pub fig9_right_support: PathSupport,
     /// Fig. 7 of the first network seed.
     pub fig7: Fig7Result,
-    /// Fig. 9 left of the first network seed, chosen variant.
+    /// Fig. 9 left of the first network seed, the reported net (`fig9_chosen`).
     pub fig9_left: Fig9LeftResult,
     /// Fig. 9 left of the first network seed through Eq. 7-8 (the arm read back by FK).
     pub fig9_left_coupled: Fig9CoupledResult,

@@ -264,7 +264,7 @@ impl Selection {
         })
     }
 
-    /// The chosen variant, `None` for the paper-local net.
+    /// The chosen variant, `None` for the Fig. 7 net.
     fn variant<'c>(&self, cfg: &'c ExperimentConfig) -> Option<&'c ToolNetVariant> {
         (self.chosen > 0).then(|| &cfg.hysteresis.variants[self.chosen - 1])
     }
