@@ -12,12 +12,8 @@
 
 use std::path::Path;
 
-use glam::DVec3;
 use hysteresis_experiments::config::ExperimentConfig;
-use hysteresis_experiments::model::rng_for;
-use hysteresis_experiments::{dataset, model};
-use rand::RngExt;
-use rand_distr::{Distribution, StandardNormal};
+use hysteresis_experiments::{dataset, fig7, model};
 use state_prediction::{Committee, CommitteeTrial};
 use stick_tool::{Grasp, Tool};
 
@@ -75,33 +71,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let committee = Committee::new(nets)?;
-        // Fig. 7's trials, drawn as `fig7::run_trials` draws them.
+        // Fig. 7's trials, from the starts `fig7::run_trials` uses.
         let (mut position_cm, mut orientation_deg, mut within, mut beyond) = (0.0, 0.0, 0, 0);
         for i in 0..f7.trials {
-            let mut rng = rng_for(f7.seed, i as u64);
-            let config = f7.range.sample(&mut rng);
-            let b = f7.start_box_m;
-            let mut u = || {
-                if b > 0.0 {
-                    rng.random_range(-b..=b)
-                } else {
-                    0.0
-                }
-            };
-            let position = DVec3::new(u(), u(), u());
-            let axis = loop {
-                let v = DVec3::new(
-                    StandardNormal.sample(&mut rng),
-                    StandardNormal.sample(&mut rng),
-                    StandardNormal.sample(&mut rng),
-                );
-                if let Some(a) = v.try_normalize() {
-                    break a;
-                }
-            };
+            let (config, start) = fig7::trial_start(f7, i);
             let p = config.to_array();
             let mut trial = committee.trial(&p);
-            let mut x = Grasp::new(position, axis).to_array();
+            let mut x = start.to_array();
             for _ in 0..f7.steps {
                 trial.step(&mut x);
             }

@@ -137,23 +137,30 @@ pub(crate) fn uniform_on_sphere<R: Rng + ?Sized>(rng: &mut R) -> DVec3 {
     }
 }
 
-/// Runs the trials (in parallel; trial `i` draws from stream `i` of `cfg.seed`).
+/// Trial `i`'s tool configuration and start grasp, drawn from stream `i` of `cfg.seed`: the
+/// configuration from `cfg.range`, the position uniform in the start box, the grasp axis
+/// uniform on the sphere.
+pub fn trial_start(cfg: &Fig7Config, i: usize) -> (ToolConfig, Grasp) {
+    let mut rng = rng_for(cfg.seed, i as u64);
+    let config = cfg.range.sample(&mut rng);
+    let b = cfg.start_box_m;
+    let mut u = || {
+        if b > 0.0 {
+            rand::RngExt::random_range(&mut rng, -b..=b)
+        } else {
+            0.0
+        }
+    };
+    let position = DVec3::new(u(), u(), u());
+    (config, Grasp::new(position, uniform_on_sphere(&mut rng)))
+}
+
+/// Runs the trials (in parallel; trial `i` starts at [`trial_start`]).
 pub fn run_trials(cfg: &Fig7Config, net: &DynamicElm, stick: &Stick) -> Vec<GraspTrial> {
     (0..cfg.trials)
         .into_par_iter()
         .map(|i| {
-            let mut rng = rng_for(cfg.seed, i as u64);
-            let config = cfg.range.sample(&mut rng);
-            let b = cfg.start_box_m;
-            let mut u = || {
-                if b > 0.0 {
-                    rand::RngExt::random_range(&mut rng, -b..=b)
-                } else {
-                    0.0
-                }
-            };
-            let position = DVec3::new(u(), u(), u());
-            let start = Grasp::new(position, uniform_on_sphere(&mut rng));
+            let (config, start) = trial_start(cfg, i);
             let mut trial = net.trial(&config.to_array());
             let mut x = start.to_array();
             for _ in 0..cfg.steps {

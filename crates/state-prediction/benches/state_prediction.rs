@@ -51,14 +51,29 @@ fn bench_step(c: &mut Criterion) {
         &mut ChaCha8Rng::seed_from_u64(2),
     )
     .unwrap();
-    let params: Vec<f64> = (0..6).map(|j| p[(0, j)]).collect();
+    let mut trial = net.trial(&first_params(&p));
+    bench_stepper(c, "elm_step", "500", &x, |state| trial.step(state));
+}
+
+/// The parameters of the first sample.
+fn first_params(p: &Mat<f64>) -> Vec<f64> {
+    (0..6).map(|j| p[(0, j)]).collect()
+}
+
+/// Times `step` from near the first sample, restarting there once it has converged.
+fn bench_stepper(
+    c: &mut Criterion,
+    group: &str,
+    name: &str,
+    x: &Mat<f64>,
+    mut step: impl FnMut(&mut [f64]) -> f64,
+) {
     let start: Vec<f64> = (0..6).map(|j| x[(0, j)] + 0.03).collect();
-    let mut trial = net.trial(&params);
     let mut state = start.clone();
-    let mut group = c.benchmark_group("elm_step");
-    group.bench_function("500", |b| {
+    let mut group = c.benchmark_group(group);
+    group.bench_function(name, |b| {
         b.iter(|| {
-            let norm = trial.step(black_box(&mut state));
+            let norm = step(black_box(&mut state));
             if norm < 1e-12 {
                 state.copy_from_slice(&start);
             }
@@ -82,21 +97,8 @@ fn bench_committee_step(c: &mut Criterion) {
         })
         .collect();
     let committee = Committee::new(nets).unwrap();
-    let params: Vec<f64> = (0..6).map(|j| p[(0, j)]).collect();
-    let start: Vec<f64> = (0..6).map(|j| x[(0, j)] + 0.03).collect();
-    let mut trial = committee.trial(&params);
-    let mut state = start.clone();
-    let mut group = c.benchmark_group("committee_step");
-    group.bench_function("3x500", |b| {
-        b.iter(|| {
-            let norm = trial.step(black_box(&mut state));
-            if norm < 1e-12 {
-                state.copy_from_slice(&start);
-            }
-            norm
-        })
-    });
-    group.finish();
+    let mut trial = committee.trial(&first_params(&p));
+    bench_stepper(c, "committee_step", "3x500", &x, |state| trial.step(state));
 }
 
 criterion_group!(benches, bench_train, bench_step, bench_committee_step);
