@@ -82,7 +82,7 @@ pub struct ExperimentConfig {
 /// from U(-0.06, 0.06) on the tool pose p and U(-0.2, 0.2) on the state e. The small scale on p
 /// makes the flow change slowly with the tool pose, so that the 1000 samples of D1 cover the
 /// poses between them: Fig. 7's errors and spread fall by half or more against 0.2 on p
-/// (`docs/REPRODUCTION.md`, "Fig. 7 and Fig. 9 left from one tool ELM").
+/// (`docs/REPRODUCTION.md`, "How the tool ELM was chosen").
 pub fn tool_net_preset() -> SpConfig {
     let mut sp = tool_use::coupled::tool_net_preset();
     sp.elm = sp

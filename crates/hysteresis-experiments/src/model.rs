@@ -102,13 +102,13 @@ pub fn train_tool_net_weights(
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StartSequences {
-    /// Sequences per sample.
+    /// S, sequences per sample (preset 3).
     pub n_sequences: usize,
-    /// K, points per sequence (at least 2).
+    /// K, points per sequence (at least 2; preset 10).
     pub n_steps: usize,
-    /// Row weight in the ridge sums (the standard sequences have 1).
+    /// Row weight in the ridge sums (the standard sequences have 1; preset 0.3).
     pub weight: f64,
-    /// Variance of the start's perturbation (rad^2, every joint).
+    /// Sigma, the variance of the start's perturbation (rad^2, every joint; preset 0.05).
     pub variance: f64,
 }
 

@@ -40,7 +40,7 @@ use state_prediction::{SequenceFamily, SpError};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AlongAxisSequences {
-    /// Sequences per sample.
+    /// S, sequences per sample.
     pub n_sequences: usize,
     /// K, points per sequence (at least 2).
     pub n_steps: usize,
