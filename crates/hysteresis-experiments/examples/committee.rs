@@ -1,103 +1,59 @@
-//! Fig. 7 and Fig. 9 left from a committee of M tool ELMs ([`state_prediction::Committee`]):
-//! the preset's tool ELM trained with M network seeds (`seed + 100 j`, j = 0..M), run in one
+//! Fig. 7 and Fig. 9 left for a committee of M tool ELMs ([`state_prediction::Committee`]):
+//! the preset's tool ELM (R = 500) trained with M network seeds (`seed + 100 j`, j = 0..M), run in one
 //! closed loop whose velocity is the mean of the M nets' (the grasp axis put back on the unit
-//! sphere after every step).
+//! sphere after every step). The protocols are the library's own (`fig7::run_trials`,
+//! `fig9::run`), which take one net or a committee alike.
 //!
 //! `cargo run --release -p hysteresis-experiments --example committee -- M` prints, per network
-//! seed 1-5, Fig. 7's mean position and orientation errors over all trials, the trials within
-//! 1 cm and 1 deg and those ending more than 1 cm past a stick end, and the Fig. 9 left switches
-//! of every sweep (going right, going left; the midpoint of the ramp step where d_1 changes
-//! sign). M = 1 gives the preset's numbers (`fig7`, `fig9_left` of `results.json`; the switches
-//! within half a ramp step, as `fig9::run` interpolates).
+//! seed 1-5, Fig. 7's mean position and orientation errors (both solutions), the share of trials
+//! within 1 cm and 1 deg and of those ending more than 1 cm past a stick end, and the Fig. 9 left
+//! switches of the first sweep and whether the loop is open and persistent. M = 5 (the default) gives the
+//! preset's numbers (`fig7`, `fig9_left_paper_local` of `results.json`), M = 1 one such net's.
 
 use std::path::Path;
 
 use hysteresis_experiments::config::ExperimentConfig;
-use hysteresis_experiments::{dataset, fig7, model};
-use state_prediction::{Committee, CommitteeTrial};
-use stick_tool::{Grasp, Tool};
-
-/// The Fig. 9 left protocol on the committee: the switches of every sweep.
-fn fig9_left(cfg: &ExperimentConfig, committee: &Committee) -> Vec<Option<f64>> {
-    let h = &cfg.hysteresis.fig9_left;
-    let [lo, hi] = h.e1_range_m;
-    let mut trial = committee.trial(&[0.0; 6]);
-    let mut x = [lo, 0.0, 0.0, 1.0, 0.0, 0.0];
-    let hold = |trial: &mut CommitteeTrial<'_>, x: &mut [f64; 6], e1: f64, steps: usize| {
-        trial.impose(0, e1);
-        for _ in 0..steps {
-            trial.step(x);
-        }
-    };
-    hold(&mut trial, &mut x, lo, h.settle_steps);
-    let mut switches = Vec::new();
-    for _ in 0..h.repeats {
-        for (from, to) in [(lo, hi), (hi, lo)] {
-            let mut last: Option<(f64, f64)> = None;
-            let mut flip = None;
-            for i in 0..h.ramp_points {
-                let e1 = from + (to - from) * i as f64 / (h.ramp_points - 1) as f64;
-                hold(&mut trial, &mut x, e1, h.steps_per_point);
-                if let Some((e0, d0)) = last
-                    && flip.is_none()
-                    && d0.signum() != x[3].signum()
-                {
-                    flip = Some(0.5 * (e0 + e1));
-                }
-                last = Some((e1, x[3]));
-            }
-            switches.push(flip);
-        }
-    }
-    switches
-}
+use hysteresis_experiments::model::CommitteeConfig;
+use hysteresis_experiments::{dataset, fig7, fig9, model};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let m: u64 = std::env::args().nth(1).map_or(Ok(3), |s| s.parse())?;
     let cfg = ExperimentConfig::paper();
+    let size: usize = std::env::args()
+        .nth(1)
+        .map_or(Ok(cfg.tool_committee.size), |s| s.parse())?;
+    let committee = CommitteeConfig {
+        size,
+        ..cfg.tool_committee
+    };
+    committee.validate("M")?;
     let data = dataset::read_tool_csv(Path::new("fixtures/datasets/tool_train.csv"))?;
     let stick = cfg.tool_data.stick;
-    let f7 = &cfg.fig7;
+    let half_width = stick.morphology.indifference_half_width_m;
     for seed in cfg.network_seeds.iter().copied() {
-        let nets = (0..m.max(1))
-            .map(|j| {
-                model::train_tool_net(
-                    &cfg.tool_net,
-                    &cfg.tool_families,
-                    &stick,
-                    &data,
-                    seed + 100 * j,
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let committee = Committee::new(nets)?;
-        // Fig. 7's trials, from the starts `fig7::run_trials` uses.
-        let (mut position_cm, mut orientation_deg, mut within, mut beyond) = (0.0, 0.0, 0, 0);
-        for i in 0..f7.trials {
-            let (config, start) = fig7::trial_start(f7, i);
-            let p = config.to_array();
-            let mut trial = committee.trial(&p);
-            let mut x = start.to_array();
-            for _ in 0..f7.steps {
-                trial.step(&mut x);
-            }
-            let end = Grasp::from_array(x);
-            let pe = stick.position_error(&config, &end);
-            let oe = stick.orientation_error(&config, &end).to_degrees();
-            position_cm += 100.0 * pe / f7.trials as f64;
-            orientation_deg += oe / f7.trials as f64;
-            within += usize::from(pe <= 0.01 && oe <= 1.0);
-            beyond += usize::from(stick.distance_beyond_ends(&config, end.position) > 0.01);
-        }
-        let switches: Vec<String> = fig9_left(&cfg, &committee)
-            .iter()
-            .map(|s| s.map_or("none".into(), |v| format!("{v:+.3}")))
-            .collect();
+        let nets = model::train_tool_committee(
+            &cfg.tool_net,
+            &cfg.tool_families,
+            &committee,
+            &stick,
+            &data,
+            seed,
+        )?;
+        let f7 = fig7::summarize(&fig7::run_trials(&cfg.fig7, &nets, &stick));
+        let f9 = fig9::run(&cfg.hysteresis.fig9_left, &nets)?;
+        let switch = |s: Option<f64>| s.map_or("none".into(), |v| format!("{v:+.3} m"));
         println!(
-            "M = {m}, seed {seed}: Fig. 7 {position_cm:.2} cm, {orientation_deg:.2} deg, {within} of {} \
-             within 1 cm and 1 deg, {beyond} past an end; Fig. 9 left switches {}",
-            f7.trials,
-            switches.join(" ")
+            "M = {size}, seed {seed}: Fig. 7 left {:.2} cm / {:.2} deg, right {:.2} cm / {:.2} deg, \
+             {:.0}% within 1 cm and 1 deg, {:.0}% past an end; Fig. 9 left switches {} / {}, \
+             loop open and persistent: {}",
+            f7.left.position_cm.mean,
+            f7.left.orientation_deg.mean,
+            f7.right.position_cm.mean,
+            f7.right.orientation_deg.mean,
+            100.0 * f7.within_1cm_1deg,
+            100.0 * f7.beyond_ends,
+            switch(f9.switch_forward_m),
+            switch(f9.switch_backward_m),
+            f9.switches().open_beyond(half_width) && f9.persistent,
         );
     }
     Ok(())

@@ -18,7 +18,7 @@ use crate::fig8::Fig8Config;
 use crate::fig9::HysteresisConfig;
 use crate::fig9_right::Fig9RightConfig;
 use crate::io::read_text;
-use crate::model::StartSequences;
+use crate::model::{CommitteeConfig, StartSequences};
 use crate::placement::Placement;
 use crate::robot_data::RobotDataConfig;
 use crate::table1::Table1Config;
@@ -42,6 +42,10 @@ pub struct ExperimentConfig {
     /// [`tool_families_preset`].
     #[serde(default)]
     pub tool_families: Vec<ExtraFamily>,
+    /// How many tool ELMs run as one (M) and their seeds ([`CommitteeConfig`]; not in the
+    /// paper, whose tool ELM is one net: `{"size": 1}`). Every tool-ELM protocol (Fig. 5-7,
+    /// Fig. 9 left and its Eq. 7-8 run, the variants) runs on the committee.
+    pub tool_committee: CommitteeConfig,
     /// The IK ELM: state prediction and ELM hyperparameters.
     pub ik_net: SpConfig,
     /// Extra sequence families of the IK ELM (own K, own row weight; not in the paper):
@@ -76,20 +80,25 @@ pub struct ExperimentConfig {
     pub bimanual: BimanualConfig,
 }
 
-/// The tool ELM of Fig. 5-7 and Fig. 9 left (one net for all of them): the paper's 7 local
-/// sequences (Sigma = 0.001, K = 5) with the perturbed grasp axes put back on the unit sphere,
-/// where the closed loop keeps them, dt = 1, R = 1000, alpha = 1e-6, and input weights drawn
-/// from U(-0.06, 0.06) on the tool pose p and U(-0.2, 0.2) on the state e. The small scale on p
-/// makes the flow change slowly with the tool pose, so that the 1000 samples of D1 cover the
-/// poses between them: Fig. 7's errors and spread fall by half or more against 0.2 on p
-/// (`docs/REPRODUCTION.md`, "How the tool ELM was chosen").
+/// Each tool ELM of the committee of Fig. 5-7 and Fig. 9 left (one committee for all of them,
+/// [`ExperimentConfig::tool_committee`]): the paper's 7 local sequences (Sigma = 0.001, K = 5)
+/// with the perturbed grasp axes put back on the unit sphere, where the closed loop keeps them,
+/// dt = 1, R = 500 (the paper's R = 1000 is split over the committee's nets), alpha = 1e-6, and
+/// input weights drawn from U(-0.06, 0.06) on the tool pose p and U(-0.2, 0.2) on the state e.
+/// The small scale on p makes the flow change slowly with the tool pose, so that the 1000
+/// samples of D1 cover the poses between them: Fig. 7's errors and spread fall by half or more
+/// against 0.2 on p (`docs/REPRODUCTION.md`, "How the tool ELM was chosen").
 pub fn tool_net_preset() -> SpConfig {
     let mut sp = tool_use::coupled::tool_net_preset();
     sp.elm = sp
         .elm
+        .with_n_hidden(TOOL_NET_HIDDEN)
         .with_input_weight_scales([[0.06; 6], [0.2; 6]].concat());
     sp
 }
+
+/// R of each net of the tool-ELM committee ([`tool_net_preset`]).
+pub const TOOL_NET_HIDDEN: usize = 500;
 
 /// The tool ELM's extra families ([`tool_net_preset`]):
 /// - 3 along-axis sequences per sample ([`AlongAxisSequences`]: variance 0.02 m^2 along the
@@ -125,6 +134,7 @@ impl ExperimentConfig {
             placement: Placement::paper(),
             tool_net: tool_net_preset(),
             tool_families: tool_families_preset(),
+            tool_committee: CommitteeConfig::preset(),
             ik_net,
             ik_families: Vec::new(),
             ik_start_sequences: Some(StartSequences::preset()),
@@ -182,6 +192,7 @@ impl ExperimentConfig {
                     .map_err(|e| ExperimentError::config(format!("{name}[{i}]"), e.to_string()))?;
             }
         }
+        self.tool_committee.validate("tool_committee")?;
         if let Some(s) = &self.ik_start_sequences {
             s.validate("ik_start_sequences")?;
         }

@@ -25,7 +25,7 @@ use glam::DVec3;
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::Dynamics;
 use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
 
 use crate::ExperimentError;
@@ -207,7 +207,7 @@ pub struct Fig5Result {
 /// parameters, 6 state components).
 pub fn run(
     cfg: &Fig5Config,
-    net: &DynamicElm,
+    net: &(impl Dynamics + Sync),
     stick: &Stick,
 ) -> Result<Fig5Result, ExperimentError> {
     cfg.validate("fig5")?;

@@ -28,7 +28,7 @@ use glam::DVec3;
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::Dynamics;
 use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig};
 
 use crate::ExperimentError;
@@ -281,7 +281,7 @@ fn principal_angle_deg(points: &[[f64; 3]]) -> f64 {
 /// [`ExperimentError::Config`] if `cfg` or `stick` is invalid or `net` is not a tool ELM.
 pub fn run(
     cfg: &Fig6Config,
-    net: &DynamicElm,
+    net: &(impl Dynamics + Sync),
     stick: &Stick,
 ) -> Result<Fig6Result, ExperimentError> {
     cfg.validate("fig6")?;
@@ -314,7 +314,7 @@ pub fn run(
             for &z in &zs {
                 for &x in &xs {
                     let mut s = state(x, z);
-                    net.project(&mut s);
+                    trial.net().project(&mut s);
                     trial.step(&mut s);
                     let (dx, dz) = (s[0] - x, s[2] - z);
                     flow.push([round5(x), round5(z), round5(dx), round5(dz)]);

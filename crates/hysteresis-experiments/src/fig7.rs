@@ -12,7 +12,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::Dynamics;
 use stick_tool::{Grasp, Solution, Stick, Tool, ToolConfig, ToolConfigRange};
 
 use crate::ExperimentError;
@@ -156,7 +156,11 @@ pub fn trial_start(cfg: &Fig7Config, i: usize) -> (ToolConfig, Grasp) {
 }
 
 /// Runs the trials (in parallel; trial `i` starts at [`trial_start`]).
-pub fn run_trials(cfg: &Fig7Config, net: &DynamicElm, stick: &Stick) -> Vec<GraspTrial> {
+pub fn run_trials(
+    cfg: &Fig7Config,
+    net: &(impl Dynamics + Sync),
+    stick: &Stick,
+) -> Vec<GraspTrial> {
     (0..cfg.trials)
         .into_par_iter()
         .map(|i| {

@@ -11,8 +11,9 @@
 use faer::Mat;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::{DynamicElm, SequenceFamily, SpConfig, SpError, train_families};
+use state_prediction::{Committee, DynamicElm, SequenceFamily, SpConfig, SpError, train_families};
 use stick_tool::Stick;
 use tool_use::ExtraFamily;
 
@@ -61,6 +62,104 @@ pub fn train_tool_net_with(
     let mut rng = rng_for(seed, TOOL_NET_STREAM);
     let net = train_families(cfg, p.as_ref(), e.as_ref(), families, &mut rng)?;
     Ok(net.with_unit_block(3..6)?)
+}
+
+/// M tool ELMs run as one closed loop on the mean of their velocities
+/// ([`state_prediction::Committee`]; not in the paper, whose tool ELM is one net). Member `j` of
+/// network seed `s` is trained as [`train_tool_net`] with seed `s + j * seed_stride`, so member
+/// 0 is the seed's single net and `size = 1` gives the single net's numbers bit for bit. The
+/// members share D1 and every hyperparameter; they differ only in their draws (hidden layer,
+/// sequences). Fixpoints the data put there are common to all of them, the spurious ones
+/// (beyond the stick ends, at strongly turned poses) differ from net to net and the mean
+/// weakens them (`docs/REPRODUCTION.md`, "A committee of tool ELMs").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default = "CommitteeConfig::preset", deny_unknown_fields)]
+pub struct CommitteeConfig {
+    /// M, the number of nets (1: the single net).
+    pub size: usize,
+    /// Offset between the members' seeds. Network seeds closer than `size * seed_stride` share
+    /// members.
+    pub seed_stride: u64,
+}
+
+impl CommitteeConfig {
+    /// The preset: M = 5 nets (of R = 500 each in the preset), seeds `s`, `s + 100`, ...,
+    /// `s + 400`.
+    pub fn preset() -> Self {
+        Self {
+            size: 5,
+            seed_stride: 100,
+        }
+    }
+
+    /// One net: the paper's setting.
+    pub fn single() -> Self {
+        Self {
+            size: 1,
+            ..Self::preset()
+        }
+    }
+
+    /// The seeds of network seed `seed`'s members, in the committee's order.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] if a member's seed overflows `u64`.
+    pub fn member_seeds(&self, seed: u64) -> Result<Vec<u64>, ExperimentError> {
+        (0..self.size as u64)
+            .map(|j| {
+                j.checked_mul(self.seed_stride)
+                    .and_then(|o| seed.checked_add(o))
+                    .ok_or_else(|| {
+                        ExperimentError::config(
+                            "tool_committee.seed_stride",
+                            format!("member {j} of seed {seed} has no u64 seed"),
+                        )
+                    })
+            })
+            .collect()
+    }
+
+    /// Checks the fields; the error names the first bad one.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`].
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        if self.size == 0 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.size"),
+                "M must be at least 1",
+            ));
+        }
+        if self.size > 1 && self.seed_stride == 0 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.seed_stride"),
+                "must be > 0 for more than one net (else the members are one net M times)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The committee of tool ELMs of network seed `seed` ([`CommitteeConfig`]): its members
+/// trained as [`train_tool_net`] (in parallel; each from its own seed, so the result does not
+/// depend on the thread count).
+///
+/// # Errors
+/// As [`train_tool_net`], and [`CommitteeConfig::member_seeds`].
+pub fn train_tool_committee(
+    cfg: &SpConfig,
+    families: &[ExtraFamily],
+    committee: &CommitteeConfig,
+    stick: &Stick,
+    data: &[ToolSample],
+    seed: u64,
+) -> Result<Committee, ExperimentError> {
+    let nets = committee
+        .member_seeds(seed)?
+        .into_par_iter()
+        .map(|s| train_tool_net(cfg, families, stick, data, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Committee::new(nets)?)
 }
 
 /// [`train_tool_net_with`] for several settings of the families' row weights (one net per

@@ -23,11 +23,14 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
     let _ = writeln!(
         md,
         "\nFig. 7 (first seed): {} left / {} right trials; {:.0}% of all trials end within 1 cm and \
-         1 deg; {:.0}% end with a thumb direction the morphology forbids where they end.\n",
+         1 deg; {:.0}% end with a thumb direction the morphology forbids where they end; {:.0}% \
+         end more than 1 cm past a stick end. The tool ELM of Fig. 5-7 and Fig. 9 left: {}.\n",
         f.left.trials,
         f.right.trials,
         100.0 * f.within_1cm_1deg,
-        100.0 * f.morphology_violations
+        100.0 * f.morphology_violations,
+        100.0 * f.beyond_ends,
+        tool_net_summary(&results.config),
     );
     let t = &results.table1;
     let _ = writeln!(
@@ -604,4 +607,18 @@ fn tool_use_report(md: &mut String, results: &Results) {
             .collect::<Vec<_>>()
             .join(", ")
     );
+}
+
+/// What the tool ELM of Fig. 5-7 is: one net or a committee, and each net's R.
+fn tool_net_summary(cfg: &crate::config::ExperimentConfig) -> String {
+    let (m, r) = (cfg.tool_committee.size, cfg.tool_net.elm.n_hidden);
+    if m == 1 {
+        format!("one net (R = {r})")
+    } else {
+        format!(
+            "a committee of {m} nets (R = {r} each, seeds s + {} j) run as one closed loop on the \
+             mean of their velocities",
+            cfg.tool_committee.seed_stride
+        )
+    }
 }

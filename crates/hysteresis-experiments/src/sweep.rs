@@ -1,5 +1,6 @@
 //! `cargo xtask sweep`: one-at-a-time sweeps of the hyperparameters the paper leaves open, around
-//! the preset, on the committed datasets. Each point retrains one network and re-runs its
+//! the preset, on the committed datasets. Each point retrains one network (the tool ELM's
+//! committee of `tool_committee.size` nets) and re-runs its
 //! protocols (Fig. 7 and Fig. 9 left for the tool ELM, Table 1 for the IK ELM) for each sweep
 //! seed. A point may add any extra sequence family ([`ExtraFamily`]), the grasp-axis one
 //! included.
@@ -13,7 +14,7 @@ use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::ToolSample;
-use crate::model::StartSequences;
+use crate::model::{CommitteeConfig, StartSequences};
 use crate::reproduce::{Event, table1_result};
 use crate::robot_data::RobotSample;
 use crate::stats::MeanStd;
@@ -45,6 +46,8 @@ pub struct SweepPoint {
     /// The IK ELM's start sequences (`ExperimentConfig::ik_start_sequences`; none on a tool
     /// ELM).
     pub start_sequences: Option<StartSequences>,
+    /// The tool ELM's committee (`ExperimentConfig::tool_committee`; none on an IK ELM).
+    pub committee: Option<CommitteeConfig>,
 }
 
 /// The scores of one sweep point (means over the sweep seeds of the per-seed means).
@@ -86,6 +89,7 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                 config,
                 families,
                 start_sequences,
+                committee: (net == Net::Tool).then_some(base.tool_committee),
             });
         };
         let mut add_with =
@@ -274,6 +278,30 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
             }
         }
     }
+    // The committee's size M, after the tool ELM's other points: what each further net buys.
+    let first_ik = points.iter().position(|p| p.net == Net::Ik);
+    let tool_preset = points
+        .iter()
+        .find(|p| p.net == Net::Tool && p.parameter == "preset")
+        .cloned();
+    if let Some(preset) = tool_preset {
+        let at = first_ik.unwrap_or(points.len());
+        let sizes = [1, 2, 5]
+            .into_iter()
+            .filter(|&m| m != base.tool_committee.size);
+        let added: Vec<SweepPoint> = sizes
+            .map(|size| SweepPoint {
+                parameter: "committee size M (tool ELMs run as one, seeds s + 100 j)".into(),
+                value: format!("{size}"),
+                committee: Some(CommitteeConfig {
+                    size,
+                    ..base.tool_committee
+                }),
+                ..preset.clone()
+            })
+            .collect();
+        points.splice(at..at, added);
+    }
     points
 }
 
@@ -324,8 +352,14 @@ fn score_point(
     Ok(match point.net {
         Net::Tool => {
             let stick: Stick = base.tool_data.stick;
-            let net =
-                model::train_tool_net(&point.config, &point.families, &stick, data.tool, seed)?;
+            let net = model::train_tool_committee(
+                &point.config,
+                &point.families,
+                &point.committee.unwrap_or(base.tool_committee),
+                &stick,
+                data.tool,
+                seed,
+            )?;
             let r = fig7::summarize(&fig7::run_trials(&base.fig7, &net, &stick));
             let f9 = fig9::run(&base.hysteresis.fig9_left, &net)?;
             let half_width = stick.morphology.indifference_half_width_m;

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::Dynamics;
 use stick_tool::{Stick, ToolConfig};
 
 use crate::ExperimentError;
@@ -173,7 +173,7 @@ pub(crate) struct Run {
 /// step indices), summing the position path length and noting the first step within `segment`'s
 /// distance (no allocation in the loop).
 pub(crate) fn run_from(
-    net: &DynamicElm,
+    net: &impl Dynamics,
     config: &ToolConfig,
     start: [f64; 6],
     steps: usize,
@@ -182,7 +182,7 @@ pub(crate) fn run_from(
 ) -> Run {
     let mut trial = net.trial(&config.to_array());
     let mut x = start;
-    net.project(&mut x);
+    trial.net().project(&mut x);
     let mut positions = Vec::with_capacity(recorded.len());
     let mut axes = Vec::with_capacity(recorded.len());
     let mut next = 0;
@@ -219,7 +219,7 @@ pub(crate) fn run_from(
 }
 
 /// A config error unless `net` is a tool ELM (6 parameters, 6 state components).
-pub(crate) fn check_tool_net(net: &DynamicElm, prefix: &str) -> Result<(), ExperimentError> {
+pub(crate) fn check_tool_net(net: &impl Dynamics, prefix: &str) -> Result<(), ExperimentError> {
     if net.n_params() != 6 || net.n_state() != 6 {
         return Err(ExperimentError::config(
             format!("{prefix}.net"),

@@ -1,7 +1,8 @@
 //! `sp_train/1000`: SP synthesis plus training, N = 1000 samples (28,000 rows), P = X = 6,
 //! R = 500. `elm_step/500`: one closed-loop step of Eq. 2 (6 parameters + 6 state, R = 500,
-//! O = 6) through a per-trial context. `committee_step/3x500`: the same step for a committee of
-//! three such nets (the mean of their velocities).
+//! O = 6) through a per-trial context. `committee_step/3x500`, `/5x500`: the same step for a
+//! committee of three or five such nets (the mean of their velocities; five is the tool-ELM
+//! preset's committee), through the same `Trial`.
 
 #![allow(missing_docs)]
 
@@ -85,20 +86,24 @@ fn bench_stepper(
 
 fn bench_committee_step(c: &mut Criterion) {
     let (p, x) = samples(200, 12);
-    let nets = (2..5)
-        .map(|seed| {
-            train(
-                &cfg(),
-                p.as_ref(),
-                x.as_ref(),
-                &mut ChaCha8Rng::seed_from_u64(seed),
-            )
-            .unwrap()
-        })
-        .collect();
-    let committee = Committee::new(nets).unwrap();
-    let mut trial = committee.trial(&first_params(&p));
-    bench_stepper(c, "committee_step", "3x500", &x, |state| trial.step(state));
+    // M = 3 and M = 5 (the tool-ELM preset's committee).
+    for m in [3u64, 5] {
+        let nets = (2..2 + m)
+            .map(|seed| {
+                train(
+                    &cfg(),
+                    p.as_ref(),
+                    x.as_ref(),
+                    &mut ChaCha8Rng::seed_from_u64(seed),
+                )
+                .unwrap()
+            })
+            .collect();
+        let committee = Committee::new(nets).unwrap();
+        let mut trial = committee.trial(&first_params(&p));
+        let name = format!("{m}x500");
+        bench_stepper(c, "committee_step", &name, &x, |state| trial.step(state));
+    }
 }
 
 criterion_group!(benches, bench_train, bench_step, bench_committee_step);

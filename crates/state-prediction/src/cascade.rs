@@ -1,6 +1,6 @@
 //! Two dynamic ELMs in series (Eq. 7-8): the second is parametrised by the first's state.
 
-use crate::{DynamicElm, SpError, Trial};
+use crate::{Dynamics, SpError, Trial};
 
 /// Maps the first net's state `e` to the second net's parameters.
 pub trait ParamMap {
@@ -40,7 +40,8 @@ pub struct CascadeReport {
     pub diverged: bool,
 }
 
-/// A cascade of two [`DynamicElm`]s, Eq. 7-8:
+/// A cascade of two [`DynamicElm`](crate::DynamicElm)s (or [`Committee`](crate::Committee)s:
+/// any [`Dynamics`]), Eq. 7-8:
 /// `e^(k+1) = e^k + dt v1(p^k, e^k)`, `q^(k+1) = q^k + dt v2(m(e^k), q^k)`, where `m` is the
 /// parameter map. The second net sees the first's state at time k, before its update.
 ///
@@ -56,9 +57,9 @@ pub struct Cascade<'a, M: ParamMap = Identity> {
 impl<'a, M: ParamMap> Cascade<'a, M> {
     /// A cascade with parameters `p` for the first net. `map` sends the first net's state
     /// (length X1) to the second's parameters (length P2).
-    pub fn new(
-        first: &'a DynamicElm,
-        second: &'a DynamicElm,
+    pub fn new<A: Dynamics + ?Sized, B: Dynamics + ?Sized>(
+        first: &'a A,
+        second: &'a B,
         p: &[f64],
         map: M,
     ) -> Result<Self, SpError> {

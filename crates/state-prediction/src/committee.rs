@@ -2,11 +2,10 @@
 //! loop whose velocity is the mean of theirs, `x^(k+1) = x^k + dt (1/M) sum_m y_m(p, x^k)`
 //! (Eq. 2 with the mean of the M outputs). Nets trained from the same data with different
 //! seeds share the fixpoints the data put there and disagree on the spurious ones, which the
-//! mean weakens.
+//! mean weakens. A committee's [`Trial`] is the one type every protocol runs, so anything that
+//! takes a [`Dynamics`] takes a committee; with one net it gives that net's bits.
 
-use elm_core::{ElmScratch, PartialInput};
-
-use crate::{DynamicElm, SpError};
+use crate::{DynamicElm, Dynamics, SpError, Trial};
 
 /// M dynamic ELMs run as one (module docs).
 ///
@@ -90,110 +89,33 @@ impl Committee {
         self.nets[0].n_state()
     }
 
-    /// A trial with parameters `p` (each net's parameter part computed once, as
-    /// [`DynamicElm::trial`]).
+    /// A trial with parameters `p`: a [`Trial`] whose steps move by the mean of the nets'
+    /// velocities (each net's parameter part computed once, as [`DynamicElm::trial`]).
     ///
     /// # Panics
     /// If `p.len() != P`.
     #[track_caller]
-    pub fn trial(&self, p: &[f64]) -> CommitteeTrial<'_> {
-        assert_eq!(p.len(), self.n_params(), "trial: parameter length");
-        CommitteeTrial {
-            committee: self,
-            partials: self.nets.iter().map(|n| n.elm.partial_input(p)).collect(),
-            scratch: self.nets.iter().map(|n| n.elm.scratch()).collect(),
-            velocity: vec![0.0; self.n_state()],
-            sum: vec![0.0; self.n_state()],
-            previous: vec![0.0; self.n_state()],
-            imposed: Vec::new(),
-        }
+    pub fn trial(&self, p: &[f64]) -> Trial<'_> {
+        Trial::of(&self.nets[0], &self.nets[1..], p)
     }
 }
 
-/// A run of a [`Committee`] with fixed (or reset) parameters; allocation-free steps.
-#[derive(Clone, Debug)]
-pub struct CommitteeTrial<'a> {
-    committee: &'a Committee,
-    partials: Vec<PartialInput>,
-    scratch: Vec<ElmScratch>,
-    velocity: Vec<f64>,
-    sum: Vec<f64>,
-    previous: Vec<f64>,
-    imposed: Vec<(usize, f64)>,
+impl From<DynamicElm> for Committee {
+    /// The committee of one net, which steps with the net's own bits.
+    fn from(net: DynamicElm) -> Self {
+        Self { nets: vec![net] }
+    }
 }
 
-impl CommitteeTrial<'_> {
-    /// New parameters (a time-dependent `p^k`).
-    ///
-    /// # Panics
-    /// If `p.len() != P`.
-    #[track_caller]
-    pub fn set_params(&mut self, p: &[f64]) {
-        assert_eq!(
-            p.len(),
-            self.committee.n_params(),
-            "set_params: parameter length"
-        );
-        for (net, partial) in self.committee.nets.iter().zip(&mut self.partials) {
-            net.elm.partial_input_into(p, partial);
-        }
+impl Dynamics for Committee {
+    fn n_params(&self) -> usize {
+        Committee::n_params(self)
     }
-
-    /// Imposes `x[index] = value` after every step; imposing an index again replaces its
-    /// value.
-    ///
-    /// # Panics
-    /// If `index >= X`.
-    #[track_caller]
-    pub fn impose(&mut self, index: usize, value: f64) {
-        assert!(
-            index < self.committee.n_state(),
-            "impose: index out of range"
-        );
-        match self.imposed.iter_mut().find(|(i, _)| *i == index) {
-            Some(slot) => slot.1 = value,
-            None => self.imposed.push((index, value)),
-        }
+    fn n_state(&self) -> usize {
+        Committee::n_state(self)
     }
-
-    /// One step: `x += dt` times the mean of the nets' velocities, then the unit-block
-    /// projection, then the imposed components. Returns the Euclidean norm of the change of
-    /// `x`. With one net, the same bits as [`Trial::step`](crate::Trial::step).
-    ///
-    /// # Panics
-    /// If `x.len() != X`.
     #[track_caller]
-    pub fn step(&mut self, x: &mut [f64]) -> f64 {
-        let c = self.committee;
-        assert_eq!(x.len(), c.n_state(), "step: state length");
-        self.previous.copy_from_slice(x);
-        // The first net's velocity is the sum's start, so one net gives its own bits.
-        let nets = c.nets.iter().zip(&self.partials).zip(&mut self.scratch);
-        for (m, ((net, partial), scratch)) in nets.enumerate() {
-            if m == 0 {
-                net.elm
-                    .predict_with_partial_into(partial, x, &mut self.sum, scratch);
-            } else {
-                net.elm
-                    .predict_with_partial_into(partial, x, &mut self.velocity, scratch);
-                for (s, v) in self.sum.iter_mut().zip(&self.velocity) {
-                    *s += v;
-                }
-            }
-        }
-        let first = &c.nets[0];
-        let m = c.nets.len() as f64;
-        for (xi, s) in x.iter_mut().zip(&self.sum) {
-            *xi += first.dt * (s / m);
-        }
-        first.project(x);
-        for &(i, v) in &self.imposed {
-            x[i] = v;
-        }
-        x.iter()
-            .zip(&self.previous)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt()
+    fn trial(&self, p: &[f64]) -> Trial<'_> {
+        Committee::trial(self, p)
     }
 }

@@ -160,14 +160,7 @@ impl DynamicElm {
     #[track_caller]
     pub fn trial(&self, p: &[f64]) -> Trial<'_> {
         assert_eq!(p.len(), self.n_params, "trial: parameter length");
-        Trial {
-            net: self,
-            partial: self.elm.partial_input(p),
-            scratch: self.scratch(),
-            imposed: Vec::new(),
-            state_bound: f64::INFINITY,
-            state_box: None,
-        }
+        Trial::of(self, &[], p)
     }
 
     /// Runs a trial with parameters `p` from state `x` (updated in place); see [`Trial::run`].
@@ -180,16 +173,57 @@ impl DynamicElm {
     }
 }
 
-/// One trial of a [`DynamicElm`]: fixed (or explicitly updated) parameters, optional imposed
-/// state components, and its own work space. Steps do not allocate.
+/// One trial of a [`DynamicElm`] or of a [`Committee`](crate::Committee): fixed (or explicitly
+/// updated) parameters, optional imposed state components, and its own work space. Steps do
+/// not allocate.
 #[derive(Clone, Debug)]
 pub struct Trial<'a> {
     net: &'a DynamicElm,
     partial: PartialInput,
     scratch: StepScratch,
+    /// A committee's further nets (empty for one net), each with its parameter part and work
+    /// space.
+    members: Vec<Member<'a>>,
+    /// One member's velocity (empty for one net).
+    member_velocity: Vec<f64>,
     imposed: Vec<(usize, f64)>,
     state_bound: f64,
     state_box: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// A committee's net after the first, inside a [`Trial`].
+#[derive(Clone, Debug)]
+struct Member<'a> {
+    net: &'a DynamicElm,
+    partial: PartialInput,
+    scratch: ElmScratch,
+}
+
+/// What runs as Eq. 2 and hands out [`Trial`]s: one [`DynamicElm`] or a
+/// [`Committee`](crate::Committee) of them. The protocols that run trials take any of them.
+pub trait Dynamics {
+    /// P, the parameter size.
+    fn n_params(&self) -> usize;
+    /// X, the state size.
+    fn n_state(&self) -> usize;
+    /// A trial with parameters `p`.
+    ///
+    /// # Panics
+    /// If `p.len() != P`.
+    fn trial(&self, p: &[f64]) -> Trial<'_>;
+}
+
+impl Dynamics for DynamicElm {
+    fn n_params(&self) -> usize {
+        self.n_params
+    }
+    fn n_state(&self) -> usize {
+        DynamicElm::n_state(self)
+    }
+    #[track_caller]
+    fn trial(&self, p: &[f64]) -> Trial<'_> {
+        DynamicElm::trial(self, p)
+    }
 }
 
 /// Renormalises each block of `x` to unit Euclidean norm (a zero block is left as is): the
@@ -211,13 +245,49 @@ pub fn project_unit_blocks(blocks: &[Range<usize>], x: &mut [f64]) {
     }
 }
 
+impl<'a> Trial<'a> {
+    /// The trial of `first` and the further committee nets `others` (checked to fit together
+    /// by [`Committee::new`](crate::Committee::new)) with parameters `p`.
+    #[track_caller]
+    pub(crate) fn of(first: &'a DynamicElm, others: &'a [DynamicElm], p: &[f64]) -> Self {
+        assert_eq!(p.len(), first.n_params, "trial: parameter length");
+        Trial {
+            net: first,
+            partial: first.elm.partial_input(p),
+            scratch: first.scratch(),
+            members: others
+                .iter()
+                .map(|net| Member {
+                    net,
+                    partial: net.elm.partial_input(p),
+                    scratch: net.elm.scratch(),
+                })
+                .collect(),
+            member_velocity: if others.is_empty() {
+                Vec::new()
+            } else {
+                vec![0.0; first.n_state()]
+            },
+            imposed: Vec::new(),
+            state_bound: f64::INFINITY,
+            state_box: None,
+        }
+    }
+}
+
 impl Trial<'_> {
-    /// The network of this trial.
+    /// The network of this trial (a committee's first net).
     pub fn net(&self) -> &DynamicElm {
         self.net
     }
 
-    /// New parameters (for a time-dependent `p^k`): recomputes the parameter part.
+    /// M, the number of nets whose mean velocity steps this trial (1 for one net).
+    pub fn committee_size(&self) -> usize {
+        1 + self.members.len()
+    }
+
+    /// New parameters (for a time-dependent `p^k`): recomputes the parameter part (of every
+    /// net of a committee).
     ///
     /// # Panics
     /// If `p.len() != P`.
@@ -225,6 +295,9 @@ impl Trial<'_> {
     pub fn set_params(&mut self, p: &[f64]) {
         assert_eq!(p.len(), self.net.n_params, "set_params: parameter length");
         self.net.elm.partial_input_into(p, &mut self.partial);
+        for m in &mut self.members {
+            m.net.elm.partial_input_into(p, &mut m.partial);
+        }
     }
 
     /// Imposes `x[index] = value` after every step (and at the start of [`Trial::run`]);
@@ -317,9 +390,10 @@ impl Trial<'_> {
         }
     }
 
-    /// One step: `x += dt y(p, x)` (Eq. 2), then the unit-block projection, the state box (if
-    /// set), then the imposed components. Returns the Euclidean norm of the change of `x`. Same bits as
-    /// [`DynamicElm::step`] when nothing is imposed.
+    /// One step: `x += dt y(p, x)` (Eq. 2; for a committee of M nets `y` is the mean
+    /// `(1/M) sum_m y_m`, summed in the committee's order), then the unit-block projection,
+    /// the state box (if set), then the imposed components. Returns the Euclidean norm of the
+    /// change of `x`. Same bits as [`DynamicElm::step`] for one net when nothing is imposed.
     ///
     /// # Panics
     /// If `x.len() != X`.
@@ -331,9 +405,21 @@ impl Trial<'_> {
         self.net
             .elm
             .predict_with_partial_into(&self.partial, x, &mut s.velocity, &mut s.elm);
-        let dt = self.net.dt;
+        for m in &mut self.members {
+            m.net.elm.predict_with_partial_into(
+                &m.partial,
+                x,
+                &mut self.member_velocity,
+                &mut m.scratch,
+            );
+            for (v, w) in s.velocity.iter_mut().zip(&self.member_velocity) {
+                *v += w;
+            }
+        }
+        // Dividing by M = 1 is exact, so one net keeps its own bits.
+        let (dt, m) = (self.net.dt, (1 + self.members.len()) as f64);
         for (xi, v) in x.iter_mut().zip(&s.velocity) {
-            *xi += dt * v;
+            *xi += dt * (v / m);
         }
         self.net.project(x);
         if let Some((lower, upper)) = &self.state_box {

@@ -18,7 +18,8 @@
 //! wide [`GaussianFamily`] sequences with a small weight to widen the basins), fitted with
 //! weighted ridge sums; [`SpConfig::unit_blocks`] renormalises blocks of every synthesised
 //! point (and of the net's state); [`RunReport::diverged`] flags runs whose state became
-//! non-finite or left a bound ([`Trial::set_state_bound`]).
+//! non-finite or left a bound ([`Trial::set_state_bound`]); a [`Committee`] runs M nets as one
+//! closed loop on the mean of their velocities, through the same [`Trial`] (any [`Dynamics`]).
 //!
 //! **Target convention**: targets are the increments `x^(k+1) - x^(k)` of Eq. 4, *not*
 //! divided by `dt`. Eq. 2 then moves by `dt` times a training increment per step: `dt = 1`
@@ -58,9 +59,9 @@ mod synth;
 
 pub use approach::ApproachFamily;
 pub use cascade::{Cascade, CascadeReport, Identity, ParamMap};
-pub use committee::{Committee, CommitteeTrial};
+pub use committee::Committee;
 pub use config::{PerturbationConfig, PerturbationSpace, SpConfig, Variance, WideMixture};
-pub use dynamic::{DynamicElm, RunReport, StepScratch, Trial, project_unit_blocks};
+pub use dynamic::{DynamicElm, Dynamics, RunReport, StepScratch, Trial, project_unit_blocks};
 pub use error::SpError;
 pub use synth::{
     GaussianFamily, GaussianPerturbation, PerturbationSampler, SequenceFamily, SpDataset,

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::{Cascade, DynamicElm, ParamMap};
+use state_prediction::{Cascade, Dynamics, ParamMap};
 
 use super::{Driven, Fig9LeftConfig, first_crossing, range_of};
 use crate::ExperimentError;
@@ -53,8 +53,8 @@ pub struct Fig9CoupledResult {
 /// posture becomes non-finite.
 pub fn run_coupled(
     cfg: &Fig9LeftConfig,
-    tool_net: &DynamicElm,
-    ik_net: &DynamicElm,
+    tool_net: &impl Dynamics,
+    ik_net: &impl Dynamics,
     start_q: &[f64],
     placement: &Placement,
     arm: &tool_use::ArmDescription,

@@ -22,7 +22,7 @@ mod coupled;
 mod variants;
 
 use serde::{Deserialize, Serialize};
-use state_prediction::{DynamicElm, Trial};
+use state_prediction::{Dynamics, Trial};
 
 use crate::ExperimentError;
 
@@ -224,7 +224,7 @@ pub fn max_drift(repeats: &[Switches]) -> Option<f64> {
 /// # Errors
 /// [`ExperimentError::Config`] for an invalid `cfg`, [`ExperimentError::Generation`] for a
 /// net that is not a tool ELM (6 parameters, 6 states).
-pub fn run(cfg: &Fig9LeftConfig, net: &DynamicElm) -> Result<Fig9LeftResult, ExperimentError> {
+pub fn run(cfg: &Fig9LeftConfig, net: &impl Dynamics) -> Result<Fig9LeftResult, ExperimentError> {
     cfg.validate("fig9_left")?;
     if (net.n_params(), net.n_state()) != (6, 6) {
         return Err(ExperimentError::Generation {

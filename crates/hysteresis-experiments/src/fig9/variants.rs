@@ -102,7 +102,7 @@ pub struct HysteresisConfig {
     pub choice: VariantChoice,
     /// The comparison runs on the first this many network seeds; the chosen variant on all.
     /// 0: no comparison, the net named by `choice` only (the default: the comparison costs
-    /// about 25 s; `fixtures/configs/fig9_variants.json` runs it on 3 seeds).
+    /// about 70 s with committees of five; `fixtures/configs/fig9_variants.json` runs it on 3 seeds).
     pub compare_seeds: usize,
     /// The protocol.
     pub fig9_left: Fig9LeftConfig,

@@ -1,7 +1,7 @@
 //! The paper's protocols on one network seed: the tool ELM (Fig. 5-7, Fig. 9 left), the IK ELM
 //! (Table 1, Fig. 9 right) and, on the compared seeds, the Fig. 9 left variants.
 
-use state_prediction::DynamicElm;
+use state_prediction::{Committee, DynamicElm};
 use tool_use::ArmDescription;
 
 use super::datasets::Datasets;
@@ -68,8 +68,8 @@ impl PaperInputs {
 pub(super) struct PaperRun {
     /// The seed's numbers.
     pub(super) paper: PaperSeed,
-    /// The Fig. 7 tool ELM.
-    pub(super) tool_net: DynamicElm,
+    /// The Fig. 7 tool ELM (a committee of `tool_committee.size` nets).
+    pub(super) tool_net: Committee,
     /// The Table 1 IK ELM.
     pub(super) ik_net: DynamicElm,
     /// Fig. 5 and 6 (first seed only).
@@ -95,8 +95,21 @@ pub(super) fn run_seed(
     let Datasets {
         tool, train, test, ..
     } = &inputs.data;
-    let tool_net = clock.phase(&format!("seed {seed}: train tool ELM"), || {
-        model::train_tool_net(&cfg.tool_net, &cfg.tool_families, stick, tool, seed)
+    let m = cfg.tool_committee.size;
+    let what = if m == 1 {
+        format!("seed {seed}: train tool ELM")
+    } else {
+        format!("seed {seed}: train tool ELMs (a committee of {m})")
+    };
+    let tool_net = clock.phase(&what, || {
+        model::train_tool_committee(
+            &cfg.tool_net,
+            &cfg.tool_families,
+            &cfg.tool_committee,
+            stick,
+            tool,
+            seed,
+        )
     })?;
     let fig7 = clock.phase(
         &format!("seed {seed}: Fig. 7 ({} trials)", cfg.fig7.trials),

@@ -2,7 +2,7 @@
 //! config's rule or name, and that one run on every seed.
 
 use rayon::prelude::*;
-use state_prediction::{DynamicElm, SequenceFamily, Variance};
+use state_prediction::{Committee, SequenceFamily, Variance};
 use stick_tool::Stick;
 
 use super::Clock;
@@ -16,16 +16,18 @@ use crate::fig9::{
 };
 use crate::model;
 
-/// One variant on one seed: its numbers and its net (kept for the coupled run).
+/// One variant on one seed: its numbers and its committee of tool ELMs (kept for the coupled
+/// run).
 #[derive(Clone)]
 pub(super) struct VariantOutcome {
     pub(super) fig7: Fig7Result,
     pub(super) fig9: Fig9LeftResult,
-    pub(super) net: DynamicElm,
+    pub(super) net: Committee,
 }
 
 /// Trains the Fig. 9 left variants `group` (which differ at most in their families' row
-/// weights) for one seed from one set of sequences, and runs Fig. 7 and Fig. 9 left on each.
+/// weights) for one seed from one set of sequences per committee member
+/// (`tool_committee`), and runs Fig. 7 and Fig. 9 left on each variant's committee.
 fn run_variant_group(
     cfg: &ExperimentConfig,
     group: &[&ToolNetVariant],
@@ -35,10 +37,30 @@ fn run_variant_group(
 ) -> Result<Vec<VariantOutcome>, ExperimentError> {
     let v = group[0];
     let weights: Vec<Vec<f64>> = group.iter().map(|v| v.weights()).collect();
-    let families = v.families_on(stick);
-    let families: Vec<&dyn SequenceFamily> = families.iter().map(AsRef::as_ref).collect();
-    let nets = model::train_tool_net_weights(&v.tool_net, &families, &weights, tool, seed)?;
-    nets.into_par_iter()
+    // Each member seed trains every setting at once; committee k takes setting k of each.
+    let mut members = cfg
+        .tool_committee
+        .member_seeds(seed)?
+        .into_par_iter()
+        .map(|s| {
+            let families = v.families_on(stick);
+            let families: Vec<&dyn SequenceFamily> = families.iter().map(AsRef::as_ref).collect();
+            model::train_tool_net_weights(&v.tool_net, &families, &weights, tool, s)
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .map(Vec::into_iter)
+        .collect::<Vec<_>>();
+    let committees = (0..group.len())
+        .map(|_| {
+            let nets = members
+                .iter_mut()
+                .map(|m| m.next().expect("one net per setting"));
+            Committee::new(nets.collect())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    committees
+        .into_par_iter()
         .map(|net| {
             Ok(VariantOutcome {
                 fig7: fig7::summarize(&fig7::run_trials(&cfg.fig7, &net, stick)),
@@ -183,6 +205,13 @@ fn fig7_net_description(cfg: &ExperimentConfig) -> String {
     for f in &cfg.tool_families {
         d.push_str(", plus ");
         d.push_str(&f.describe());
+    }
+    let m = cfg.tool_committee.size;
+    if m > 1 {
+        d.push_str(&format!(
+            "; a committee of {m} such nets (R = {} each), the mean of their velocities",
+            elm.n_hidden
+        ));
     }
     d
 }

@@ -123,8 +123,8 @@ fn the_rule_picks_the_most_accurate_variant_with_an_open_persistent_loop_on_ever
 
 #[test]
 fn the_fig7_net_opens_a_persistent_loop_beyond_the_zones_and_not_without_its_grasp_axis_family() {
-    // The paper's D1 and the preset's tool ELM, which the preset reports as Fig. 9 left: the
-    // property, not the published numbers.
+    // The paper's D1 and the preset's committee of tool ELMs, which the preset reports as
+    // Fig. 9 left: the property, not the published numbers.
     use tool_use::ExtraFamily;
     let data = dataset::generate_tool_dataset(&ToolDataConfig::paper());
     let cfg = ExperimentConfig::paper();
@@ -142,9 +142,20 @@ fn the_fig7_net_opens_a_persistent_loop_beyond_the_zones_and_not_without_its_gra
         .cloned()
         .collect();
     assert_eq!(without_axis.len() + 1, cfg.tool_families.len());
+    let committee = |families: &[ExtraFamily], seed| {
+        model::train_tool_committee(
+            &cfg.tool_net,
+            families,
+            &cfg.tool_committee,
+            &stick,
+            &data,
+            seed,
+        )
+        .unwrap()
+    };
     for seed in [1, 2] {
-        let net =
-            model::train_tool_net(&cfg.tool_net, &cfg.tool_families, &stick, &data, seed).unwrap();
+        let net = committee(&cfg.tool_families, seed);
+        assert_eq!(net.nets().len(), cfg.tool_committee.size);
         let r = fig9::run(protocol, &net).unwrap();
         assert_eq!(r.repeats.len(), protocol.repeats);
         assert_eq!(r.repeats[0], r.switches());
@@ -162,8 +173,7 @@ fn the_fig7_net_opens_a_persistent_loop_beyond_the_zones_and_not_without_its_gra
         }
         assert!(r.persistent, "seed {seed}");
         // Without the grasp-axis family the same net has no such loop: that family opens it.
-        let local =
-            model::train_tool_net(&cfg.tool_net, &without_axis, &stick, &data, seed).unwrap();
+        let local = committee(&without_axis, seed);
         let l = fig9::run(protocol, &local).unwrap();
         assert!(!l.switches().open_beyond(half_width), "seed {seed}: {l:?}");
         // Deterministic: the same net gives the same sweeps.
@@ -366,4 +376,84 @@ fn extra_families_are_one_type_for_the_paper_nets_the_variants_and_the_sweep() {
             .iter()
             .all(|p| p.families.len() == 1 && is_axis(&p.families[0]))
     );
+}
+
+#[test]
+fn a_committee_of_one_is_the_single_net_and_its_members_have_their_own_seeds() {
+    use hysteresis_experiments::ExperimentError;
+    use hysteresis_experiments::fig7;
+    use hysteresis_experiments::model::CommitteeConfig;
+    // A small tool ELM (N = 200, R = 60) keeps this quick; the property does not depend on R.
+    let data = dataset::generate_tool_dataset(&ToolDataConfig {
+        n_samples: 200,
+        ..ToolDataConfig::paper()
+    });
+    let cfg = ExperimentConfig::paper();
+    let mut sp = cfg.tool_net.clone();
+    sp.elm = sp.elm.with_n_hidden(60);
+    let stick = cfg.tool_data.stick;
+    let fig7_cfg = fig7::Fig7Config {
+        trials: 10,
+        ..cfg.fig7.clone()
+    };
+    let single = model::train_tool_net(&sp, &cfg.tool_families, &stick, &data, 3).unwrap();
+    let train = |size| {
+        let c = CommitteeConfig {
+            size,
+            ..CommitteeConfig::preset()
+        };
+        model::train_tool_committee(&sp, &cfg.tool_families, &c, &stick, &data, 3).unwrap()
+    };
+    // M = 1: the seed's own net, so every protocol gives its bits.
+    let one = train(1);
+    assert_eq!(one.nets(), std::slice::from_ref(&single));
+    assert_eq!(
+        fig7::run_trials(&fig7_cfg, &single, &stick),
+        fig7::run_trials(&fig7_cfg, &one, &stick)
+    );
+    // M = 3: member j is the net of seed 3 + 100 j, in that order.
+    let three = train(3);
+    for (j, net) in three.nets().iter().enumerate() {
+        let s = 3 + 100 * j as u64;
+        let alone = model::train_tool_net(&sp, &cfg.tool_families, &stick, &data, s).unwrap();
+        assert_eq!(net, &alone, "member {j}");
+    }
+    assert_eq!(
+        CommitteeConfig::preset().member_seeds(7).unwrap(),
+        (0..CommitteeConfig::preset().size as u64)
+            .map(|j| 7 + 100 * j)
+            .collect::<Vec<_>>()
+    );
+    // Bad committees are config errors naming the field.
+    for (c, field) in [
+        (
+            CommitteeConfig {
+                size: 0,
+                seed_stride: 100,
+            },
+            "tool_committee.size",
+        ),
+        (
+            CommitteeConfig {
+                size: 2,
+                seed_stride: 0,
+            },
+            "tool_committee.seed_stride",
+        ),
+    ] {
+        let mut bad = ExperimentConfig::paper();
+        bad.tool_committee = c;
+        match bad.validate() {
+            Err(ExperimentError::Config { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{c:?}: {other:?}"),
+        }
+    }
+    let overflow = CommitteeConfig {
+        size: 2,
+        seed_stride: u64::MAX,
+    };
+    assert!(matches!(
+        overflow.member_seeds(1),
+        Err(ExperimentError::Config { .. })
+    ));
 }

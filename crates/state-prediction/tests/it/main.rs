@@ -1438,6 +1438,25 @@ fn a_committee_of_one_steps_as_its_net_and_of_several_by_the_mean_velocity() {
         }
     }
     assert!((x[0] - expected[0]).abs() < 1e-12 && (x[1] - expected[1]).abs() < 1e-12);
+    // New parameters reach every net: the same bits as a trial begun with them.
+    let mut moved = three.trial(&[-0.5]);
+    moved.set_params(&p);
+    let (mut y, mut z) = (x0, x0);
+    moved.step(&mut y);
+    three.trial(&p).step(&mut z);
+    assert_eq!(y.map(f64::to_bits), z.map(f64::to_bits));
+    assert_eq!((moved.committee_size(), t.committee_size()), (3, 1));
+    // A committee is a `Dynamics`: it runs in a cascade like one net.
+    let one_net = Committee::from(a.clone());
+    let mut cascade =
+        state_prediction::Cascade::new(&one_net, &three, &p, |e: &[f64], q: &mut [f64]| {
+            q[0] = e[0];
+        })
+        .unwrap();
+    let (mut e, mut q) = (x0, x0);
+    let report = cascade.run(&mut e, &mut q, 20, 0.0);
+    assert_eq!(report.steps, 20);
+    assert!(e.iter().chain(&q).all(|v| v.is_finite()));
     // With unit blocks the mean step is projected back onto the circle.
     let units: Vec<DynamicElm> = [1, 2].map(|seed| circle_net(seed, 30, true)).into();
     let mut x = [3.0, 4.0];
