@@ -61,7 +61,7 @@ enum Command {
         /// Only points whose parameter contains this text (e.g. "wide").
         #[arg(long)]
         only: Option<String>,
-        /// Only the points of one network: `tool` (Fig. 7 and Fig. 9 left) or `ik` (Table 1).
+        /// Only the points of one network: `tool` (Fig. 7 and Fig. 9 left) or `ik` (Table 1 and Fig. 9 right).
         #[arg(long, value_parser = ["tool", "ik"])]
         net: Option<String>,
     },

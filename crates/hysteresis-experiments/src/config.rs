@@ -18,7 +18,7 @@ use crate::fig8::Fig8Config;
 use crate::fig9::HysteresisConfig;
 use crate::fig9_right::Fig9RightConfig;
 use crate::io::read_text;
-use crate::model::{CommitteeConfig, StartSequences};
+use crate::model::{CommitteeConfig, CrossFamilySequences, StartSequences};
 use crate::placement::Placement;
 use crate::robot_data::RobotDataConfig;
 use crate::table1::Table1Config;
@@ -48,6 +48,12 @@ pub struct ExperimentConfig {
     pub tool_committee: CommitteeConfig,
     /// The IK ELM: state prediction and ELM hyperparameters.
     pub ik_net: SpConfig,
+    /// How many IK ELMs run as one (M) and their seeds ([`CommitteeConfig`]; not in the paper,
+    /// whose IK ELM is one net: `{"size": 1}`). Table 1, Fig. 9 right and the Eq. 7-8 run of
+    /// Fig. 9 left run on the committee. The preset's M = 2 lowers Table 1's means; without the
+    /// cross-family sequences it would lose Fig. 9 right's loop (`docs/REPRODUCTION.md`,
+    /// Table 1).
+    pub ik_committee: CommitteeConfig,
     /// Extra sequence families of the IK ELM (own K, own row weight; not in the paper):
     /// Gaussian only (the along-axis and grasp-axis families need a tool ELM).
     #[serde(default)]
@@ -55,6 +61,9 @@ pub struct ExperimentConfig {
     /// Extra sequences of the IK ELM from each sample's family's start posture (`table1.start`)
     /// to the sample (not in the paper; `null`: none).
     pub ik_start_sequences: Option<StartSequences>,
+    /// Extra sequences of the IK ELM where D2 holds one family only, from the nearest
+    /// other-family posture to the sample (not in the paper; `null`: none).
+    pub ik_cross_sequences: Option<CrossFamilySequences>,
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
     /// give the statistics across seeds.
     pub network_seeds: Vec<u64>,
@@ -97,6 +106,18 @@ pub fn tool_net_preset() -> SpConfig {
     sp
 }
 
+/// Each IK ELM of the committee of Table 1 and Fig. 9 right ([`ExperimentConfig::ik_committee`]):
+/// the coupled model's IK ELM ([`tool_use::coupled::ik_net_preset`]: the paper's 7 local
+/// sequences plus 3 wide ones of variance 0.3, dt = 1, R = 1000) with its perturbations drawn
+/// in the ELM's normalised input units (`perturbation.space`) instead of radians: each joint's
+/// perturbation scales with its range in D2, which gives Fig. 9 right's loop on 5 of 5 seeds
+/// where radians gave 4 (`docs/REPRODUCTION.md`, "Fig. 9 right").
+pub fn ik_net_preset() -> SpConfig {
+    let mut sp = tool_use::coupled::ik_net_preset();
+    sp.perturbation.space = state_prediction::PerturbationSpace::Normalised;
+    sp
+}
+
 /// R of each net of the tool-ELM committee ([`tool_net_preset`]).
 pub const TOOL_NET_HIDDEN: usize = 500;
 
@@ -126,8 +147,8 @@ impl ExperimentConfig {
     pub fn paper() -> Self {
         // The IK ELM: the paper's 7 local sequences plus 3 wide ones, so that runs from a
         // family's mean posture fall into the sample's basin (docs/REPRODUCTION.md for the
-        // sweep); its preset lives with the coupled model. The tool ELM: `tool_net_preset`.
-        let ik_net = tool_use::coupled::ik_net_preset();
+        // sweep), in normalised units: `ik_net_preset`. The tool ELM: `tool_net_preset`.
+        let ik_net = ik_net_preset();
         Self {
             tool_data: ToolDataConfig::paper(),
             robot_data: RobotDataConfig::paper(),
@@ -136,8 +157,13 @@ impl ExperimentConfig {
             tool_families: tool_families_preset(),
             tool_committee: CommitteeConfig::preset(),
             ik_net,
+            ik_committee: CommitteeConfig {
+                size: 2,
+                ..CommitteeConfig::preset()
+            },
             ik_families: Vec::new(),
             ik_start_sequences: Some(StartSequences::preset()),
+            ik_cross_sequences: Some(CrossFamilySequences::preset()),
             network_seeds: vec![1, 2, 3, 4, 5],
             fig5: Fig5Config::paper(),
             fig6: Fig6Config::paper(),
@@ -193,6 +219,10 @@ impl ExperimentConfig {
             }
         }
         self.tool_committee.validate("tool_committee")?;
+        self.ik_committee.validate("ik_committee")?;
+        if let Some(s) = &self.ik_cross_sequences {
+            s.validate("ik_cross_sequences")?;
+        }
         if let Some(s) = &self.ik_start_sequences {
             s.validate("ik_start_sequences")?;
         }

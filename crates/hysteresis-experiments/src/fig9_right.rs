@@ -25,7 +25,7 @@ use icub_kinematics::icub::Family;
 use icub_kinematics::{IkTarget, Orientation};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::Dynamics;
 use tool_use::ArmDescription;
 
 use crate::ExperimentError;
@@ -546,7 +546,7 @@ fn sweep(
 /// becomes non-finite.
 pub fn run(
     cfg: &Fig9RightConfig,
-    net: &DynamicElm,
+    net: &impl Dynamics,
     arm: &ArmDescription,
     train: &[RobotSample],
     support: &PathSupport,

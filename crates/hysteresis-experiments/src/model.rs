@@ -64,14 +64,16 @@ pub fn train_tool_net_with(
     Ok(net.with_unit_block(3..6)?)
 }
 
-/// M tool ELMs run as one closed loop on the mean of their velocities
-/// ([`state_prediction::Committee`]; not in the paper, whose tool ELM is one net). Member `j` of
-/// network seed `s` is trained as [`train_tool_net`] with seed `s + j * seed_stride`, so member
-/// 0 is the seed's single net and `size = 1` gives the single net's numbers bit for bit. The
-/// members share D1 and every hyperparameter; they differ only in their draws (hidden layer,
+/// M ELMs run as one closed loop on the mean of their velocities
+/// ([`state_prediction::Committee`]; not in the paper, whose nets are one each): the tool ELMs
+/// ([`train_tool_committee`]) or the IK ELMs ([`train_ik_committee`]). Member `j` of network
+/// seed `s` is trained as the single net with seed `s + j * seed_stride`, so member 0 is the
+/// seed's single net and `size = 1` gives the single net's numbers bit for bit. The members
+/// share the data and every hyperparameter; they differ only in their draws (hidden layer,
 /// sequences). Fixpoints the data put there are common to all of them, the spurious ones
-/// (beyond the stick ends, at strongly turned poses) differ from net to net and the mean
-/// weakens them (`docs/REPRODUCTION.md`, "A committee of tool ELMs").
+/// (beyond the stick ends, at strongly turned poses; another family's basin) differ from net
+/// to net and the mean weakens them, and the mean of M fits is nearer the data than one
+/// (`docs/REPRODUCTION.md`, Fig. 7 and Table 1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default = "CommitteeConfig::preset", deny_unknown_fields)]
 pub struct CommitteeConfig {
@@ -83,8 +85,8 @@ pub struct CommitteeConfig {
 }
 
 impl CommitteeConfig {
-    /// The preset: M = 5 nets (of R = 500 each in the preset), seeds `s`, `s + 100`, ...,
-    /// `s + 400`.
+    /// The tool ELMs' preset: M = 5 nets (of R = 500 each in the preset), seeds `s`,
+    /// `s + 100`, ..., `s + 400`.
     pub fn preset() -> Self {
         Self {
             size: 5,
@@ -111,7 +113,7 @@ impl CommitteeConfig {
                     .and_then(|o| seed.checked_add(o))
                     .ok_or_else(|| {
                         ExperimentError::config(
-                            "tool_committee.seed_stride",
+                            "committee.seed_stride",
                             format!("member {j} of seed {seed} has no u64 seed"),
                         )
                     })
@@ -245,6 +247,166 @@ impl StartSequences {
     }
 }
 
+/// Extra sequences for the IK ELM where only one solution family exists: for each sample with
+/// no sample of another family within `radius_m` and `max_angle_rad` of its hand pose (the
+/// criterion of Fig. 9 right's path support), a sequence from the posture of the nearest sample
+/// of another family (by hand position; perturbed by `N(0, variance I)`) to the sample,
+/// `q^(k) = q_n + (1 - k/K)^2 (q_0 - q_n)`; for the other samples the sequence stays at `q_n`
+/// (zero increments, weighting the sample's own fixpoint). Not in the paper: they teach the
+/// net that where D2 holds one family the other's postures flow into it, so a posture carried
+/// along Fig. 9 right's path changes family where its family's data end instead of persisting
+/// into a region without them (`docs/REPRODUCTION.md`, "Fig. 9 right").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrossFamilySequences {
+    /// Sequences per sample (preset 1).
+    pub n_sequences: usize,
+    /// K, points per sequence (at least 2; preset 10).
+    pub n_steps: usize,
+    /// Row weight in the ridge sums (the standard sequences have 1; preset 0.9).
+    pub weight: f64,
+    /// Variance of the start's perturbation (rad^2, every joint; preset 0: the nearest
+    /// posture itself).
+    pub variance: f64,
+    /// Another family's sample within this distance of the hand position (m; preset 0.05)...
+    pub radius_m: f64,
+    /// ... and this angle between the grasp axes (rad; preset 30 deg) makes a sample's
+    /// sequence stay at the sample.
+    pub max_angle_rad: f64,
+}
+
+impl CrossFamilySequences {
+    /// The preset (field docs).
+    pub fn preset() -> Self {
+        Self {
+            n_sequences: 1,
+            n_steps: 10,
+            weight: 0.9,
+            variance: 0.0,
+            radius_m: 0.05,
+            max_angle_rad: 30f64.to_radians(),
+        }
+    }
+
+    /// Checks the fields; the error names the first bad one.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`].
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        if self.n_steps < 2 {
+            return Err(ExperimentError::config(
+                format!("{prefix}.n_steps"),
+                format!("K must be at least 2, got {}", self.n_steps),
+            ));
+        }
+        for (field, v) in [
+            ("weight", self.weight),
+            ("variance", self.variance),
+            ("radius_m", self.radius_m),
+            ("max_angle_rad", self.max_angle_rad),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ExperimentError::config(
+                    format!("{prefix}.{field}"),
+                    format!("must be finite and >= 0, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The start posture of each sample of `data` (see the type's docs): the nearest
+    /// other-family sample's posture where no other-family sample is near, else the sample's
+    /// own. Quadratic in the samples (a million distance tests for D2).
+    pub fn starts<'a>(&self, data: &'a [RobotSample]) -> Vec<&'a [f64]> {
+        data.iter()
+            .map(|s| {
+                let others = data.iter().filter(|o| o.family != s.family);
+                let near = others.clone().any(|o| {
+                    o.position.distance(s.position) <= self.radius_m
+                        && o.axis.angle_between(s.axis) <= self.max_angle_rad
+                });
+                let nearest = others.min_by(|a, b| {
+                    a.position
+                        .distance(s.position)
+                        .total_cmp(&b.position.distance(s.position))
+                });
+                match nearest {
+                    Some(o) if !near => o.q.as_slice(),
+                    _ => s.q.as_slice(),
+                }
+            })
+            .collect()
+    }
+}
+
+/// [`CrossFamilySequences`] on one training set: the start of every sample.
+struct CrossStarts<'a> {
+    sequences: CrossFamilySequences,
+    start_of: Vec<&'a [f64]>,
+}
+
+impl SequenceFamily for CrossStarts<'_> {
+    fn n_sequences(&self) -> usize {
+        self.sequences.n_sequences
+    }
+
+    fn n_steps(&self) -> usize {
+        self.sequences.n_steps
+    }
+
+    fn weight(&self) -> f64 {
+        self.sequences.weight
+    }
+
+    /// Draws X normals (the start's perturbation, in joint order) unless the variance is 0.
+    fn sequence(
+        &self,
+        n: usize,
+        _s: usize,
+        _p: &[f64],
+        x: &[f64],
+        rng: &mut dyn Rng,
+        points: &mut [f64],
+    ) {
+        let dim = x.len();
+        let sigma = self.sequences.variance.sqrt();
+        for (i, v) in points[..dim].iter_mut().enumerate() {
+            let z: f64 = if sigma > 0.0 {
+                StandardNormal.sample(rng)
+            } else {
+                0.0
+            };
+            *v = self.start_of[n][i] + sigma * z - x[i];
+        }
+        state_prediction::decay_onto(x, points);
+    }
+}
+
+/// The IK ELM's sequences beyond the paper's local ones: its extra families
+/// (`ExperimentConfig::ik_families`), the [`StartSequences`] with the start postures they run
+/// from, and the [`CrossFamilySequences`].
+#[derive(Clone, Copy, Debug)]
+pub struct IkSequences<'a> {
+    /// Extra families (Gaussian only for an IK ELM).
+    pub families: &'a [ExtraFamily],
+    /// Start sequences and each family's start posture.
+    pub start: Option<(&'a StartSequences, &'a StartPostures)>,
+    /// Cross-family sequences.
+    pub cross: Option<&'a CrossFamilySequences>,
+}
+
+impl<'a> IkSequences<'a> {
+    /// Those of `cfg`, the start sequences running from `start`.
+    pub fn of(cfg: &'a crate::config::ExperimentConfig, start: &'a StartPostures) -> Self {
+        Self {
+            families: &cfg.ik_families,
+            start: cfg.ik_start_sequences.as_ref().map(|s| (s, start)),
+            cross: cfg.ik_cross_sequences.as_ref(),
+        }
+    }
+}
+
 /// [`StartSequences`] on one training set: the start of every sample, by its family.
 struct FromStarts<'a> {
     sequences: StartSequences,
@@ -310,6 +472,26 @@ pub fn train_ik_net(
     train_ik_net_from_starts(cfg, families, None, data, seed)
 }
 
+/// The committee of IK ELMs of network seed `seed` ([`CommitteeConfig`]): its members trained
+/// as [`train_ik_net_with`] (in parallel; each from its own seed).
+///
+/// # Errors
+/// As [`train_ik_net_with`], and [`CommitteeConfig::member_seeds`].
+pub fn train_ik_committee(
+    cfg: &SpConfig,
+    sequences: &IkSequences<'_>,
+    committee: &CommitteeConfig,
+    data: &[RobotSample],
+    seed: u64,
+) -> Result<Committee, ExperimentError> {
+    let nets = committee
+        .member_seeds(seed)?
+        .into_par_iter()
+        .map(|s| train_ik_net_with(cfg, sequences, data, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Committee::new(nets)?)
+}
+
 /// [`train_ik_net`] with, where given, the [`StartSequences`] from each sample's family's start
 /// posture in `start` (after the other families).
 ///
@@ -323,6 +505,30 @@ pub fn train_ik_net_from_starts(
     data: &[RobotSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
+    let sequences = IkSequences {
+        families,
+        start,
+        cross: None,
+    };
+    train_ik_net_with(cfg, &sequences, data, seed)
+}
+
+/// The IK ELM on D2 with all of `sequences` (after the paper's: the extra families, then the
+/// start sequences, then the cross-family sequences).
+///
+/// # Errors
+/// As [`train_ik_net_from_starts`].
+pub fn train_ik_net_with(
+    cfg: &SpConfig,
+    sequences: &IkSequences<'_>,
+    data: &[RobotSample],
+    seed: u64,
+) -> Result<DynamicElm, ExperimentError> {
+    let IkSequences {
+        families,
+        start,
+        cross,
+    } = *sequences;
     let families = families
         .iter()
         .enumerate()
@@ -342,8 +548,15 @@ pub fn train_ik_net_from_starts(
         sequences: *sequences,
         start_of: data.iter().map(|s| postures.of(s.family)).collect(),
     });
+    let cross = cross.map(|c| CrossStarts {
+        sequences: *c,
+        start_of: c.starts(data),
+    });
     let mut families = families;
     if let Some(f) = &from_starts {
+        families.push(f);
+    }
+    if let Some(f) = &cross {
         families.push(f);
     }
     let e = matrix(data.iter().map(RobotSample::e));

@@ -1,8 +1,7 @@
 //! `cargo xtask sweep`: one-at-a-time sweeps of the hyperparameters the paper leaves open, around
-//! the preset, on the committed datasets. Each point retrains one network (the tool ELM's
-//! committee of `tool_committee.size` nets) and re-runs its
-//! protocols (Fig. 7 and Fig. 9 left for the tool ELM, Table 1 for the IK ELM) for each sweep
-//! seed. A point may add any extra sequence family ([`ExtraFamily`]), the grasp-axis one
+//! the preset, on the committed datasets. Each point retrains one network (a committee of
+//! `tool_committee.size` or `ik_committee.size` nets) and re-runs its protocols (Fig. 7 and
+//! Fig. 9 left for the tool ELM, Table 1 and Fig. 9 right for the IK ELM) for each sweep seed. A point may add any extra sequence family ([`ExtraFamily`]), the grasp-axis one
 //! included.
 
 use elm_core::BipConfig;
@@ -14,11 +13,11 @@ use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 use crate::ExperimentError;
 use crate::config::ExperimentConfig;
 use crate::dataset::ToolSample;
-use crate::model::{CommitteeConfig, StartSequences};
+use crate::model::{CommitteeConfig, CrossFamilySequences, StartSequences};
 use crate::reproduce::{Event, table1_result};
 use crate::robot_data::RobotSample;
 use crate::stats::MeanStd;
-use crate::{fig7, fig9, model, table1};
+use crate::{fig7, fig9, fig9_right, model, table1};
 
 /// Which network a sweep point varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -46,7 +45,11 @@ pub struct SweepPoint {
     /// The IK ELM's start sequences (`ExperimentConfig::ik_start_sequences`; none on a tool
     /// ELM).
     pub start_sequences: Option<StartSequences>,
-    /// The tool ELM's committee (`ExperimentConfig::tool_committee`; none on an IK ELM).
+    /// The IK ELM's cross-family sequences (`ExperimentConfig::ik_cross_sequences`; none on a
+    /// tool ELM).
+    pub cross_sequences: Option<CrossFamilySequences>,
+    /// The network's committee (`ExperimentConfig::tool_committee` or `ik_committee`; `None`:
+    /// the config's).
     pub committee: Option<CommitteeConfig>,
 }
 
@@ -89,7 +92,13 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                 config,
                 families,
                 start_sequences,
-                committee: (net == Net::Tool).then_some(base.tool_committee),
+                cross_sequences: (net == Net::Ik)
+                    .then_some(base.ik_cross_sequences)
+                    .flatten(),
+                committee: Some(match net {
+                    Net::Tool => base.tool_committee,
+                    Net::Ik => base.ik_committee,
+                }),
             });
         };
         let mut add_with =
@@ -110,7 +119,10 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
                 }),
             );
         }
-        for r in [500, 1500] {
+        for r in [500, 1000, 1500]
+            .into_iter()
+            .filter(|&r| r != sp.elm.n_hidden)
+        {
             add(
                 "R (hidden neurons)",
                 format!("{r}"),
@@ -278,29 +290,53 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
             }
         }
     }
-    // The committee's size M, after the tool ELM's other points: what each further net buys.
-    let first_ik = points.iter().position(|p| p.net == Net::Ik);
-    let tool_preset = points
-        .iter()
-        .find(|p| p.net == Net::Tool && p.parameter == "preset")
-        .cloned();
-    if let Some(preset) = tool_preset {
-        let at = first_ik.unwrap_or(points.len());
-        let sizes = [1, 2, 5]
-            .into_iter()
-            .filter(|&m| m != base.tool_committee.size);
+    // The committee's size M, after each network's other points: what each further net buys.
+    for (net, committee, sizes) in [
+        (Net::Tool, base.tool_committee, [1, 2, 5]),
+        (Net::Ik, base.ik_committee, [1, 2, 3]),
+    ] {
+        let Some(preset) = points
+            .iter()
+            .find(|p| p.net == net && p.parameter == "preset")
+            .cloned()
+        else {
+            continue;
+        };
+        let at = points
+            .iter()
+            .rposition(|p| p.net == net)
+            .map_or(points.len(), |i| i + 1);
         let added: Vec<SweepPoint> = sizes
+            .into_iter()
+            .filter(|&m| m != committee.size)
             .map(|size| SweepPoint {
-                parameter: "committee size M (tool ELMs run as one, seeds s + 100 j)".into(),
+                parameter: "committee size M (nets run as one, seeds s + 100 j)".into(),
                 value: format!("{size}"),
-                committee: Some(CommitteeConfig {
-                    size,
-                    ..base.tool_committee
-                }),
+                committee: Some(CommitteeConfig { size, ..committee }),
                 ..preset.clone()
             })
             .collect();
         points.splice(at..at, added);
+    }
+    // The IK ELM's cross-family sequences: their row weight (0: none).
+    if let Some(preset) = points
+        .iter()
+        .find(|p| p.net == Net::Ik && p.parameter == "preset")
+        .cloned()
+    {
+        let cross = base
+            .ik_cross_sequences
+            .unwrap_or_else(CrossFamilySequences::preset);
+        for weight in [0.0, 0.3, 3.0] {
+            points.push(SweepPoint {
+                parameter:
+                    "cross-family sequences (1 seq., K = 10, where one family only, row weight)"
+                        .into(),
+                value: format!("w = {weight}"),
+                cross_sequences: (weight > 0.0).then_some(CrossFamilySequences { weight, ..cross }),
+                ..preset.clone()
+            });
+        }
     }
     points
 }
@@ -390,16 +426,27 @@ fn score_point(
         }
         Net::Ik => {
             let start = table1::start_postures(&base.table1, data.arm, data.train)?;
-            let net = model::train_ik_net_from_starts(
+            let sequences = model::IkSequences {
+                families: &point.families,
+                start: point.start_sequences.as_ref().map(|s| (s, &start)),
+                cross: point.cross_sequences.as_ref(),
+            };
+            let net = model::train_ik_committee(
                 &point.config,
-                &point.families,
-                point.start_sequences.as_ref().map(|s| (s, &start)),
+                &sequences,
+                &point.committee.unwrap_or(base.ik_committee),
                 data.train,
                 seed,
             )?;
             let a = table1::run_samples(&base.table1, &net, data.arm, &start, data.train)?;
             let b = table1::run_samples(&base.table1, &net, data.arm, &start, data.test)?;
             let t = table1_result(&a, &b);
+            // Fig. 9 right: a loop (the switch going up after the one going down), the same on
+            // every repeated sweep.
+            let support =
+                fig9_right::path_support(&base.fig9_right, &base.robot_data, data.arm, data.train)?;
+            let f = fig9_right::run(&base.fig9_right, &net, data.arm, data.train, &support)?;
+            let looped = f.hysteresis_steps.is_some_and(|h| h > 0) && f.persistent;
             vec![
                 (
                     "upper train position [cm]".into(),
@@ -428,6 +475,10 @@ fn score_point(
                 (
                     "lower test orientation [deg]".into(),
                     t.lower.test.orientation_deg.mean,
+                ),
+                (
+                    "Fig. 9 right loop, the same every sweep [%]".into(),
+                    if looped { 100.0 } else { 0.0 },
                 ),
             ]
         }
@@ -487,7 +538,7 @@ pub fn markdown(rows: &[SweepRow], n_seeds: usize) -> String {
         let Some(first) = of.first() else { continue };
         let title = match net {
             Net::Tool => "Tool ELM (Fig. 7 and Fig. 9 left protocols)",
-            Net::Ik => "IK ELM (Table 1 protocol)",
+            Net::Ik => "IK ELM (Table 1 and Fig. 9 right protocols)",
         };
         let _ = writeln!(md, "\n## {title}\n");
         let _ = write!(md, "| parameter | value |");

@@ -10,7 +10,7 @@
 use icub_kinematics::icub::Family;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::DynamicElm;
+use state_prediction::Dynamics;
 use tool_use::ArmDescription;
 
 use crate::ExperimentError;
@@ -149,7 +149,7 @@ pub fn start_postures(
 /// a run ends with non-finite joint angles.
 pub fn run_samples(
     cfg: &Table1Config,
-    net: &DynamicElm,
+    net: &(impl Dynamics + Sync),
     arm: &ArmDescription,
     start: &StartPostures,
     samples: &[RobotSample],
@@ -173,7 +173,9 @@ pub fn run_samples(
         .par_iter()
         .map(|s| {
             let mut q = start.of(s.family).to_vec();
-            let report = net.run(&s.e(), &mut q, cfg.max_steps, cfg.tolerance_rad);
+            let report = net
+                .trial(&s.e())
+                .run(&mut q, cfg.max_steps, cfg.tolerance_rad);
             let pose = arm.chain().forward(&q)?;
             let axis = pose.matrix3 * grasp_axis;
             Ok(IkRun {

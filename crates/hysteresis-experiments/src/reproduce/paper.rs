@@ -1,7 +1,7 @@
 //! The paper's protocols on one network seed: the tool ELM (Fig. 5-7, Fig. 9 left), the IK ELM
 //! (Table 1, Fig. 9 right) and, on the compared seeds, the Fig. 9 left variants.
 
-use state_prediction::{Committee, DynamicElm};
+use state_prediction::Committee;
 use tool_use::ArmDescription;
 
 use super::datasets::Datasets;
@@ -70,8 +70,8 @@ pub(super) struct PaperRun {
     pub(super) paper: PaperSeed,
     /// The Fig. 7 tool ELM (a committee of `tool_committee.size` nets).
     pub(super) tool_net: Committee,
-    /// The Table 1 IK ELM.
-    pub(super) ik_net: DynamicElm,
+    /// The Table 1 IK ELM (a committee of `ik_committee.size` nets).
+    pub(super) ik_net: Committee,
     /// Fig. 5 and 6 (first seed only).
     pub(super) figures: Option<(Fig5Result, Fig6Result)>,
     /// Every Fig. 9 left variant on this seed, in the config's order (compared seeds only).
@@ -133,11 +133,17 @@ pub(super) fn run_seed(
     } else {
         None
     };
-    let ik_net = clock.phase(&format!("seed {seed}: train IK ELM"), || {
-        model::train_ik_net_from_starts(
+    let m = cfg.ik_committee.size;
+    let what = if m == 1 {
+        format!("seed {seed}: train IK ELM")
+    } else {
+        format!("seed {seed}: train IK ELMs (a committee of {m})")
+    };
+    let ik_net = clock.phase(&what, || {
+        model::train_ik_committee(
             &cfg.ik_net,
-            &cfg.ik_families,
-            cfg.ik_start_sequences.as_ref().map(|s| (s, &inputs.start)),
+            &model::IkSequences::of(cfg, &inputs.start),
+            &cfg.ik_committee,
             train,
             seed,
         )

@@ -443,3 +443,47 @@ fn fig9_right_rejects_a_net_of_the_wrong_shape() {
     assert!(matches!(err, ExperimentError::Generation { .. }), "{err}");
     assert!(err.to_string().contains("7 states"), "{err}");
 }
+
+#[test]
+fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
+    use hysteresis_experiments::model::CommitteeConfig;
+    use hysteresis_experiments::table1;
+    let train: Vec<RobotSample> = d2().into_iter().take(200).collect();
+    let arm = arm();
+    let cfg = ExperimentConfig::paper();
+    let mut sp = cfg.ik_net.clone();
+    sp.elm = sp.elm.with_n_hidden(60);
+    let start = table1::start_postures(&cfg.table1, &arm, &train).unwrap();
+    let starts = cfg.ik_start_sequences.as_ref().map(|s| (s, &start));
+    let committee = |size| {
+        let c = CommitteeConfig {
+            size,
+            ..CommitteeConfig::single()
+        };
+        let sequences = model::IkSequences {
+            families: &[],
+            start: starts,
+            cross: None,
+        };
+        model::train_ik_committee(&sp, &sequences, &c, &train, 4).unwrap()
+    };
+    let single = model::train_ik_net_from_starts(&sp, &[], starts, &train, 4).unwrap();
+    let one = committee(1);
+    assert_eq!(one.nets(), std::slice::from_ref(&single));
+    let protocol = table1::Table1Config {
+        max_steps: 200,
+        ..cfg.table1.clone()
+    };
+    let samples = &train[..20];
+    let a = table1::run_samples(&protocol, &single, &arm, &start, samples).unwrap();
+    let b = table1::run_samples(&protocol, &one, &arm, &start, samples).unwrap();
+    assert_eq!(a, b);
+    // Two nets: member 1 is seed 4 + 100's net, and Table 1 runs on their mean.
+    let two = committee(2);
+    let second = model::train_ik_net_from_starts(&sp, &[], starts, &train, 104).unwrap();
+    assert_eq!(two.nets()[1], second);
+    let c = table1::run_samples(&protocol, &two, &arm, &start, samples).unwrap();
+    assert_eq!(c.len(), samples.len());
+    assert!(c.iter().all(|r| r.position_error_m.is_finite()));
+    assert_ne!(c, a);
+}

@@ -229,6 +229,94 @@ fn a_posture_of_the_wrong_length_is_a_typed_error_for_d2_and_table_1() {
 }
 
 #[test]
+fn cross_family_sequences_start_at_the_nearest_other_family_where_only_one_family_lies() {
+    use hysteresis_experiments::model::{self, CrossFamilySequences, IkSequences};
+    use icub_kinematics::icub::Family;
+    let sample = |x: f64, family, q0: f64| robot_data::RobotSample {
+        position: DVec3::new(x, 0.0, 0.0),
+        axis: DVec3::Y,
+        q: vec![q0; 7],
+        family,
+    };
+    // Upper at 0 and 0.03 m, lower at 0.02 m (near both) and at 0.5 m (alone).
+    let data = [
+        sample(0.0, Family::Upper, 1.0),
+        sample(0.03, Family::Upper, 2.0),
+        sample(0.02, Family::Lower, 3.0),
+        sample(0.5, Family::Lower, 4.0),
+    ];
+    let cross = CrossFamilySequences::preset();
+    cross.validate("ik_cross_sequences").unwrap();
+    let starts = cross.starts(&data);
+    let first: Vec<f64> = starts.iter().map(|q| q[0]).collect();
+    // Near samples keep their own posture; the lonely lower one starts at the nearest upper
+    // sample's (0.03 m, q = 2).
+    assert_eq!(first, [1.0, 2.0, 3.0, 2.0]);
+    // An axis beyond the angle makes the neighbour not count: with the near lower sample's
+    // axis turned by 90 deg every sample is alone, and starts at the nearest other-family
+    // sample by position, whatever its axis.
+    let mut turned = data.clone();
+    turned[2].axis = DVec3::X;
+    let first: Vec<f64> = cross.starts(&turned).iter().map(|q| q[0]).collect();
+    assert_eq!(first, [3.0, 3.0, 2.0, 2.0]);
+    // They change the net, deterministically.
+    let arm = ExperimentConfig::paper_arm().unwrap();
+    let (train, _) =
+        robot_data::generate_robot_dataset(&RobotDataConfig::paper(), &arm, 6, 7).unwrap();
+    let mut sp = ExperimentConfig::paper().ik_net;
+    sp.elm = sp.elm.with_n_hidden(30);
+    let net = |cross: Option<&CrossFamilySequences>| {
+        let seqs = IkSequences {
+            families: &[],
+            start: None,
+            cross,
+        };
+        model::train_ik_net_with(&sp, &seqs, &train, 1)
+            .unwrap()
+            .to_json()
+            .unwrap()
+    };
+    assert_eq!(net(Some(&cross)), net(Some(&cross)));
+    assert_ne!(net(Some(&cross)), net(None));
+    assert_eq!(
+        net(None),
+        model::train_ik_net(&sp, &[], &train, 1)
+            .unwrap()
+            .to_json()
+            .unwrap()
+    );
+    // Bad values are refused by field, in the experiment config too.
+    for (bad, field) in [
+        (
+            CrossFamilySequences {
+                n_steps: 1,
+                ..cross
+            },
+            "n_steps",
+        ),
+        (
+            CrossFamilySequences {
+                radius_m: f64::NAN,
+                ..cross
+            },
+            "radius_m",
+        ),
+        (
+            CrossFamilySequences {
+                weight: -0.1,
+                ..cross
+            },
+            "weight",
+        ),
+    ] {
+        let mut cfg = ExperimentConfig::paper();
+        cfg.ik_cross_sequences = Some(bad);
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains(&format!("ik_cross_sequences.{field}")), "{e}");
+    }
+}
+
+#[test]
 fn start_sequences_need_start_postures_of_the_state_length_and_change_the_ik_net() {
     use hysteresis_experiments::model::{StartSequences, train_ik_net, train_ik_net_from_starts};
     use hysteresis_experiments::table1::{self, Table1Config};
