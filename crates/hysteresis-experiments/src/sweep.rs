@@ -142,10 +142,15 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
             "on".into(),
             vary(sp, |c| c.elm.bip = Some(BipConfig::neumann_steil())),
         );
+        // The other units than the preset's.
+        let (units, name) = match sp.perturbation.space {
+            PerturbationSpace::Raw => (PerturbationSpace::Normalised, "normalised"),
+            PerturbationSpace::Normalised => (PerturbationSpace::Raw, "raw"),
+        };
         add(
             "perturbation units",
-            "normalised".into(),
-            vary(sp, |c| c.perturbation.space = PerturbationSpace::Normalised),
+            name.into(),
+            vary(sp, |c| c.perturbation.space = units),
         );
         match net {
             Net::Tool => {

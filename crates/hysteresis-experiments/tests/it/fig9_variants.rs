@@ -376,6 +376,47 @@ fn extra_families_are_one_type_for_the_paper_nets_the_variants_and_the_sweep() {
             .iter()
             .all(|p| p.families.len() == 1 && is_axis(&p.families[0]))
     );
+    // Every point carries its net's committee; the size points vary M alone, right after
+    // their net's other points, never at the preset's M.
+    for net in [Net::Tool, Net::Ik] {
+        let own = match net {
+            Net::Tool => base.tool_committee,
+            Net::Ik => base.ik_committee,
+        };
+        let of: Vec<_> = points.iter().filter(|p| p.net == net).collect();
+        let sizes: Vec<usize> = of
+            .iter()
+            .filter(|p| p.parameter.starts_with("committee size"))
+            .map(|p| p.committee.unwrap().size)
+            .collect();
+        assert!(!sizes.is_empty() && !sizes.contains(&own.size), "{sizes:?}");
+        for p in &of {
+            let c = p.committee.unwrap();
+            assert_eq!(c.seed_stride, own.seed_stride);
+            if !p.parameter.starts_with("committee size") {
+                assert_eq!(c, own, "{}", p.parameter);
+            }
+        }
+    }
+    // The units point is the other units than the preset's, and the cross-family points only
+    // change the IK ELM's cross-family weight.
+    let units = points
+        .iter()
+        .find(|p| p.net == Net::Ik && p.parameter == "perturbation units")
+        .unwrap();
+    assert_ne!(
+        units.config.perturbation.space,
+        base.ik_net.perturbation.space
+    );
+    let cross: Vec<f64> = points
+        .iter()
+        .filter(|p| p.parameter.starts_with("cross-family"))
+        .map(|p| {
+            assert_eq!((p.net, &p.config), (Net::Ik, &base.ik_net));
+            p.cross_sequences.map_or(0.0, |c| c.weight)
+        })
+        .collect();
+    assert_eq!(cross, [0.0, 0.3, 3.0]);
 }
 
 #[test]
