@@ -340,49 +340,6 @@ impl CrossFamilySequences {
     }
 }
 
-/// [`CrossFamilySequences`] on one training set: the start of every sample.
-struct CrossStarts<'a> {
-    sequences: CrossFamilySequences,
-    start_of: Vec<&'a [f64]>,
-}
-
-impl SequenceFamily for CrossStarts<'_> {
-    fn n_sequences(&self) -> usize {
-        self.sequences.n_sequences
-    }
-
-    fn n_steps(&self) -> usize {
-        self.sequences.n_steps
-    }
-
-    fn weight(&self) -> f64 {
-        self.sequences.weight
-    }
-
-    /// Draws X normals (the start's perturbation, in joint order) unless the variance is 0.
-    fn sequence(
-        &self,
-        n: usize,
-        _s: usize,
-        _p: &[f64],
-        x: &[f64],
-        rng: &mut dyn Rng,
-        points: &mut [f64],
-    ) {
-        let dim = x.len();
-        let sigma = self.sequences.variance.sqrt();
-        for (i, v) in points[..dim].iter_mut().enumerate() {
-            let z: f64 = if sigma > 0.0 {
-                StandardNormal.sample(rng)
-            } else {
-                0.0
-            };
-            *v = self.start_of[n][i] + sigma * z - x[i];
-        }
-        state_prediction::decay_onto(x, points);
-    }
-}
-
 /// The IK ELM's sequences beyond the paper's local ones: its extra families
 /// (`ExperimentConfig::ik_families`), the [`StartSequences`] with the start postures they run
 /// from, and the [`CrossFamilySequences`].
@@ -407,29 +364,57 @@ impl<'a> IkSequences<'a> {
     }
 }
 
-/// [`StartSequences`] on one training set: the start of every sample, by its family.
-struct FromStarts<'a> {
-    sequences: StartSequences,
+/// Sequences from a start posture per sample, perturbed by `N(0, variance I)`, to the sample
+/// (`q^(k) = q_n + (1 - k/K)^2 (q_0 - q_n)`): the [`StartSequences`] (from each sample's
+/// family's start posture) and the [`CrossFamilySequences`] (from the nearest other-family
+/// posture) on one training set.
+struct FromPostures<'a> {
+    n_sequences: usize,
+    n_steps: usize,
+    weight: f64,
+    variance: f64,
     start_of: Vec<&'a [f64]>,
 }
 
-impl SequenceFamily for FromStarts<'_> {
+impl<'a> FromPostures<'a> {
+    fn starts(s: &StartSequences, postures: &'a StartPostures, data: &[RobotSample]) -> Self {
+        Self {
+            n_sequences: s.n_sequences,
+            n_steps: s.n_steps,
+            weight: s.weight,
+            variance: s.variance,
+            start_of: data.iter().map(|d| postures.of(d.family)).collect(),
+        }
+    }
+
+    fn cross(c: &CrossFamilySequences, data: &'a [RobotSample]) -> Self {
+        Self {
+            n_sequences: c.n_sequences,
+            n_steps: c.n_steps,
+            weight: c.weight,
+            variance: c.variance,
+            start_of: c.starts(data),
+        }
+    }
+}
+
+impl SequenceFamily for FromPostures<'_> {
     fn n_sequences(&self) -> usize {
-        self.sequences.n_sequences
+        self.n_sequences
     }
 
     fn n_steps(&self) -> usize {
-        self.sequences.n_steps
+        self.n_steps
     }
 
     fn weight(&self) -> f64 {
-        self.sequences.weight
+        self.weight
     }
 
     fn validate(&self, _n_params: usize, n_state: usize) -> Result<(), SpError> {
         match self.start_of.iter().find(|s| s.len() != n_state) {
             Some(s) => Err(SpError::DimensionMismatch {
-                what: "start posture of the start sequences (X)",
+                what: "start posture of the start or cross-family sequences (X)",
                 expected: n_state,
                 found: s.len(),
             }),
@@ -437,7 +422,7 @@ impl SequenceFamily for FromStarts<'_> {
         }
     }
 
-    /// Draws X normals (the start's perturbation, in joint order).
+    /// Draws X normals (the start's perturbation, in joint order), none for a variance of 0.
     fn sequence(
         &self,
         n: usize,
@@ -448,10 +433,14 @@ impl SequenceFamily for FromStarts<'_> {
         points: &mut [f64],
     ) {
         let dim = x.len();
-        let sigma = self.sequences.variance.sqrt();
+        let sigma = self.variance.sqrt();
         // The start's offset from the sample goes into the first point (`decay_onto`).
         for (i, v) in points[..dim].iter_mut().enumerate() {
-            let z: f64 = StandardNormal.sample(rng);
+            let z: f64 = if sigma > 0.0 {
+                StandardNormal.sample(rng)
+            } else {
+                0.0
+            };
             *v = self.start_of[n][i] + sigma * z - x[i];
         }
         state_prediction::decay_onto(x, points);
@@ -544,14 +533,9 @@ pub fn train_ik_net_with(
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let from_starts = start.map(|(sequences, postures)| FromStarts {
-        sequences: *sequences,
-        start_of: data.iter().map(|s| postures.of(s.family)).collect(),
-    });
-    let cross = cross.map(|c| CrossStarts {
-        sequences: *c,
-        start_of: c.starts(data),
-    });
+    let from_starts =
+        start.map(|(sequences, postures)| FromPostures::starts(sequences, postures, data));
+    let cross = cross.map(|c| FromPostures::cross(c, data));
     let mut families = families;
     if let Some(f) = &from_starts {
         families.push(f);

@@ -95,12 +95,7 @@ pub(super) fn run_seed(
     let Datasets {
         tool, train, test, ..
     } = &inputs.data;
-    let m = cfg.tool_committee.size;
-    let what = if m == 1 {
-        format!("seed {seed}: train tool ELM")
-    } else {
-        format!("seed {seed}: train tool ELMs (a committee of {m})")
-    };
+    let what = training_phase(seed, "tool", cfg.tool_committee.size);
     let tool_net = clock.phase(&what, || {
         model::train_tool_committee(
             &cfg.tool_net,
@@ -133,12 +128,7 @@ pub(super) fn run_seed(
     } else {
         None
     };
-    let m = cfg.ik_committee.size;
-    let what = if m == 1 {
-        format!("seed {seed}: train IK ELM")
-    } else {
-        format!("seed {seed}: train IK ELMs (a committee of {m})")
-    };
+    let what = training_phase(seed, "IK", cfg.ik_committee.size);
     let ik_net = clock.phase(&what, || {
         model::train_ik_committee(
             &cfg.ik_net,
@@ -183,6 +173,15 @@ pub(super) fn run_seed(
         figures,
         variants,
     })
+}
+
+/// The name of the phase that trains seed `seed`'s `net` ELM(s), a committee of `m`.
+fn training_phase(seed: u64, net: &str, m: usize) -> String {
+    if m == 1 {
+        format!("seed {seed}: train {net} ELM")
+    } else {
+        format!("seed {seed}: train {net} ELMs (a committee of {m})")
+    }
 }
 
 /// One network seed's results of the paper's protocols, before the chosen Fig. 9 left variant
