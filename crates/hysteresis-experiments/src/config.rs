@@ -108,15 +108,18 @@ pub fn tool_net_preset() -> SpConfig {
 
 /// Each IK ELM of the committee of Table 1 and Fig. 9 right ([`ExperimentConfig::ik_committee`]):
 /// the coupled model's IK ELM ([`tool_use::coupled::ik_net_preset`]: the paper's 7 local
-/// sequences plus 3 wide ones of variance 0.3, dt = 1, R = 1000) with its perturbations drawn
-/// in the ELM's normalised input units (`perturbation.space`) instead of radians: each joint's
-/// perturbation scales with its range in D2, which gives Fig. 9 right's loop on 5 of 5 seeds
-/// where radians gave 4 (`docs/REPRODUCTION.md`, "Fig. 9 right").
+/// sequences plus 3 wide ones of variance 0.3 rad^2, dt = 1, R = 1000) with input weights
+/// W_in ~ U(-0.5, 0.5) instead of U(-0.2, 0.2): a flow that changes faster with the hand pose
+/// e keeps each family's basin along Fig. 9 right's path, which gives a loop of the paper's
+/// width on 5 of 5 seeds where 0.2 gave 4 (`docs/REPRODUCTION.md`, "Fig. 9 right").
 pub fn ik_net_preset() -> SpConfig {
     let mut sp = tool_use::coupled::ik_net_preset();
-    sp.perturbation.space = state_prediction::PerturbationSpace::Normalised;
+    sp.elm = sp.elm.with_input_weight_scale(IK_NET_INPUT_WEIGHT_SCALE);
     sp
 }
+
+/// w of the IK ELMs' input weights, W_in ~ U(-w, w) ([`ik_net_preset`]).
+pub const IK_NET_INPUT_WEIGHT_SCALE: f64 = 0.5;
 
 /// R of each net of the tool-ELM committee ([`tool_net_preset`]).
 pub const TOOL_NET_HIDDEN: usize = 500;
@@ -147,7 +150,7 @@ impl ExperimentConfig {
     pub fn paper() -> Self {
         // The IK ELM: the paper's 7 local sequences plus 3 wide ones, so that runs from a
         // family's mean posture fall into the sample's basin (docs/REPRODUCTION.md for the
-        // sweep), in normalised units: `ik_net_preset`. The tool ELM: `tool_net_preset`.
+        // sweep), W_in 0.5: `ik_net_preset`. The tool ELM: `tool_net_preset`.
         let ik_net = ik_net_preset();
         Self {
             tool_data: ToolDataConfig::paper(),

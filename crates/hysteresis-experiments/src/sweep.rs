@@ -109,7 +109,13 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
             add_with(parameter, value, config, fams.clone());
         };
         add("preset", "-".into(), sp.clone());
-        for w in [0.1, 0.5, 1.0] {
+        // Every scale but the preset's own (a net with per-input scales has none).
+        let own = sp
+            .elm
+            .input_weight_scales
+            .is_none()
+            .then_some(sp.elm.input_weight_scale);
+        for w in [0.1, 0.2, 0.5, 1.0].into_iter().filter(|&w| Some(w) != own) {
             add(
                 "input weight scale w (W_in ~ U(-w, w) on every input)",
                 format!("{w}"),

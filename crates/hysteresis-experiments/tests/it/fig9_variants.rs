@@ -404,6 +404,17 @@ fn extra_families_are_one_type_for_the_paper_nets_the_variants_and_the_sweep() {
         .iter()
         .find(|p| p.net == Net::Ik && p.parameter == "perturbation units")
         .unwrap();
+    // No input-scale point repeats its net's preset.
+    for p in points
+        .iter()
+        .filter(|p| p.parameter.starts_with("input weight scale"))
+    {
+        let preset = match p.net {
+            Net::Tool => &base.tool_net,
+            Net::Ik => &base.ik_net,
+        };
+        assert_ne!(&p.config, preset, "{}", p.value);
+    }
     assert_ne!(
         units.config.perturbation.space,
         base.ik_net.perturbation.space
