@@ -160,10 +160,7 @@ impl ExperimentConfig {
             tool_families: tool_families_preset(),
             tool_committee: CommitteeConfig::preset(),
             ik_net,
-            ik_committee: CommitteeConfig {
-                size: 2,
-                ..CommitteeConfig::preset()
-            },
+            ik_committee: CommitteeConfig::ik_preset(),
             ik_families: Vec::new(),
             ik_start_sequences: Some(StartSequences::preset()),
             ik_cross_sequences: Some(CrossFamilySequences::preset()),

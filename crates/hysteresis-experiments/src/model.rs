@@ -77,10 +77,11 @@ pub fn train_tool_net_with(
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default = "CommitteeConfig::preset", deny_unknown_fields)]
 pub struct CommitteeConfig {
-    /// M, the number of nets (1: the single net).
+    /// M, the number of nets (1: the single net; preset 5 for the tool ELMs, 2 for the IK
+    /// ELMs).
     pub size: usize,
-    /// Offset between the members' seeds. Network seeds closer than `size * seed_stride` share
-    /// members.
+    /// Offset between the members' seeds (preset 100). Network seeds closer than
+    /// `size * seed_stride` share members.
     pub seed_stride: u64,
 }
 
@@ -91,6 +92,14 @@ impl CommitteeConfig {
         Self {
             size: 5,
             seed_stride: 100,
+        }
+    }
+
+    /// The IK ELMs' preset: M = 2 nets (of the paper's R = 1000 each), seeds `s`, `s + 100`.
+    pub fn ik_preset() -> Self {
+        Self {
+            size: 2,
+            ..Self::preset()
         }
     }
 
@@ -121,6 +130,26 @@ impl CommitteeConfig {
             .collect()
     }
 
+    /// The committee of network seed `seed`: member `j` is `train(seed + j * seed_stride)`,
+    /// trained in parallel (each from its own seed, so the result does not depend on the
+    /// thread count).
+    ///
+    /// # Errors
+    /// [`CommitteeConfig::member_seeds`]'s, the first member's training error, and
+    /// [`Committee::new`]'s for nets that do not fit together.
+    pub fn train(
+        &self,
+        seed: u64,
+        train: impl Fn(u64) -> Result<DynamicElm, ExperimentError> + Sync,
+    ) -> Result<Committee, ExperimentError> {
+        let nets = self
+            .member_seeds(seed)?
+            .into_par_iter()
+            .map(&train)
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Committee::new(nets)?)
+    }
+
     /// Checks the fields; the error names the first bad one.
     ///
     /// # Errors
@@ -142,12 +171,11 @@ impl CommitteeConfig {
     }
 }
 
-/// The committee of tool ELMs of network seed `seed` ([`CommitteeConfig`]): its members
-/// trained as [`train_tool_net`] (in parallel; each from its own seed, so the result does not
-/// depend on the thread count).
+/// The committee of tool ELMs of network seed `seed` ([`CommitteeConfig::train`]): its members
+/// trained as [`train_tool_net`].
 ///
 /// # Errors
-/// As [`train_tool_net`], and [`CommitteeConfig::member_seeds`].
+/// As [`train_tool_net`] and [`CommitteeConfig::train`].
 pub fn train_tool_committee(
     cfg: &SpConfig,
     families: &[ExtraFamily],
@@ -156,12 +184,7 @@ pub fn train_tool_committee(
     data: &[ToolSample],
     seed: u64,
 ) -> Result<Committee, ExperimentError> {
-    let nets = committee
-        .member_seeds(seed)?
-        .into_par_iter()
-        .map(|s| train_tool_net(cfg, families, stick, data, s))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Committee::new(nets)?)
+    committee.train(seed, |s| train_tool_net(cfg, families, stick, data, s))
 }
 
 /// [`train_tool_net_with`] for several settings of the families' row weights (one net per
@@ -451,7 +474,7 @@ impl SequenceFamily for FromPostures<'_> {
 /// state has as many components as the samples have joint angles.
 ///
 /// # Errors
-/// As [`train_ik_net_from_starts`].
+/// As [`train_ik_net_with`].
 pub fn train_ik_net(
     cfg: &SpConfig,
     families: &[ExtraFamily],
@@ -461,11 +484,11 @@ pub fn train_ik_net(
     train_ik_net_from_starts(cfg, families, None, data, seed)
 }
 
-/// The committee of IK ELMs of network seed `seed` ([`CommitteeConfig`]): its members trained
-/// as [`train_ik_net_with`] (in parallel; each from its own seed).
+/// The committee of IK ELMs of network seed `seed` ([`CommitteeConfig::train`]): its members
+/// trained as [`train_ik_net_with`].
 ///
 /// # Errors
-/// As [`train_ik_net_with`], and [`CommitteeConfig::member_seeds`].
+/// As [`train_ik_net_with`] and [`CommitteeConfig::train`].
 pub fn train_ik_committee(
     cfg: &SpConfig,
     sequences: &IkSequences<'_>,
@@ -473,20 +496,14 @@ pub fn train_ik_committee(
     data: &[RobotSample],
     seed: u64,
 ) -> Result<Committee, ExperimentError> {
-    let nets = committee
-        .member_seeds(seed)?
-        .into_par_iter()
-        .map(|s| train_ik_net_with(cfg, sequences, data, s))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Committee::new(nets)?)
+    committee.train(seed, |s| train_ik_net_with(cfg, sequences, data, s))
 }
 
 /// [`train_ik_net`] with, where given, the [`StartSequences`] from each sample's family's start
 /// posture in `start` (after the other families).
 ///
 /// # Errors
-/// [`ExperimentError::Config`] for a family that needs a tool, [`ExperimentError::Generation`] if the samples' joint vectors differ in length; the
-/// state-prediction errors (config, non-finite data, a singular system).
+/// As [`train_ik_net_with`].
 pub fn train_ik_net_from_starts(
     cfg: &SpConfig,
     families: &[ExtraFamily],
@@ -506,7 +523,9 @@ pub fn train_ik_net_from_starts(
 /// start sequences, then the cross-family sequences).
 ///
 /// # Errors
-/// As [`train_ik_net_from_starts`].
+/// [`ExperimentError::Config`] for a family that needs a tool, [`ExperimentError::Generation`]
+/// if the samples' joint vectors differ in length; the state-prediction errors (config,
+/// non-finite data, a start posture of the wrong length, a singular system).
 pub fn train_ik_net_with(
     cfg: &SpConfig,
     sequences: &IkSequences<'_>,

@@ -30,7 +30,10 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         100.0 * f.within_1cm_1deg,
         100.0 * f.morphology_violations,
         100.0 * f.beyond_ends,
-        tool_net_summary(&results.config),
+        net_summary(
+            &results.config.tool_committee,
+            results.config.tool_net.elm.n_hidden
+        ),
     );
     let t = &results.table1;
     let _ = writeln!(
@@ -38,7 +41,7 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         "Table 1 (first seed): runs reaching a posture of the sample's own family: upper {:.0}% \
          train / {:.0}% test, lower {:.0}% / {:.0}%; median steps {} / {} / {} / {}; median \
          position error [cm] {:.2} / {:.2} / {:.2} / {:.2}; within 1 cm {:.0}% / {:.0}% / {:.0}% / \
-         {:.0}%.\n",
+         {:.0}%. The IK ELM of Table 1 and Fig. 9 right: {}.\n",
         100.0 * t.upper.train.same_family,
         100.0 * t.upper.test.same_family,
         100.0 * t.lower.train.same_family,
@@ -54,7 +57,11 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
         100.0 * t.upper.train.within_1cm,
         100.0 * t.upper.test.within_1cm,
         100.0 * t.lower.train.within_1cm,
-        100.0 * t.lower.test.within_1cm
+        100.0 * t.lower.test.within_1cm,
+        net_summary(
+            &results.config.ik_committee,
+            results.config.ik_net.elm.n_hidden
+        ),
     );
     tool_figures_report(&mut md, results);
     let _ = writeln!(md, "## Fig. 9 left: the motor hysteresis of the tool ELM\n");
@@ -609,16 +616,16 @@ fn tool_use_report(md: &mut String, results: &Results) {
     );
 }
 
-/// What the tool ELM of Fig. 5-7 is: one net or a committee, and each net's R.
-fn tool_net_summary(cfg: &crate::config::ExperimentConfig) -> String {
-    let (m, r) = (cfg.tool_committee.size, cfg.tool_net.elm.n_hidden);
+/// What a network of the run is: one net or a committee, and each net's R.
+fn net_summary(committee: &crate::model::CommitteeConfig, r: usize) -> String {
+    let m = committee.size;
     if m == 1 {
         format!("one net (R = {r})")
     } else {
         format!(
             "a committee of {m} nets (R = {r} each, seeds s + {} j) run as one closed loop on the \
              mean of their velocities",
-            cfg.tool_committee.seed_stride
+            committee.seed_stride
         )
     }
 }

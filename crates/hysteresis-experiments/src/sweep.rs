@@ -1,8 +1,8 @@
 //! `cargo xtask sweep`: one-at-a-time sweeps of the hyperparameters the paper leaves open, around
 //! the preset, on the committed datasets. Each point retrains one network (a committee of
 //! `tool_committee.size` or `ik_committee.size` nets) and re-runs its protocols (Fig. 7 and
-//! Fig. 9 left for the tool ELM, Table 1 and Fig. 9 right for the IK ELM) for each sweep seed. A point may add any extra sequence family ([`ExtraFamily`]), the grasp-axis one
-//! included.
+//! Fig. 9 left for the tool ELM, Table 1 and Fig. 9 right for the IK ELM) for each sweep seed.
+//! A point may add any extra sequence family ([`ExtraFamily`]), the grasp-axis one included.
 
 use elm_core::BipConfig;
 use serde::{Deserialize, Serialize};
@@ -321,7 +321,10 @@ pub fn default_points(base: &ExperimentConfig) -> Vec<SweepPoint> {
             .into_iter()
             .filter(|&m| m != committee.size)
             .map(|size| SweepPoint {
-                parameter: "committee size M (nets run as one, seeds s + 100 j)".into(),
+                parameter: format!(
+                    "committee size M (nets run as one, seeds s + {} j)",
+                    committee.seed_stride
+                ),
                 value: format!("{size}"),
                 committee: Some(CommitteeConfig { size, ..committee }),
                 ..preset.clone()
@@ -390,10 +393,18 @@ pub struct SweepData<'a> {
     pub arm: &'a tool_use::ArmDescription,
 }
 
+/// What the IK ELM's protocols take from D2 alone, derived once per sweep: Table 1's start
+/// postures and where the families exist along Fig. 9 right's path.
+struct IkInputs {
+    start: table1::StartPostures,
+    support: fig9_right::PathSupport,
+}
+
 fn score_point(
     base: &ExperimentConfig,
     point: &SweepPoint,
     data: &SweepData<'_>,
+    ik: Option<&IkInputs>,
     seed: u64,
 ) -> Result<Vec<(String, f64)>, ExperimentError> {
     Ok(match point.net {
@@ -436,10 +447,10 @@ fn score_point(
             scores
         }
         Net::Ik => {
-            let start = table1::start_postures(&base.table1, data.arm, data.train)?;
+            let IkInputs { start, support } = ik.expect("derived when the sweep has IK points");
             let sequences = model::IkSequences {
                 families: &point.families,
-                start: point.start_sequences.as_ref().map(|s| (s, &start)),
+                start: point.start_sequences.as_ref().map(|s| (s, start)),
                 cross: point.cross_sequences.as_ref(),
             };
             let net = model::train_ik_committee(
@@ -449,14 +460,12 @@ fn score_point(
                 data.train,
                 seed,
             )?;
-            let a = table1::run_samples(&base.table1, &net, data.arm, &start, data.train)?;
-            let b = table1::run_samples(&base.table1, &net, data.arm, &start, data.test)?;
+            let a = table1::run_samples(&base.table1, &net, data.arm, start, data.train)?;
+            let b = table1::run_samples(&base.table1, &net, data.arm, start, data.test)?;
             let t = table1_result(&a, &b);
             // Fig. 9 right: a loop (the switch going up after the one going down), the same on
             // every repeated sweep.
-            let support =
-                fig9_right::path_support(&base.fig9_right, &base.robot_data, data.arm, data.train)?;
-            let f = fig9_right::run(&base.fig9_right, &net, data.arm, data.train, &support)?;
+            let f = fig9_right::run(&base.fig9_right, &net, data.arm, data.train, support)?;
             let looped = f.hysteresis_steps.is_some_and(|h| h > 0) && f.persistent;
             vec![
                 (
@@ -507,6 +516,19 @@ pub fn run(
     seeds: &[u64],
     observer: &mut dyn FnMut(Event<'_>),
 ) -> Result<Vec<SweepRow>, ExperimentError> {
+    let ik = if points.iter().any(|p| p.net == Net::Ik) {
+        Some(IkInputs {
+            start: table1::start_postures(&base.table1, data.arm, data.train)?,
+            support: fig9_right::path_support(
+                &base.fig9_right,
+                &base.robot_data,
+                data.arm,
+                data.train,
+            )?,
+        })
+    } else {
+        None
+    };
     let mut rows = Vec::new();
     for point in points {
         let name = format!("{:?}: {} = {}", point.net, point.parameter, point.value);
@@ -514,7 +536,7 @@ pub fn run(
         let t = std::time::Instant::now();
         let mut per_seed: Vec<Vec<(String, f64)>> = Vec::new();
         for &seed in seeds {
-            per_seed.push(score_point(base, point, data, seed)?);
+            per_seed.push(score_point(base, point, data, ik.as_ref(), seed)?);
         }
         observer(Event::Done {
             phase: &name,

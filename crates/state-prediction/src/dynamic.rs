@@ -159,7 +159,6 @@ impl DynamicElm {
     /// If `p.len() != P`.
     #[track_caller]
     pub fn trial(&self, p: &[f64]) -> Trial<'_> {
-        assert_eq!(p.len(), self.n_params, "trial: parameter length");
         Trial::of(self, &[], p)
     }
 
