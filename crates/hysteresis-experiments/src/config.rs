@@ -18,7 +18,7 @@ use crate::fig8::Fig8Config;
 use crate::fig9::HysteresisConfig;
 use crate::fig9_right::Fig9RightConfig;
 use crate::io::read_text;
-use crate::model::{CommitteeConfig, CrossFamilySequences, StartSequences};
+use crate::model::{CommitteeConfig, CrossFamilySequences, IkRefinement, StartSequences};
 use crate::placement::Placement;
 use crate::robot_data::RobotDataConfig;
 use crate::table1::Table1Config;
@@ -64,6 +64,9 @@ pub struct ExperimentConfig {
     /// Extra sequences of the IK ELM where D2 holds one family only, from the nearest
     /// other-family posture to the sample (not in the paper; `null`: none).
     pub ik_cross_sequences: Option<CrossFamilySequences>,
+    /// A fine IK ELM that settles from where the IK ELM converged, in Table 1 and Fig. 9 right
+    /// (not in the paper; `null`: the IK ELM's posture is the answer).
+    pub ik_refinement: Option<IkRefinement>,
     /// Network seeds: the first is "the single network" of the paper's tables, all of them
     /// give the statistics across seeds.
     pub network_seeds: Vec<u64>,
@@ -164,6 +167,7 @@ impl ExperimentConfig {
             ik_families: Vec::new(),
             ik_start_sequences: Some(StartSequences::preset()),
             ik_cross_sequences: Some(CrossFamilySequences::preset()),
+            ik_refinement: Some(IkRefinement::preset()),
             network_seeds: vec![1, 2, 3, 4, 5],
             fig5: Fig5Config::paper(),
             fig6: Fig6Config::paper(),
@@ -222,6 +226,9 @@ impl ExperimentConfig {
         self.ik_committee.validate("ik_committee")?;
         if let Some(s) = &self.ik_cross_sequences {
             s.validate("ik_cross_sequences")?;
+        }
+        if let Some(r) = &self.ik_refinement {
+            r.validate("ik_refinement")?;
         }
         if let Some(s) = &self.ik_start_sequences {
             s.validate("ik_start_sequences")?;

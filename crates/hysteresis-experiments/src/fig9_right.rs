@@ -29,6 +29,7 @@ use state_prediction::Dynamics;
 use tool_use::ArmDescription;
 
 use crate::ExperimentError;
+use crate::model::FineStage;
 use crate::robot_data::{RobotDataConfig, RobotSample, paper_family, up_of};
 use crate::start::StartPosture;
 
@@ -499,6 +500,7 @@ fn sweep(
     arm: &ArmDescription,
     up: DVec3,
     q: &mut [f64],
+    fine: Option<&FineStage<'_>>,
     steps: Vec<usize>,
 ) -> Result<Sweep, ExperimentError> {
     let hand = arm.hand();
@@ -513,11 +515,20 @@ fn sweep(
         switch_step: None,
         family_changes: 0,
     };
+    // The posture read out at a point: the IK ELM's, or the fine stage's from it (the sweep
+    // goes on from the IK ELM's, whose dynamics carry the hysteresis).
+    let mut out = q.to_vec();
     for &k in &steps {
-        trial.set_params(&cfg.params(k));
+        let e = cfg.params(k);
+        trial.set_params(&e);
         for _ in 0..cfg.steps_per_point {
             trial.step(q);
         }
+        out.copy_from_slice(q);
+        if let Some(f) = fine {
+            f.refine(&e, &mut out);
+        }
+        let q = &out[..];
         let pose = arm.chain().forward(q)?;
         s.point_axis_z
             .push((pose.matrix3 * hand.point_axis).dot(up));
@@ -551,7 +562,32 @@ pub fn run(
     train: &[RobotSample],
     support: &PathSupport,
 ) -> Result<Fig9RightResult, ExperimentError> {
+    run_with(cfg, net, None, arm, train, support)
+}
+
+/// [`run`] with, where given, a fine stage: at every path point (and after settling) the
+/// posture read out is the fine stage's from the IK ELM's, and the sweep goes on from the IK
+/// ELM's.
+///
+/// # Errors
+/// As [`run`], and a fine net of another shape than the IK ELM.
+pub fn run_with(
+    cfg: &Fig9RightConfig,
+    net: &impl Dynamics,
+    fine: Option<FineStage<'_>>,
+    arm: &ArmDescription,
+    train: &[RobotSample],
+    support: &PathSupport,
+) -> Result<Fig9RightResult, ExperimentError> {
     cfg.validate_for("fig9_right", arm)?;
+    if let Some(f) = &fine
+        && (f.net.n_params() != net.n_params() || f.net.n_state() != net.n_state())
+    {
+        return Err(ExperimentError::Generation {
+            what: "Fig. 9 right".into(),
+            reason: "the fine IK ELM has another shape than the IK ELM".into(),
+        });
+    }
     let up = up_of(arm)?;
     if net.n_params() != 6 || net.n_state() != arm.dof() {
         return Err(ExperimentError::Generation {
@@ -570,15 +606,28 @@ pub fn run(
     for _ in 0..cfg.settle_steps {
         trial.step(&mut q);
     }
+    let mut settled = q.clone();
+    if let Some(f) = &fine {
+        f.refine(&cfg.params(0), &mut settled);
+    }
     let settled_family = arm
         .families()
-        .classify(&arm.chain().forward(&q)?, &q)
+        .classify(&arm.chain().forward(&settled)?, &settled)
         .and_then(paper_family);
     let n = cfg.n_path_steps;
     let mut sweeps: Vec<(Sweep, Sweep)> = Vec::with_capacity(cfg.repeats);
     for _ in 0..cfg.repeats {
-        let fwd = sweep(cfg, &mut trial, arm, up, &mut q, (0..=n).collect())?;
-        let bwd = sweep(cfg, &mut trial, arm, up, &mut q, (0..=n).rev().collect())?;
+        let fine = fine.as_ref();
+        let fwd = sweep(cfg, &mut trial, arm, up, &mut q, fine, (0..=n).collect())?;
+        let bwd = sweep(
+            cfg,
+            &mut trial,
+            arm,
+            up,
+            &mut q,
+            fine,
+            (0..=n).rev().collect(),
+        )?;
         sweeps.push((fwd, bwd));
     }
     let repeats: Vec<RepeatSwitches> = sweeps

@@ -363,6 +363,103 @@ impl CrossFamilySequences {
     }
 }
 
+/// The ChaCha8 stream of a network seed that draws the fine IK ELMs of an [`IkRefinement`]
+/// (apart from the IK ELM's, so that the two nets of one seed do not share their draws).
+pub const IK_FINE_NET_STREAM: u64 = 20;
+
+/// W_in of the fine IK ELM: U(-0.2, 0.2), the paper's scale (on e and q).
+pub const IK_FINE_INPUT_WEIGHT_SCALE: f64 = 0.2;
+
+/// Coarse-to-fine IK (beyond the paper; `ExperimentConfig::ik_refinement`): a fine IK ELM
+/// settles from where the IK ELM converged ([`state_prediction::Refinement`]).
+///
+/// The IK ELM's wide, start and cross-family sequences give it the basins the protocols need
+/// (each run in its family's basin) but compete with the local sequences in the fit, so its
+/// fixpoints lie 0.3-0.5 cm (median) from the targets. A net trained on the paper's local
+/// sequences alone has fixpoints within 0.05-0.1 cm but small basins. The fine net is such a
+/// net; it only ever moves the IK ELM's posture within the trust radius, so the IK ELM still
+/// decides the basin (`docs/REPRODUCTION.md`, Table 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "IkRefinement::preset", deny_unknown_fields)]
+pub struct IkRefinement {
+    /// The fine net's state prediction (preset: the IK ELM's, R = 1000, S = 10 local
+    /// sequences of K = 5, Sigma = 0.001 I, dt = 1, without its wide sequences, with W_in
+    /// U(-0.2, 0.2)); it gets none of the IK ELM's extra, start or cross-family sequences.
+    pub net: SpConfig,
+    /// Its committee (preset M = 2, seeds s + 100 j on [`IK_FINE_NET_STREAM`]).
+    pub committee: CommitteeConfig,
+    /// The fine run (preset: at most 20 steps, to a step below 1e-6 rad, kept within 1 rad
+    /// of the IK ELM's posture). A few steps polish the posture; run to convergence
+    /// (hundreds of steps) the fine net drifts along the arm's self-motion, where it has no
+    /// data, and the means get worse (`docs/REPRODUCTION.md`).
+    pub run: state_prediction::Refinement,
+}
+
+impl IkRefinement {
+    /// The preset (see the fields).
+    pub fn preset() -> Self {
+        let mut net = crate::config::ik_net_preset();
+        net.perturbation.wide = None;
+        net.elm = net.elm.with_input_weight_scale(IK_FINE_INPUT_WEIGHT_SCALE);
+        Self {
+            net,
+            committee: CommitteeConfig::ik_preset(),
+            run: state_prediction::Refinement {
+                max_steps: 20,
+                tolerance: 1e-6,
+                trust_radius: 1.0,
+            },
+        }
+    }
+
+    /// Checks the fields; the error names the first bad one.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`].
+    pub fn validate(&self, prefix: &str) -> Result<(), ExperimentError> {
+        self.net
+            .validate()
+            .map_err(|e| ExperimentError::config(format!("{prefix}.net"), e.to_string()))?;
+        self.committee.validate(&format!("{prefix}.committee"))?;
+        self.run
+            .validate()
+            .map_err(|e| ExperimentError::config(format!("{prefix}.run"), e.to_string()))
+    }
+
+    /// The fine committee of network seed `seed`, trained on D2 (`data`) with the paper's
+    /// local sequences of [`IkRefinement::net`] only.
+    ///
+    /// # Errors
+    /// As [`train_ik_net_with`] and [`CommitteeConfig::train`].
+    pub fn train(&self, data: &[RobotSample], seed: u64) -> Result<Committee, ExperimentError> {
+        let none = IkSequences {
+            families: &[],
+            start: None,
+            cross: None,
+        };
+        self.committee.train(seed, |s| {
+            train_ik_net_on(&self.net, &none, data, s, IK_FINE_NET_STREAM)
+        })
+    }
+}
+
+/// An IK ELM's fine stage: the fine net and how it runs ([`IkRefinement`]).
+#[derive(Clone, Copy, Debug)]
+pub struct FineStage<'a> {
+    /// The fine committee.
+    pub net: &'a Committee,
+    /// How it settles.
+    pub run: &'a state_prediction::Refinement,
+}
+
+impl FineStage<'_> {
+    /// Refines `q` (where the IK ELM converged for parameters `e`) in place.
+    pub fn refine(&self, e: &[f64], q: &mut [f64]) -> state_prediction::RefineReport {
+        let mut start = vec![0.0; q.len()];
+        self.run.refine(self.net, e, q, &mut start)
+    }
+}
+
 /// The IK ELM's sequences beyond the paper's local ones: its extra families
 /// (`ExperimentConfig::ik_families`), the [`StartSequences`] with the start postures they run
 /// from, and the [`CrossFamilySequences`].
@@ -532,6 +629,17 @@ pub fn train_ik_net_with(
     data: &[RobotSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
+    train_ik_net_on(cfg, sequences, data, seed, IK_NET_STREAM)
+}
+
+/// [`train_ik_net_with`] drawing from ChaCha8 stream `stream` of `seed`.
+fn train_ik_net_on(
+    cfg: &SpConfig,
+    sequences: &IkSequences<'_>,
+    data: &[RobotSample],
+    seed: u64,
+    stream: u64,
+) -> Result<DynamicElm, ExperimentError> {
     let IkSequences {
         families,
         start,
@@ -574,7 +682,7 @@ pub fn train_ik_net_with(
         });
     }
     let q = Mat::from_fn(data.len(), dof, |i, j| data[i].q[j]);
-    let mut rng = rng_for(seed, IK_NET_STREAM);
+    let mut rng = rng_for(seed, stream);
     Ok(train_families(
         cfg,
         e.as_ref(),

@@ -63,6 +63,35 @@ pub fn render(results: &Results, rows: &[Row], n_seeds: usize) -> String {
             results.config.ik_net.elm.n_hidden
         ),
     );
+    if let Some(r) = &results.config.ik_refinement {
+        let kept = |c: &crate::table1::CellStats| 100.0 * c.refinement_kept.unwrap_or(f64::NAN);
+        let _ = writeln!(
+            md,
+            "Fine stage (first seed; `ik_refinement`, not in the paper): from where the IK ELM \
+             converged, a fine IK ELM takes at most {} steps, kept within {} rad of that posture \
+             (the fine IK ELM: {}; trained on {} local sequences per sample of the paper's kind \
+             only, W_in {}): kept in {:.0}% / {:.0}% / {:.0}% / {:.0}% of the runs. Before it, \
+             the position error was {:.2} / {:.2} / {:.2} / {:.2} cm (mean), {:.2} / {:.2} / {:.2} / \
+             {:.2} cm (median). Fig. 9 right reads the posture out through the same stage.\n",
+            r.run.max_steps,
+            r.run.trust_radius,
+            net_summary(&r.committee, r.net.elm.n_hidden),
+            r.net.n_sequences,
+            r.net.elm.input_weight_scale,
+            kept(&t.upper.train),
+            kept(&t.upper.test),
+            kept(&t.lower.train),
+            kept(&t.lower.test),
+            t.upper.train.coarse_position_cm.mean,
+            t.upper.test.coarse_position_cm.mean,
+            t.lower.train.coarse_position_cm.mean,
+            t.lower.test.coarse_position_cm.mean,
+            t.upper.train.coarse_position_median_cm,
+            t.upper.test.coarse_position_median_cm,
+            t.lower.train.coarse_position_median_cm,
+            t.lower.test.coarse_position_median_cm,
+        );
+    }
     tool_figures_report(&mut md, results);
     let _ = writeln!(md, "## Fig. 9 left: the motor hysteresis of the tool ELM\n");
     let f9 = &results.config.hysteresis.fig9_left;

@@ -394,10 +394,20 @@ pub struct SweepData<'a> {
 }
 
 /// What the IK ELM's protocols take from D2 alone, derived once per sweep: Table 1's start
-/// postures and where the families exist along Fig. 9 right's path.
+/// postures, where the families exist along Fig. 9 right's path, and the preset's fine IK ELM
+/// of every seed (`ik_refinement`; the same for every point, which vary the IK ELM only).
 struct IkInputs {
     start: table1::StartPostures,
     support: fig9_right::PathSupport,
+    fine: Vec<(u64, state_prediction::Committee)>,
+}
+
+impl IkInputs {
+    fn fine<'a>(&'a self, base: &'a ExperimentConfig, seed: u64) -> Option<model::FineStage<'a>> {
+        let run = &base.ik_refinement.as_ref()?.run;
+        let (_, net) = self.fine.iter().find(|(s, _)| *s == seed)?;
+        Some(model::FineStage { net, run })
+    }
 }
 
 fn score_point(
@@ -447,7 +457,8 @@ fn score_point(
             scores
         }
         Net::Ik => {
-            let IkInputs { start, support } = ik.expect("derived when the sweep has IK points");
+            let ik = ik.expect("derived when the sweep has IK points");
+            let (start, support, fine) = (&ik.start, &ik.support, ik.fine(base, seed));
             let sequences = model::IkSequences {
                 families: &point.families,
                 start: point.start_sequences.as_ref().map(|s| (s, start)),
@@ -460,12 +471,13 @@ fn score_point(
                 data.train,
                 seed,
             )?;
-            let a = table1::run_samples(&base.table1, &net, data.arm, start, data.train)?;
-            let b = table1::run_samples(&base.table1, &net, data.arm, start, data.test)?;
-            let t = table1_result(&a, &b);
+            let run =
+                |set| table1::run_samples_with(&base.table1, &net, fine, data.arm, start, set);
+            let t = table1_result(&run(data.train)?, &run(data.test)?);
             // Fig. 9 right: a loop (the switch going up after the one going down), the same on
             // every repeated sweep.
-            let f = fig9_right::run(&base.fig9_right, &net, data.arm, data.train, support)?;
+            let f =
+                fig9_right::run_with(&base.fig9_right, &net, fine, data.arm, data.train, support)?;
             let looped = f.hysteresis_steps.is_some_and(|h| h > 0) && f.persistent;
             vec![
                 (
@@ -525,6 +537,13 @@ pub fn run(
                 data.arm,
                 data.train,
             )?,
+            fine: match &base.ik_refinement {
+                Some(r) => seeds
+                    .iter()
+                    .map(|&seed| Ok((seed, r.train(data.train, seed)?)))
+                    .collect::<Result<_, ExperimentError>>()?,
+                None => Vec::new(),
+            },
         })
     } else {
         None

@@ -10,10 +10,11 @@
 use icub_kinematics::icub::Family;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::Dynamics;
+use state_prediction::{Dynamics, RefineReport};
 use tool_use::ArmDescription;
 
 use crate::ExperimentError;
+use crate::model::FineStage;
 use crate::robot_data::{RobotSample, paper_family};
 use crate::start::StartPosture;
 use crate::stats::MeanStd;
@@ -96,8 +97,13 @@ pub struct IkRun {
     pub reached_family: Option<Family>,
     /// Steps taken.
     pub steps: usize,
-    /// Whether the run converged within `max_steps`.
+    /// Whether the run converged within `max_steps` (the IK ELM's run).
     pub converged: bool,
+    /// ||FK(q) - p|| where the IK ELM converged, before a fine stage (m; `position_error_m`
+    /// without one).
+    pub coarse_position_error_m: f64,
+    /// What the fine stage did, if there is one ([`crate::model::IkRefinement`]).
+    pub refinement: Option<RefineReport>,
 }
 
 /// The start posture of each family's runs.
@@ -154,6 +160,22 @@ pub fn run_samples(
     start: &StartPostures,
     samples: &[RobotSample],
 ) -> Result<Vec<IkRun>, ExperimentError> {
+    run_samples_with(cfg, net, None, arm, start, samples)
+}
+
+/// [`run_samples`] with, where given, a fine stage settling from where the IK ELM converged
+/// (`IkRun::refinement`); the errors are judged after it.
+///
+/// # Errors
+/// As [`run_samples`], and a fine net of another shape than the IK ELM.
+pub fn run_samples_with(
+    cfg: &Table1Config,
+    net: &(impl Dynamics + Sync),
+    fine: Option<FineStage<'_>>,
+    arm: &ArmDescription,
+    start: &StartPostures,
+    samples: &[RobotSample],
+) -> Result<Vec<IkRun>, ExperimentError> {
     crate::robot_data::check_arm(arm)?;
     ExperimentError::check_dof(arm, "table1 start posture (upper)", &start.upper)?;
     ExperimentError::check_dof(arm, "table1 start posture (lower)", &start.lower)?;
@@ -168,23 +190,48 @@ pub fn run_samples(
             ),
         });
     }
+    if let Some(f) = &fine
+        && (f.net.n_params() != net.n_params() || f.net.n_state() != net.n_state())
+    {
+        return Err(ExperimentError::Generation {
+            what: "Table 1".into(),
+            reason: format!(
+                "the fine IK ELM has {} parameters and {} states, the IK ELM {} and {}",
+                f.net.n_params(),
+                f.net.n_state(),
+                net.n_params(),
+                net.n_state()
+            ),
+        });
+    }
     let grasp_axis = arm.hand().grasp_axis;
     samples
         .par_iter()
         .map(|s| {
             let mut q = start.of(s.family).to_vec();
-            let report = net
-                .trial(&s.e())
-                .run(&mut q, cfg.max_steps, cfg.tolerance_rad);
+            let e = s.e();
+            let report = net.trial(&e).run(&mut q, cfg.max_steps, cfg.tolerance_rad);
+            let coarse_position_error_m = match &fine {
+                Some(_) => arm.chain().forward(&q)?.translation.distance(s.position),
+                None => f64::NAN,
+            };
+            let refinement = fine.as_ref().map(|f| f.refine(&e, &mut q));
             let pose = arm.chain().forward(&q)?;
+            let position_error_m = pose.translation.distance(s.position);
             let axis = pose.matrix3 * grasp_axis;
             Ok(IkRun {
                 family: s.family,
-                position_error_m: pose.translation.distance(s.position),
+                position_error_m,
                 orientation_error_rad: axis.angle_between(s.axis),
                 reached_family: arm.families().classify(&pose, &q).and_then(paper_family),
                 steps: report.steps,
                 converged: report.converged,
+                coarse_position_error_m: if refinement.is_some() {
+                    coarse_position_error_m
+                } else {
+                    position_error_m
+                },
+                refinement,
             })
         })
         .collect()
@@ -207,8 +254,18 @@ pub struct CellStats {
     pub same_family: f64,
     /// Fraction of runs that converged.
     pub converged: f64,
-    /// Median steps.
+    /// Median steps (of the IK ELM's runs).
     pub median_steps: f64,
+    /// Position error where the IK ELM converged, before the fine stage (cm; the position
+    /// error without one).
+    pub coarse_position_cm: MeanStd,
+    /// Its median (cm).
+    pub coarse_position_median_cm: f64,
+    /// Fraction of runs whose fine stage was kept (within the trust radius); `None` without a
+    /// fine stage.
+    pub refinement_kept: Option<f64>,
+    /// Median steps of the fine stage; `None` without one.
+    pub refinement_median_steps: Option<f64>,
 }
 
 /// Summarises the runs of one family.
@@ -221,6 +278,10 @@ pub fn summarize(runs: &[IkRun], family: Family) -> CellStats {
         .map(|r| r.orientation_error_rad.to_degrees())
         .collect();
     let steps: Vec<f64> = of.iter().map(|r| r.steps as f64).collect();
+    let coarse: Vec<f64> = of
+        .iter()
+        .map(|r| 100.0 * r.coarse_position_error_m)
+        .collect();
     let frac = |f: &dyn Fn(&IkRun) -> bool| {
         if n == 0 {
             f64::NAN
@@ -237,5 +298,18 @@ pub fn summarize(runs: &[IkRun], family: Family) -> CellStats {
         same_family: frac(&|r| r.reached_family == Some(r.family)),
         converged: frac(&|r| r.converged),
         median_steps: crate::stats::median(&steps),
+        coarse_position_cm: MeanStd::of(&coarse),
+        coarse_position_median_cm: crate::stats::median(&coarse),
+        refinement_kept: of
+            .iter()
+            .any(|r| r.refinement.is_some())
+            .then(|| frac(&|r| r.refinement.is_some_and(|f| f.kept))),
+        refinement_median_steps: of.iter().any(|r| r.refinement.is_some()).then(|| {
+            let steps: Vec<f64> = of
+                .iter()
+                .filter_map(|r| r.refinement.map(|f| f.steps as f64))
+                .collect();
+            crate::stats::median(&steps)
+        }),
     }
 }

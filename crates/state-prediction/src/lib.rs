@@ -20,6 +20,8 @@
 //! point (and of the net's state); [`RunReport::diverged`] flags runs whose state became
 //! non-finite or left a bound ([`Trial::set_state_bound`]); a [`Committee`] runs M nets as one
 //! closed loop on the mean of their velocities, through the same [`Trial`] (any [`Dynamics`]).
+//! A [`Refinement`] lets a second, fine net settle from where a coarse net converged, within a
+//! trust radius (coarse-to-fine: the coarse net's basins, the fine net's accuracy).
 //!
 //! **Target convention**: targets are the increments `x^(k+1) - x^(k)` of Eq. 4, *not*
 //! divided by `dt`. Eq. 2 then moves by `dt` times a training increment per step: `dt = 1`
@@ -55,6 +57,7 @@ mod config;
 mod dynamic;
 mod error;
 pub mod io;
+mod refine;
 mod synth;
 
 pub use approach::ApproachFamily;
@@ -63,6 +66,7 @@ pub use committee::Committee;
 pub use config::{PerturbationConfig, PerturbationSpace, SpConfig, Variance, WideMixture};
 pub use dynamic::{DynamicElm, Dynamics, RunReport, StepScratch, Trial, project_unit_blocks};
 pub use error::SpError;
+pub use refine::{RefineReport, Refinement};
 pub use synth::{
     GaussianFamily, GaussianPerturbation, PerturbationSampler, SequenceFamily, SpDataset,
     decay_onto, fit_scaling, synthesize, synthesize_families, train, train_families,

@@ -138,16 +138,29 @@ pub(super) fn run_seed(
             seed,
         )
     })?;
+    let fine_net = match &cfg.ik_refinement {
+        Some(r) => Some(
+            clock.phase(&training_phase(seed, "fine IK", r.committee.size), || {
+                r.train(train, seed)
+            })?,
+        ),
+        None => None,
+    };
+    let fine = cfg
+        .ik_refinement
+        .as_ref()
+        .zip(fine_net.as_ref())
+        .map(|(r, net)| model::FineStage { net, run: &r.run });
     let table1 = clock.phase(
         &format!("seed {seed}: Table 1 ({} runs)", train.len() + test.len()),
         || {
-            let a = table1::run_samples(&cfg.table1, &ik_net, arm, &inputs.start, train)?;
-            let b = table1::run_samples(&cfg.table1, &ik_net, arm, &inputs.start, test)?;
-            Ok(schema::table1_result(&a, &b))
+            let run =
+                |set| table1::run_samples_with(&cfg.table1, &ik_net, fine, arm, &inputs.start, set);
+            Ok(schema::table1_result(&run(train)?, &run(test)?))
         },
     )?;
     let fig9_right = clock.phase(&format!("seed {seed}: Fig. 9 right"), || {
-        fig9_right::run(&cfg.fig9_right, &ik_net, arm, train, &inputs.support)
+        fig9_right::run_with(&cfg.fig9_right, &ik_net, fine, arm, train, &inputs.support)
     })?;
     let variants = if compared {
         Some(clock.phase(

@@ -487,3 +487,114 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
     assert!(c.iter().all(|r| r.position_error_m.is_finite()));
     assert_ne!(c, a);
 }
+
+#[test]
+fn the_fine_stage_polishes_where_the_ik_elm_converged_and_only_within_its_radius() {
+    use hysteresis_experiments::model::{CommitteeConfig, FineStage, IkRefinement};
+    use hysteresis_experiments::table1;
+    let train: Vec<RobotSample> = d2().into_iter().take(200).collect();
+    let arm = arm();
+    let cfg = ExperimentConfig::paper();
+    let mut coarse_sp = cfg.ik_net.clone();
+    coarse_sp.elm = coarse_sp.elm.with_n_hidden(60);
+    let mut refinement = IkRefinement::preset();
+    refinement.net.elm = refinement.net.elm.with_n_hidden(60);
+    refinement.committee = CommitteeConfig::single();
+    let start = table1::start_postures(&cfg.table1, &arm, &train).unwrap();
+    let coarse = model::train_ik_net(&coarse_sp, &[], &train, 4).unwrap();
+    let fine = refinement.train(&train, 4).unwrap();
+    // Its own stream: not the IK ELM of the same seed and shape.
+    assert_ne!(
+        fine.nets()[0].elm(),
+        model::train_ik_net(&refinement.net, &[], &train, 4)
+            .unwrap()
+            .elm()
+    );
+    let protocol = table1::Table1Config {
+        max_steps: 200,
+        ..cfg.table1.clone()
+    };
+    let samples = &train[..20];
+    let plain = table1::run_samples(&protocol, &coarse, &arm, &start, samples).unwrap();
+    let stage = FineStage {
+        net: &fine,
+        run: &refinement.run,
+    };
+    let refined =
+        table1::run_samples_with(&protocol, &coarse, Some(stage), &arm, &start, samples).unwrap();
+    for (p, r) in plain.iter().zip(&refined) {
+        assert!(p.refinement.is_none());
+        assert_eq!(p.coarse_position_error_m, p.position_error_m);
+        // The IK ELM's run is the same; the fine stage starts where it ended.
+        assert_eq!((p.steps, p.converged), (r.steps, r.converged));
+        assert_eq!(r.coarse_position_error_m, p.position_error_m);
+        let f = r.refinement.expect("a fine stage ran");
+        assert!(f.steps >= 1 && f.steps <= refinement.run.max_steps);
+        if f.kept {
+            assert!(f.moved <= refinement.run.trust_radius);
+        } else {
+            assert_eq!(r.position_error_m, p.position_error_m);
+        }
+    }
+    let cell = table1::summarize(&refined, Family::Upper);
+    assert!(
+        cell.refinement_kept
+            .is_some_and(|k| (0.0..=1.0).contains(&k))
+    );
+    assert!(
+        table1::summarize(&plain, Family::Upper)
+            .refinement_kept
+            .is_none()
+    );
+    // A trust radius below any move keeps the IK ELM's postures.
+    let tight = state_prediction::Refinement {
+        trust_radius: 1e-12,
+        ..refinement.run.clone()
+    };
+    let stage = FineStage {
+        net: &fine,
+        run: &tight,
+    };
+    let kept_none =
+        table1::run_samples_with(&protocol, &coarse, Some(stage), &arm, &start, samples).unwrap();
+    for (p, r) in plain.iter().zip(&kept_none) {
+        assert_eq!(p.position_error_m, r.position_error_m);
+    }
+    // A fine net of another shape is an error, not a silently wrong number.
+    let tool_data = hysteresis_experiments::dataset::generate_tool_dataset(
+        &hysteresis_experiments::dataset::ToolDataConfig {
+            n_samples: 30,
+            ..hysteresis_experiments::dataset::ToolDataConfig::paper()
+        },
+    );
+    let mut tool_sp = state_prediction::SpConfig::paper().with_dt(1.0);
+    tool_sp.elm = tool_sp.elm.with_n_hidden(30);
+    let tool_net = state_prediction::Committee::from(
+        model::train_tool_net(&tool_sp, &[], &Stick::paper(), &tool_data, 1).unwrap(),
+    );
+    let wrong = FineStage {
+        net: &tool_net,
+        run: &refinement.run,
+    };
+    let err = table1::run_samples_with(&protocol, &coarse, Some(wrong), &arm, &start, samples)
+        .unwrap_err();
+    assert!(err.to_string().contains("fine IK ELM"), "{err}");
+}
+
+#[test]
+fn ik_refinement_errors_name_the_field() {
+    let mut cfg = ExperimentConfig::paper();
+    cfg.ik_refinement.as_mut().unwrap().run.trust_radius = 0.0;
+    let err = cfg.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("ik_refinement.run") && err.contains("trust_radius"),
+        "{err}"
+    );
+    let mut cfg = ExperimentConfig::paper();
+    cfg.ik_refinement.as_mut().unwrap().committee.size = 0;
+    let err = cfg.validate().unwrap_err().to_string();
+    assert!(err.contains("ik_refinement.committee.size"), "{err}");
+    let mut cfg = ExperimentConfig::paper();
+    cfg.ik_refinement = None;
+    assert!(cfg.validate().is_ok());
+}

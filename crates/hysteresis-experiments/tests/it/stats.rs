@@ -119,6 +119,8 @@ fn table1_cell_of_hand_built_runs() {
             reached_family: reached,
             steps,
             converged,
+            coarse_position_error_m: p,
+            refinement: None,
         })
         .collect();
     let c = summarize(&runs, Family::Upper);
@@ -132,6 +134,9 @@ fn table1_cell_of_hand_built_runs() {
     assert!(close(c.same_family, 0.5));
     assert!(close(c.converged, 0.75));
     assert!(close(c.median_steps, 250.0));
+    // No fine stage: the coarse errors are the errors, and no refinement statistics.
+    assert!(close(c.coarse_position_cm.mean, 1.1) && close(c.coarse_position_median_cm, 0.6));
+    assert_eq!((c.refinement_kept, c.refinement_median_steps), (None, None));
     let lower = summarize(&runs, Family::Lower);
     assert_eq!(lower.samples, 1);
     assert!(close(lower.position_median_cm, 50.0) && close(lower.within_1cm, 0.0));

@@ -1480,3 +1480,97 @@ fn a_committee_of_one_steps_as_its_net_and_of_several_by_the_mean_velocity() {
         Err(SpError::DimensionMismatch { .. })
     ));
 }
+
+// ---------------------------------------------------------------------------------------
+// Coarse-to-fine refinement.
+
+mod refinement {
+    use super::*;
+    use state_prediction::Refinement;
+
+    /// One parameter p, one state with the attractor x*(p) = p / 2 (the crate's doc example).
+    fn half_net() -> DynamicElm {
+        let p = grid(101, -1.0, 1.0);
+        let x = Mat::from_fn(101, 1, |i, _| 0.5 * p[(i, 0)]);
+        let cfg = SpConfig::paper().with_elm(ElmConfig::paper().with_n_hidden(100));
+        train(&cfg, p.as_ref(), x.as_ref(), &mut rng(3)).unwrap()
+    }
+
+    fn run(radius: f64) -> Refinement {
+        Refinement {
+            max_steps: 20_000,
+            tolerance: 1e-10,
+            trust_radius: radius,
+        }
+    }
+
+    #[test]
+    fn settles_on_the_fine_fixpoint_within_the_radius() {
+        let net = half_net();
+        let mut fixpoint = [0.3];
+        assert!(net.run(&[0.6], &mut fixpoint, 20_000, 1e-12).converged);
+        let (mut x, mut start) = ([0.32], [0.0]);
+        let report = run(0.1).refine(&net, &[0.6], &mut x, &mut start);
+        assert!(report.kept && report.converged);
+        assert!(
+            (x[0] - fixpoint[0]).abs() < 1e-8,
+            "{} vs {}",
+            x[0],
+            fixpoint[0]
+        );
+        assert!((report.moved - (0.32 - x[0]).abs()).abs() < 1e-15);
+        assert_eq!(start, [0.32]);
+    }
+
+    #[test]
+    fn a_move_beyond_the_radius_restores_the_start() {
+        let net = half_net();
+        let (mut x, mut start) = ([0.32], [0.0]);
+        let report = run(1e-3).refine(&net, &[0.6], &mut x, &mut start);
+        assert!(!report.kept);
+        assert!(report.moved > 1e-3);
+        assert_eq!(x, [0.32], "the coarse state stands");
+    }
+
+    #[test]
+    fn an_infinite_radius_keeps_every_finite_run() {
+        let net = half_net();
+        let (mut x, mut start) = ([-0.9], [0.0]);
+        let report = run(f64::INFINITY).refine(&net, &[0.6], &mut x, &mut start);
+        assert!(report.kept);
+        assert_ne!(x, [-0.9]);
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        for (bad, field) in [
+            (
+                Refinement {
+                    max_steps: 0,
+                    ..run(1.0)
+                },
+                "max_steps",
+            ),
+            (
+                Refinement {
+                    tolerance: 0.0,
+                    ..run(1.0)
+                },
+                "tolerance",
+            ),
+            (
+                Refinement {
+                    tolerance: f64::NAN,
+                    ..run(1.0)
+                },
+                "tolerance",
+            ),
+            (run(0.0), "trust_radius"),
+            (run(f64::NAN), "trust_radius"),
+        ] {
+            let err = bad.validate().unwrap_err().to_string();
+            assert!(err.contains(field), "{err}");
+        }
+        assert!(run(f64::INFINITY).validate().is_ok());
+    }
+}

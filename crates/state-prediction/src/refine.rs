@@ -1,0 +1,101 @@
+//! Coarse-to-fine settling: a second net polishes the fixpoint a first one converged to.
+//!
+//! A net trained with wide sequences has large basins but coarse fixpoints (the wide rows
+//! compete with the local ones in the fit); a net trained on the local sequences alone has
+//! accurate fixpoints but small basins, and from far away it may settle anywhere. Run one
+//! after the other they keep the best of both: the coarse net finds the basin, the fine net
+//! settles in it. The fine run is kept only if it ends within a trust radius of where the
+//! coarse net converged; otherwise (or if it diverges) the coarse state stands, so the fine
+//! net can only polish an answer, never replace it by one from another basin.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Dynamics, SpError};
+
+/// How the fine net settles after the coarse one ([`Refinement::refine`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Refinement {
+    /// The fine run stops after this many steps at the latest.
+    pub max_steps: usize,
+    /// The fine run has converged once a step changes the state by less than this (Euclidean
+    /// norm, state units).
+    pub tolerance: f64,
+    /// The fine run's end state is kept only if it lies within this Euclidean distance of its
+    /// start (state units); otherwise the start is restored.
+    pub trust_radius: f64,
+}
+
+/// What [`Refinement::refine`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RefineReport {
+    /// Steps the fine net took.
+    pub steps: usize,
+    /// Whether the fine run converged within `max_steps`.
+    pub converged: bool,
+    /// Distance from the start to where the fine run ended (state units; NaN if it diverged).
+    pub moved: f64,
+    /// Whether the fine run's end state was kept (finite and within the trust radius).
+    pub kept: bool,
+}
+
+impl Refinement {
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`SpError::InvalidConfig`] for no steps, a tolerance that is not positive and finite, or
+    /// a trust radius that is not positive (it may be infinite: no trust region).
+    pub fn validate(&self) -> Result<(), SpError> {
+        let bad = |field, reason: &str| {
+            Err(SpError::InvalidConfig {
+                field,
+                reason: reason.into(),
+            })
+        };
+        if self.max_steps == 0 {
+            return bad("refinement.max_steps", "needs at least one step");
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return bad("refinement.tolerance", "must be positive and finite");
+        }
+        if self.trust_radius.is_nan() || self.trust_radius <= 0.0 {
+            return bad("refinement.trust_radius", "must be positive");
+        }
+        Ok(())
+    }
+
+    /// Runs `fine` with parameters `p` from `x` (where the coarse net converged), updating `x`
+    /// in place to the fine run's end state if it is finite and within the trust radius, and
+    /// leaving it as it was otherwise. `start` is scratch of length X (the state kept for the
+    /// fallback).
+    ///
+    /// # Panics
+    /// If `p` or `x` do not fit `fine`, or `start.len() != x.len()`.
+    #[track_caller]
+    pub fn refine(
+        &self,
+        fine: &impl Dynamics,
+        p: &[f64],
+        x: &mut [f64],
+        start: &mut [f64],
+    ) -> RefineReport {
+        start.copy_from_slice(x);
+        let run = fine.trial(p).run(x, self.max_steps, self.tolerance);
+        let moved = x
+            .iter()
+            .zip(start.iter())
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        let kept = !run.diverged && moved <= self.trust_radius;
+        if !kept {
+            x.copy_from_slice(start);
+        }
+        RefineReport {
+            steps: run.steps,
+            converged: run.converged,
+            moved: if run.diverged { f64::NAN } else { moved },
+            kept,
+        }
+    }
+}
