@@ -367,24 +367,21 @@ impl CrossFamilySequences {
 /// (apart from the IK ELM's, so that the two nets of one seed do not share their draws).
 pub const IK_FINE_NET_STREAM: u64 = 20;
 
-/// W_in of the fine IK ELM: U(-0.2, 0.2), the paper's scale (on e and q).
-pub const IK_FINE_INPUT_WEIGHT_SCALE: f64 = 0.2;
-
 /// Coarse-to-fine IK (beyond the paper; `ExperimentConfig::ik_refinement`): a fine IK ELM
 /// settles from where the IK ELM converged ([`state_prediction::Refinement`]).
 ///
 /// The IK ELM's wide, start and cross-family sequences give it the basins the protocols need
 /// (each run in its family's basin) but compete with the local sequences in the fit, so its
 /// fixpoints lie 0.3-0.5 cm (median) from the targets. A net trained on the paper's local
-/// sequences alone has fixpoints within 0.05-0.1 cm but small basins. The fine net is such a
-/// net; it only ever moves the IK ELM's posture within the trust radius, so the IK ELM still
-/// decides the basin (`docs/REPRODUCTION.md`, Table 1).
+/// sequences alone (the paper's IK ELM) has fixpoints within 0.05-0.1 cm but small basins.
+/// The fine net is such a net; it only ever moves the IK ELM's posture within the trust
+/// radius, so the IK ELM still decides the basin (`docs/REPRODUCTION.md`, Table 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default = "IkRefinement::preset", deny_unknown_fields)]
 pub struct IkRefinement {
-    /// The fine net's state prediction (preset: the IK ELM's, R = 1000, S = 10 local
-    /// sequences of K = 5, Sigma = 0.001 I, dt = 1, without its wide sequences, with W_in
-    /// U(-0.2, 0.2)); it gets none of the IK ELM's extra, start or cross-family sequences.
+    /// The fine net's state prediction (preset: the paper's, `SpConfig::paper()`: R = 1000,
+    /// S = 7 local sequences of K = 5, Sigma = 0.001 I, W_in U(-0.2, 0.2), run at dt = 1 like
+    /// the IK ELM); it gets none of the IK ELM's extra, start or cross-family sequences.
     pub net: SpConfig,
     /// Its committee (preset M = 2, seeds s + 100 j on [`IK_FINE_NET_STREAM`]).
     pub committee: CommitteeConfig,
@@ -398,11 +395,8 @@ pub struct IkRefinement {
 impl IkRefinement {
     /// The preset (see the fields).
     pub fn preset() -> Self {
-        let mut net = crate::config::ik_net_preset();
-        net.perturbation.wide = None;
-        net.elm = net.elm.with_input_weight_scale(IK_FINE_INPUT_WEIGHT_SCALE);
         Self {
-            net,
+            net: SpConfig::paper().with_dt(1.0),
             committee: CommitteeConfig::ik_preset(),
             run: state_prediction::Refinement {
                 max_steps: 20,

@@ -2,7 +2,9 @@
 //! R = 500. `elm_step/500`: one closed-loop step of Eq. 2 (6 parameters + 6 state, R = 500,
 //! O = 6) through a per-trial context. `committee_step/3x500`, `/5x500`: the same step for a
 //! committee of three or five such nets (the mean of their velocities; five is the tool-ELM
-//! preset's committee), through the same `Trial`.
+//! preset's committee), through the same `Trial`. `refine/2x500_20`: one `Refinement` of a
+//! committee of two such nets, at most 20 steps from a perturbed start (the fine IK stage's
+//! step limit; its trial is set up inside, as a protocol does per run).
 
 #![allow(missing_docs)]
 
@@ -13,7 +15,7 @@ use elm_core::ElmConfig;
 use faer::Mat;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use state_prediction::{Committee, SpConfig, train};
+use state_prediction::{Committee, Refinement, SpConfig, train};
 
 fn samples(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -106,5 +108,43 @@ fn bench_committee_step(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_train, bench_step, bench_committee_step);
+fn bench_refine(c: &mut Criterion) {
+    let (p, x) = samples(200, 12);
+    let nets = (2..4)
+        .map(|seed| {
+            train(
+                &cfg(),
+                p.as_ref(),
+                x.as_ref(),
+                &mut ChaCha8Rng::seed_from_u64(seed),
+            )
+            .unwrap()
+        })
+        .collect();
+    let committee = Committee::new(nets).unwrap();
+    let refinement = Refinement {
+        max_steps: 20,
+        tolerance: 1e-12,
+        trust_radius: 1.0,
+    };
+    let params = first_params(&p);
+    let start: Vec<f64> = (0..6).map(|j| x[(0, j)] + 0.03).collect();
+    let (mut state, mut scratch) = (start.clone(), vec![0.0; 6]);
+    let mut group = c.benchmark_group("refine");
+    group.bench_function("2x500_20", |b| {
+        b.iter(|| {
+            state.copy_from_slice(&start);
+            refinement.refine(&committee, &params, black_box(&mut state), &mut scratch)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_train,
+    bench_step,
+    bench_committee_step,
+    bench_refine
+);
 criterion_main!(benches);
