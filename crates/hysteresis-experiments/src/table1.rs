@@ -211,26 +211,19 @@ pub fn run_samples_with(
             let mut q = start.of(s.family).to_vec();
             let e = s.e();
             let report = net.trial(&e).run(&mut q, cfg.max_steps, cfg.tolerance_rad);
-            let coarse_position_error_m = match &fine {
-                Some(_) => arm.chain().forward(&q)?.translation.distance(s.position),
-                None => f64::NAN,
-            };
+            // The IK ELM's own error, before a fine stage moves q.
+            let coarse_position_error_m = arm.chain().forward(&q)?.translation.distance(s.position);
             let refinement = fine.as_ref().map(|f| f.refine(&e, &mut q));
             let pose = arm.chain().forward(&q)?;
-            let position_error_m = pose.translation.distance(s.position);
             let axis = pose.matrix3 * grasp_axis;
             Ok(IkRun {
                 family: s.family,
-                position_error_m,
+                position_error_m: pose.translation.distance(s.position),
                 orientation_error_rad: axis.angle_between(s.axis),
                 reached_family: arm.families().classify(&pose, &q).and_then(paper_family),
                 steps: report.steps,
                 converged: report.converged,
-                coarse_position_error_m: if refinement.is_some() {
-                    coarse_position_error_m
-                } else {
-                    position_error_m
-                },
+                coarse_position_error_m,
                 refinement,
             })
         })

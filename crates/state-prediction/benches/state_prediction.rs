@@ -86,31 +86,9 @@ fn bench_stepper(
     group.finish();
 }
 
-fn bench_committee_step(c: &mut Criterion) {
-    let (p, x) = samples(200, 12);
-    // M = 3 and M = 5 (the tool-ELM preset's committee).
-    for m in [3u64, 5] {
-        let nets = (2..2 + m)
-            .map(|seed| {
-                train(
-                    &cfg(),
-                    p.as_ref(),
-                    x.as_ref(),
-                    &mut ChaCha8Rng::seed_from_u64(seed),
-                )
-                .unwrap()
-            })
-            .collect();
-        let committee = Committee::new(nets).unwrap();
-        let mut trial = committee.trial(&first_params(&p));
-        let name = format!("{m}x500");
-        bench_stepper(c, "committee_step", &name, &x, |state| trial.step(state));
-    }
-}
-
-fn bench_refine(c: &mut Criterion) {
-    let (p, x) = samples(200, 12);
-    let nets = (2..4)
+/// A committee of `m` nets of seeds 2, 3, ... on the samples `(p, x)`.
+fn committee(p: &Mat<f64>, x: &Mat<f64>, m: u64) -> Committee {
+    let nets = (2..2 + m)
         .map(|seed| {
             train(
                 &cfg(),
@@ -121,7 +99,23 @@ fn bench_refine(c: &mut Criterion) {
             .unwrap()
         })
         .collect();
-    let committee = Committee::new(nets).unwrap();
+    Committee::new(nets).unwrap()
+}
+
+fn bench_committee_step(c: &mut Criterion) {
+    let (p, x) = samples(200, 12);
+    // M = 3 and M = 5 (the tool-ELM preset's committee).
+    for m in [3u64, 5] {
+        let committee = committee(&p, &x, m);
+        let mut trial = committee.trial(&first_params(&p));
+        let name = format!("{m}x500");
+        bench_stepper(c, "committee_step", &name, &x, |state| trial.step(state));
+    }
+}
+
+fn bench_refine(c: &mut Criterion) {
+    let (p, x) = samples(200, 12);
+    let committee = committee(&p, &x, 2);
     let refinement = Refinement {
         max_steps: 20,
         tolerance: 1e-12,
