@@ -13,6 +13,30 @@ use serde::{Deserialize, Serialize};
 use crate::{Dynamics, SpError};
 
 /// How the fine net settles after the coarse one ([`Refinement::refine`]).
+///
+/// ```
+/// use faer::Mat;
+/// use rand::SeedableRng;
+/// use state_prediction::{Refinement, SpConfig, train};
+///
+/// // One parameter p, one state with the attractor x*(p) = p / 2.
+/// let p = Mat::from_fn(101, 1, |i, _| -1.0 + i as f64 / 50.0);
+/// let x = Mat::from_fn(101, 1, |i, _| 0.5 * p[(i, 0)]);
+/// let cfg = SpConfig::paper().with_elm(elm_core::ElmConfig::paper().with_n_hidden(100));
+/// let fine = train(&cfg, p.as_ref(), x.as_ref(), &mut rand_chacha::ChaCha8Rng::seed_from_u64(3))?;
+///
+/// // Where a coarse net converged for p = 0.6: 0.02 off the attractor at 0.3.
+/// let (mut state, mut scratch) = ([0.32], [0.0]);
+/// let run = Refinement { max_steps: 5_000, tolerance: 1e-10, trust_radius: 0.1 };
+/// let report = run.refine(&fine, &[0.6], &mut state, &mut scratch);
+/// assert!(report.kept && (state[0] - 0.3).abs() < 5e-3);
+///
+/// // A trust radius below the move keeps the coarse state.
+/// let (mut state, tight) = ([0.32], Refinement { trust_radius: 1e-3, ..run });
+/// assert!(!tight.refine(&fine, &[0.6], &mut state, &mut scratch).kept);
+/// assert_eq!(state, [0.32]);
+/// # Ok::<(), state_prediction::SpError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Refinement {
