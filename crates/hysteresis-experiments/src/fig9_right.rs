@@ -616,8 +616,8 @@ pub fn run_with(
         .and_then(paper_family);
     let n = cfg.n_path_steps;
     let mut sweeps: Vec<(Sweep, Sweep)> = Vec::with_capacity(cfg.repeats);
+    let fine = fine.as_ref();
     for _ in 0..cfg.repeats {
-        let fine = fine.as_ref();
         let fwd = sweep(cfg, &mut trial, arm, up, &mut q, fine, (0..=n).collect())?;
         let bwd = sweep(
             cfg,

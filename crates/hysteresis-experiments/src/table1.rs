@@ -211,10 +211,13 @@ pub fn run_samples_with(
             let mut q = start.of(s.family).to_vec();
             let e = s.e();
             let report = net.trial(&e).run(&mut q, cfg.max_steps, cfg.tolerance_rad);
-            // The IK ELM's own error, before a fine stage moves q.
-            let coarse_position_error_m = arm.chain().forward(&q)?.translation.distance(s.position);
+            // The IK ELM's own error, before a fine stage moves q (FK again only if it did).
+            let mut pose = arm.chain().forward(&q)?;
+            let coarse_position_error_m = pose.translation.distance(s.position);
             let refinement = fine.as_ref().map(|f| f.refine(&e, &mut q));
-            let pose = arm.chain().forward(&q)?;
+            if refinement.is_some() {
+                pose = arm.chain().forward(&q)?;
+            }
             let axis = pose.matrix3 * grasp_axis;
             Ok(IkRun {
                 family: s.family,

@@ -444,16 +444,50 @@ fn fig9_right_rejects_a_net_of_the_wrong_shape() {
     assert!(err.to_string().contains("7 states"), "{err}");
 }
 
+/// Table 1 on a small scale: 200 samples of D2, the preset's IK ELM with R = 60, its start
+/// postures, the protocol capped at 200 steps.
+struct SmallTable1 {
+    train: Vec<RobotSample>,
+    arm: tool_use::ArmDescription,
+    cfg: ExperimentConfig,
+    ik_net: state_prediction::SpConfig,
+    start: hysteresis_experiments::table1::StartPostures,
+    protocol: hysteresis_experiments::table1::Table1Config,
+}
+
+fn small_table1() -> SmallTable1 {
+    let train: Vec<RobotSample> = d2().into_iter().take(200).collect();
+    let arm = arm();
+    let cfg = ExperimentConfig::paper();
+    let mut ik_net = cfg.ik_net.clone();
+    ik_net.elm = ik_net.elm.with_n_hidden(60);
+    let start = hysteresis_experiments::table1::start_postures(&cfg.table1, &arm, &train).unwrap();
+    let protocol = hysteresis_experiments::table1::Table1Config {
+        max_steps: 200,
+        ..cfg.table1.clone()
+    };
+    SmallTable1 {
+        train,
+        arm,
+        cfg,
+        ik_net,
+        start,
+        protocol,
+    }
+}
+
 #[test]
 fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
     use hysteresis_experiments::model::CommitteeConfig;
     use hysteresis_experiments::table1;
-    let train: Vec<RobotSample> = d2().into_iter().take(200).collect();
-    let arm = arm();
-    let cfg = ExperimentConfig::paper();
-    let mut sp = cfg.ik_net.clone();
-    sp.elm = sp.elm.with_n_hidden(60);
-    let start = table1::start_postures(&cfg.table1, &arm, &train).unwrap();
+    let SmallTable1 {
+        train,
+        arm,
+        cfg,
+        ik_net: sp,
+        start,
+        protocol,
+    } = small_table1();
     let starts = cfg.ik_start_sequences.as_ref().map(|s| (s, &start));
     let committee = |size| {
         let c = CommitteeConfig {
@@ -470,10 +504,6 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
     let single = model::train_ik_net_from_starts(&sp, &[], starts, &train, 4).unwrap();
     let one = committee(1);
     assert_eq!(one.nets(), std::slice::from_ref(&single));
-    let protocol = table1::Table1Config {
-        max_steps: 200,
-        ..cfg.table1.clone()
-    };
     let samples = &train[..20];
     let a = table1::run_samples(&protocol, &single, &arm, &start, samples).unwrap();
     let b = table1::run_samples(&protocol, &one, &arm, &start, samples).unwrap();
@@ -492,15 +522,17 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
 fn the_fine_stage_polishes_where_the_ik_elm_converged_and_only_within_its_radius() {
     use hysteresis_experiments::model::{CommitteeConfig, FineStage, IkRefinement};
     use hysteresis_experiments::table1;
-    let train: Vec<RobotSample> = d2().into_iter().take(200).collect();
-    let arm = arm();
-    let cfg = ExperimentConfig::paper();
-    let mut coarse_sp = cfg.ik_net.clone();
-    coarse_sp.elm = coarse_sp.elm.with_n_hidden(60);
+    let SmallTable1 {
+        train,
+        arm,
+        ik_net: coarse_sp,
+        start,
+        protocol,
+        ..
+    } = small_table1();
     let mut refinement = IkRefinement::preset();
     refinement.net.elm = refinement.net.elm.with_n_hidden(60);
     refinement.committee = CommitteeConfig::single();
-    let start = table1::start_postures(&cfg.table1, &arm, &train).unwrap();
     let coarse = model::train_ik_net(&coarse_sp, &[], &train, 4).unwrap();
     let fine = refinement.train(&train, 4).unwrap();
     // Its own stream: not the IK ELM of the same seed and shape.
@@ -510,10 +542,6 @@ fn the_fine_stage_polishes_where_the_ik_elm_converged_and_only_within_its_radius
             .unwrap()
             .elm()
     );
-    let protocol = table1::Table1Config {
-        max_steps: 200,
-        ..cfg.table1.clone()
-    };
     let samples = &train[..20];
     let plain = table1::run_samples(&protocol, &coarse, &arm, &start, samples).unwrap();
     let stage = FineStage {
