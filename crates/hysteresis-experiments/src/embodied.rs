@@ -30,7 +30,9 @@ use stick_tool::{EndThumbs, GraspMorphology, Stick, ToolConfigRange};
 pub use tool_use::ApproachConfig;
 use tool_use::data::{GraspDataConfig, GraspDataStats, GraspSample};
 use tool_use::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
-use tool_use::{ArmDescription, CoupledConfig, CoupledModel, GraspAxisSequences, Placement};
+use tool_use::{
+    ArmDescription, CoupledConfig, CoupledModel, FineIkConfig, GraspAxisSequences, Placement,
+};
 
 use crate::ExperimentError;
 use crate::fig9::{Driven, Schedule, Switches, first_crossing, max_drift};
@@ -119,6 +121,11 @@ pub struct EmbodiedConfig {
     pub morphology_family: Option<GraspAxisSequences>,
     /// How the coupled model is iterated.
     pub coupled: CoupledConfig,
+    /// The fine IK stage after Eq. 7-8 (beyond the paper; [`tool_use::FineIk`]): a second IK
+    /// ELM of the paper's local sequences, trained on D2, polishes the posture toward the tool
+    /// ELM's final grasp (preset [`FineIkConfig::standard`]; None: the IK ELM's posture is the
+    /// answer, as in the paper).
+    pub ik_refinement: Option<FineIkConfig>,
     /// The grasp trials (run from the rest posture and from D2's postures).
     pub trials: GraspTrialConfig,
     /// Fig. 9 left on the arm.
@@ -212,6 +219,7 @@ impl EmbodiedConfig {
                 ..GraspAxisSequences::standard()
             }),
             coupled: CoupledConfig::standard(),
+            ik_refinement: Some(FineIkConfig::standard()),
             trials: GraspTrialConfig::standard(tool_range, 21),
             sweep: ArmSweepConfig::standard(),
         }
@@ -247,6 +255,10 @@ impl EmbodiedConfig {
         if let Some(w) = &self.ik_wide_family {
             w.validate(6, dof)
                 .map_err(|e| ExperimentError::config(f("ik_wide_family"), e.to_string()))?;
+        }
+        if let Some(r) = &self.ik_refinement {
+            r.validate(&f("ik_refinement"))
+                .map_err(|e| ExperimentError::config(f("ik_refinement"), e.to_string()))?;
         }
         if !(self.d2_margin_m.is_finite() && self.d2_margin_m >= 0.0) {
             return Err(ExperimentError::config(
@@ -338,18 +350,20 @@ pub fn train(
         &data.d1.iter().map(GraspSample::e_tool).collect::<Vec<_>>(),
         seed,
     )?;
-    let ik_net = tool_use::coupled::train_ik_net(
-        &cfg.ik_net,
-        &families.ik(),
-        &data.d2.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
-        &data.d2.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
-        seed,
-    )?;
-    Ok(
+    let hands = data.d2.iter().map(GraspSample::e_root).collect::<Vec<_>>();
+    let postures = data.d2.iter().map(|x| x.q.clone()).collect::<Vec<_>>();
+    let ik_net =
+        tool_use::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
+    let model =
         CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?.with_tool_outline(
             stick_tool::Tool::outline(&cfg.stick, &stick_tool::ToolConfig::NOMINAL),
-        ),
-    )
+        );
+    Ok(match &cfg.ik_refinement {
+        Some(r) => model.with_fine_ik(tool_use::coupled::train_fine_ik(
+            r, &hands, &postures, seed,
+        )?)?,
+        None => model,
+    })
 }
 
 /// A set of grasp trials: the numbers and every trial.

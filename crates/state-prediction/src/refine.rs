@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Dynamics, SpError};
+use crate::{Dynamics, SpError, Trial};
 
 /// How the fine net settles after the coarse one ([`Refinement::refine`]).
 ///
@@ -103,8 +103,24 @@ impl Refinement {
         x: &mut [f64],
         start: &mut [f64],
     ) -> RefineReport {
+        self.refine_in(&mut fine.trial(p), x, start)
+    }
+
+    /// [`Refinement::refine`] on a prepared trial of the fine net (its parameters set, and a
+    /// state box, bound or imposed components where the caller wants them: a robot's joint
+    /// limits, say).
+    ///
+    /// # Panics
+    /// If `x` does not fit the trial's net, or `start.len() != x.len()`.
+    #[track_caller]
+    pub fn refine_in(
+        &self,
+        trial: &mut Trial<'_>,
+        x: &mut [f64],
+        start: &mut [f64],
+    ) -> RefineReport {
         start.copy_from_slice(x);
-        let run = fine.trial(p).run(x, self.max_steps, self.tolerance);
+        let run = trial.run(x, self.max_steps, self.tolerance);
         let moved = x
             .iter()
             .zip(start.iter())

@@ -511,6 +511,7 @@ impl BimanualModel {
                 tool_step_norm: norms[0],
                 ik_step_norm: norms[1 + h],
                 diverged,
+                refinement: None,
             }
         });
         Ok(BimanualOutcome {

@@ -9,7 +9,9 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use state_prediction::{Cascade, DynamicElm, SequenceFamily, SpConfig, train_families};
+use state_prediction::{
+    Cascade, DynamicElm, RefineReport, Refinement, SequenceFamily, SpConfig, train_families,
+};
 use stick_tool::{Grasp, ToolConfig};
 
 use crate::error::finite_vec;
@@ -80,6 +82,10 @@ pub struct GraspOutcome {
     /// A state became non-finite (the run stopped; `q` is then the last finite state's
     /// successor and must not be sent to a robot).
     pub diverged: bool,
+    /// What the fine IK stage did after Eq. 7-8 (`q` is its result), if the model has one
+    /// ([`CoupledModel::fine_ik`]) and the run did not diverge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<RefineReport>,
 }
 
 /// The two nets of Eq. 7-8 and the placement between them.
@@ -97,12 +103,75 @@ pub struct CoupledModel {
     /// e.g. a stick's two ends), kept with the model so that a user of a model file can place
     /// the tool ([`CoupledModel::placed_outline`]); empty if unknown.
     pub tool_outline: Vec<DVec3>,
+    /// A fine IK stage run after Eq. 7-8 converge ([`FineIk`]); `None`: the IK ELM's posture
+    /// is the answer.
+    pub fine_ik: Option<FineIk>,
+}
+
+/// How a coupled model's fine IK stage is trained and run ([`FineIk`]; beyond the paper).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default = "FineIkConfig::standard", deny_unknown_fields)]
+pub struct FineIkConfig {
+    /// The fine IK ELM's state prediction: the paper's local sequences only (S = 7, K = 5,
+    /// Sigma = 0.001 I, W_in U(-0.2, 0.2)), dt = 1, R = 800 (the arms' IK ELM's R).
+    pub net: SpConfig,
+    /// The fine run: at most 20 steps, to a step below 1e-6 rad, kept within 0.2 rad of the IK
+    /// ELM's posture (the median fine run moves 0.03 rad; 1 rad, the reproduction's radius,
+    /// let a few runs move a hand off the tool, `docs/REPRODUCTION.md`).
+    pub run: Refinement,
+}
+
+impl FineIkConfig {
+    /// The values of the field docs (the reproduction's fine stage, `docs/REPRODUCTION.md`,
+    /// with one net of the arms' R).
+    pub fn standard() -> Self {
+        let mut net = SpConfig::paper().with_dt(1.0);
+        net.elm = net.elm.with_n_hidden(800);
+        Self {
+            net,
+            run: Refinement {
+                max_steps: 20,
+                tolerance: 1e-6,
+                trust_radius: 0.2,
+            },
+        }
+    }
+
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming the field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ToolUseError> {
+        self.net
+            .validate()
+            .map_err(|e| ToolUseError::config(format!("{prefix}.net"), e.to_string()))?;
+        self.run
+            .validate()
+            .map_err(|e| ToolUseError::config(format!("{prefix}.run"), e.to_string()))
+    }
+}
+
+/// A coupled model's fine IK stage (beyond the paper): a second IK ELM, trained on the same
+/// (e, q) pairs by the paper's local sequences alone, settles from where Eq. 7-8 left the
+/// posture, with the tool ELM's final grasp as its parameters
+/// ([`state_prediction::Refinement`]). The IK ELM's wide and approach sequences give it the
+/// basins a run from the rest posture needs but cost accuracy (its fixpoints lie about 0.2 cm
+/// from the targets); the fine net's fixpoints lie within about 0.05 cm, and its trust radius
+/// keeps it from choosing another basin. The joint limits hold for it as for the cascade.
+#[derive(Clone, Debug)]
+pub struct FineIk {
+    /// The fine IK ELM: parameters e in the root frame (6), state q.
+    pub net: DynamicElm,
+    /// How it settles.
+    pub run: Refinement,
 }
 
 /// The ChaCha8 stream of a network seed that draws the tool ELM.
 pub const TOOL_NET_STREAM: u64 = 1;
 /// The ChaCha8 stream of a network seed that draws the IK ELM.
 pub const IK_NET_STREAM: u64 = 2;
+/// The ChaCha8 stream of a network seed that draws the fine IK ELM ([`FineIk`]).
+pub const FINE_IK_NET_STREAM: u64 = 3;
 
 /// The generator of one purpose (`stream`) of one seed.
 pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -255,6 +324,34 @@ pub fn train_ik_net(
     )?)
 }
 
+/// Trains the fine IK stage of network seed `seed` (stream [`FINE_IK_NET_STREAM`]) on the IK
+/// ELM's pairs (e, q) (e in the root frame), with the paper's local sequences of `cfg.net`
+/// only.
+///
+/// # Errors
+/// As [`train_tool_net`], and [`ToolUseError::Config`] for an invalid `cfg`.
+pub fn train_fine_ik(
+    cfg: &FineIkConfig,
+    hands: &[Vec<f64>],
+    postures: &[Vec<f64>],
+    seed: u64,
+) -> Result<FineIk, ToolUseError> {
+    cfg.validate("fine_ik")?;
+    let e = matrix("hand configurations", hands)?;
+    let q = matrix("postures", postures)?;
+    let net = train_families(
+        &cfg.net,
+        e.as_ref(),
+        q.as_ref(),
+        &[],
+        &mut rng_for(seed, FINE_IK_NET_STREAM),
+    )?;
+    Ok(FineIk {
+        net,
+        run: cfg.run.clone(),
+    })
+}
+
 /// The parameter map of Eq. 7-8: the tool ELM's state (nominal tool frame) to the IK ELM's
 /// parameters (root frame).
 pub fn tool_to_root_map(placement: Placement) -> impl Fn(&[f64], &mut [f64]) {
@@ -313,6 +410,17 @@ struct ModelFile {
     tool_outline: Vec<DVec3>,
     tool_net: serde_json::Value,
     ik_net: serde_json::Value,
+    /// Absent in files without a fine IK stage (and in those written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fine_ik: Option<FineIkFile>,
+}
+
+/// The on-disk form of a [`FineIk`].
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FineIkFile {
+    net: serde_json::Value,
+    run: Refinement,
 }
 
 const FORMAT: &str = "tool-use coupled model";
@@ -339,9 +447,36 @@ impl CoupledModel {
             placement,
             config,
             tool_outline: Vec::new(),
+            fine_ik: None,
         };
         model.check_arm(arm)?;
         Ok(model)
+    }
+
+    /// This model with a fine IK stage after Eq. 7-8.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] unless the fine net has the IK ELM's shape and its run is
+    /// valid.
+    pub fn with_fine_ik(mut self, fine: FineIk) -> Result<Self, ToolUseError> {
+        let (want, got) = (
+            (self.ik_net.n_params(), self.ik_net.n_state()),
+            (fine.net.n_params(), fine.net.n_state()),
+        );
+        if want != got {
+            return Err(ToolUseError::config(
+                "fine_ik.net",
+                format!(
+                    "needs the IK ELM's shape {} -> {}, got {} -> {}",
+                    want.0, want.1, got.0, got.1
+                ),
+            ));
+        }
+        fine.run
+            .validate()
+            .map_err(|e| ToolUseError::config("fine_ik.run", e.to_string()))?;
+        self.fine_ik = Some(fine);
+        Ok(self)
     }
 
     /// This model with the tool's outline at p = 0 (nominal tool frame).
@@ -469,8 +604,13 @@ impl CoupledModel {
         }
         let grasp_tool = Grasp::from_slice(&e)
             .unwrap_or(Grasp::new(DVec3::splat(f64::NAN), DVec3::splat(f64::NAN)));
+        let grasp_root = self.placement.grasp_to_root(&grasp_tool);
+        let refinement = match &self.fine_ik {
+            Some(fine) if !report.diverged => Some(self.refine(fine, arm, &grasp_root, &mut q)?),
+            _ => None,
+        };
         Ok(GraspOutcome {
-            grasp_root: self.placement.grasp_to_root(&grasp_tool),
+            grasp_root,
             grasp_tool,
             q,
             steps: report.steps,
@@ -478,7 +618,29 @@ impl CoupledModel {
             tool_step_norm: report.final_step_norm_first,
             ik_step_norm: report.final_step_norm_second,
             diverged: report.diverged,
+            refinement,
         })
+    }
+
+    /// The fine IK stage from `q` (where Eq. 7-8 left the posture) toward the grasp `target`
+    /// (root frame), within the joint limits and projected onto the arm's constraints where
+    /// the model clamps.
+    fn refine(
+        &self,
+        fine: &FineIk,
+        arm: &ArmDescription,
+        target: &Grasp,
+        q: &mut [f64],
+    ) -> Result<RefineReport, ToolUseError> {
+        let mut trial = fine.net.trial(&target.to_array());
+        if self.config.clamp_to_limits {
+            let (lo, hi) = arm.joint_box();
+            trial.set_state_box(&lo, &hi)?;
+        }
+        let mut start = q.to_vec();
+        let report = fine.run.refine_in(&mut trial, q, &mut start);
+        self.project_posture(arm, q);
+        Ok(report)
     }
 
     /// [`CoupledModel::grasp`] for a [`ToolConfig`].
@@ -495,7 +657,7 @@ impl CoupledModel {
     }
 
     /// The model as JSON (format name, version, the arm's name and joint count, placement,
-    /// config and both nets).
+    /// config, both nets and the fine IK stage if there is one).
     ///
     /// # Errors
     /// [`ToolUseError::ModelFile`] if a net does not serialise (a non-finite weight).
@@ -520,6 +682,13 @@ impl CoupledModel {
             tool_outline: self.tool_outline.clone(),
             tool_net: value(&self.tool_net)?,
             ik_net: value(&self.ik_net)?,
+            fine_ik: match &self.fine_ik {
+                Some(f) => Some(FineIkFile {
+                    net: value(&f.net)?,
+                    run: f.run.clone(),
+                }),
+                None => None,
+            },
         };
         serde_json::to_string(&file).map_err(|e| fail(e.to_string()))
     }
@@ -577,7 +746,7 @@ impl CoupledModel {
         let net = |v: &serde_json::Value, what: &str| {
             DynamicElm::from_json(&v.to_string()).map_err(|e| fail(format!("{what}: {e}")))
         };
-        Self::new(
+        let model = Self::new(
             net(&file.tool_net, "tool_net")?,
             net(&file.ik_net, "ik_net")?,
             file.placement,
@@ -585,6 +754,15 @@ impl CoupledModel {
             arm,
         )
         .map(|m| m.with_tool_outline(file.tool_outline))
-        .map_err(|e| fail(e.to_string()))
+        .map_err(|e| fail(e.to_string()))?;
+        match file.fine_ik {
+            Some(f) => model
+                .with_fine_ik(FineIk {
+                    net: net(&f.net, "fine_ik.net")?,
+                    run: f.run,
+                })
+                .map_err(|e| fail(e.to_string())),
+            None => Ok(model),
+        }
     }
 }

@@ -82,7 +82,7 @@ pub mod trials;
 pub use along_axis::AlongAxisSequences;
 pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
-pub use coupled::{CoupledConfig, CoupledModel, GraspOutcome};
+pub use coupled::{CoupledConfig, CoupledModel, FineIk, FineIkConfig, GraspOutcome};
 pub use error::ToolUseError;
 pub use families::ExtraFamily;
 pub use grasp_axis::GraspAxisSequences;

@@ -11,8 +11,8 @@ use stick_tool::{GraspMorphology, Stick, Tool, ToolConfig, ToolConfigRange, Whee
 use crate::data::{GraspDataConfig, GraspDataStats, GraspSample, generate};
 use crate::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
 use crate::{
-    ApproachConfig, ArmDescription, CoupledConfig, CoupledModel, GraspAxisSequences, Placement,
-    ToolUseError,
+    ApproachConfig, ArmDescription, CoupledConfig, CoupledModel, FineIkConfig, GraspAxisSequences,
+    Placement, ToolUseError,
 };
 
 /// The tools the pipeline knows, by name (a config's `"kind"`). Each is a [`Tool`]; this enum
@@ -131,12 +131,20 @@ pub struct PipelineConfig {
     pub morphology_family: Option<GraspAxisSequences>,
     /// How the coupled model is iterated.
     pub coupled: CoupledConfig,
+    /// The fine IK stage after Eq. 7-8 (beyond the paper; [`crate::FineIk`]); None: the IK
+    /// ELM's posture is the answer. A config file without the field gets the preset's.
+    #[serde(default = "fine_ik_preset")]
+    pub ik_refinement: Option<FineIkConfig>,
     /// The grasp trials (from the rest posture).
     pub trials: GraspTrialConfig,
     /// Network seeds, one coupled model and one set of trials each.
     pub seeds: Vec<u64>,
     /// The tool ELM's runs onto the tool (Fig. 5- and 6-style) of the first seed's model.
     pub attractor: AttractorConfig,
+}
+
+fn fine_ik_preset() -> Option<FineIkConfig> {
+    Some(FineIkConfig::standard())
 }
 
 /// W_in scales of a tool ELM, one per input block, spread over the block's components in
@@ -531,6 +539,7 @@ impl PipelineConfig {
                 ..GraspAxisSequences::standard()
             }),
             coupled: CoupledConfig::standard(),
+            ik_refinement: fine_ik_preset(),
             trials: GraspTrialConfig::standard(range, 21),
             seeds: vec![1, 2, 3],
             attractor: if wheel {
@@ -570,6 +579,9 @@ impl PipelineConfig {
                 .map_err(|e| ToolUseError::config("morphology_family", e.to_string()))?;
         }
         self.coupled.validate("coupled")?;
+        if let Some(r) = &self.ik_refinement {
+            r.validate("ik_refinement")?;
+        }
         self.trials.validate("trials", arm.dof())?;
         for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
             sp.validate()
@@ -644,17 +656,18 @@ pub fn train(
     let p: Vec<Vec<f64>> = samples.iter().map(GraspSample::p).collect();
     let e: Vec<Vec<f64>> = samples.iter().map(GraspSample::e_tool).collect();
     let tool_net = train_tool(cfg, &families.tool(), &p, &e, seed)?;
-    let ik_net = crate::coupled::train_ik_net(
-        &cfg.ik_net,
-        &families.ik(),
-        &samples.iter().map(GraspSample::e_root).collect::<Vec<_>>(),
-        &samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>(),
-        seed,
-    )?;
-    Ok(
-        CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
-            .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL)),
-    )
+    let hands = samples.iter().map(GraspSample::e_root).collect::<Vec<_>>();
+    let postures = samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>();
+    let ik_net =
+        crate::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
+    let model = CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
+        .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL));
+    Ok(match &cfg.ik_refinement {
+        Some(r) => {
+            model.with_fine_ik(crate::coupled::train_fine_ik(r, &hands, &postures, seed)?)?
+        }
+        None => model,
+    })
 }
 
 /// The tool ELM of `cfg` (its input scales from the data) with `families` on (p, e).

@@ -194,6 +194,9 @@ pub struct GraspTrial {
     pub converged: bool,
     /// A state became non-finite.
     pub diverged: bool,
+    /// What the model's fine IK stage did (`q` is its result); absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<state_prediction::RefineReport>,
     /// The oracle on the same final grasp from the same start.
     pub oracle: OracleReach,
 }
@@ -345,6 +348,7 @@ pub(crate) fn judge_outcome<T: Tool>(
         steps: out.steps,
         converged: out.converged,
         diverged: out.diverged,
+        refinement: out.refinement,
         oracle,
     })
 }
@@ -384,6 +388,10 @@ pub struct GraspTrialSummary {
     /// Mean over the oracle-reachable trials of (model error - oracle error) (cm): the gap to
     /// the oracle.
     pub gap_to_oracle_cm: f64,
+    /// Share of the trials with a fine IK stage whose fine run was kept (within its trust
+    /// radius); `None` (null) if no trial ran one.
+    #[serde(default)]
+    pub refinement_kept_rate: Option<f64>,
 }
 
 /// The median: the middle value, or the mean of the two middle ones for an even count, in
@@ -467,6 +475,14 @@ impl GraspTrialSummary {
                     .map(|t| t.position_cm - t.oracle.hand.position_cm)
                     .collect::<Vec<_>>(),
             ),
+            refinement_kept_rate: {
+                let refined: Vec<bool> = trials
+                    .iter()
+                    .filter_map(|t| t.refinement.map(|r| r.kept))
+                    .collect();
+                (!refined.is_empty())
+                    .then(|| refined.iter().filter(|k| **k).count() as f64 / refined.len() as f64)
+            },
         }
     }
 }

@@ -15,8 +15,8 @@ use stick_tool::{GraspMorphology, Stick, ToolConfigRange};
 use tool_use::data::{GraspDataConfig, generate};
 use tool_use::trials::{GraspTrialConfig, GraspTrialSummary, StartPostures, run_grasp_trials};
 use tool_use::{
-    ArmDescription, CoupledConfig, CoupledModel, FamilyClassifier, HandAxes, Placement,
-    ToolUseError,
+    ArmDescription, CoupledConfig, CoupledModel, FamilyClassifier, FineIkConfig, HandAxes,
+    Placement, ToolUseError,
 };
 
 /// A 5-joint arm written for the tests: base yaw, shoulder pitch, elbow pitch, wrist pitch,
@@ -221,6 +221,86 @@ fn a_second_arm_needs_no_code_change_and_grasps_the_stick() {
         Err(ToolUseError::ModelFile { .. })
     ));
     std::fs::remove_file(&path).unwrap();
+
+    // A fine IK stage: it settles from where Eq. 7-8 left the posture, inside the joint box,
+    // never further than its trust radius, and brings the hand (FK) closer to the grasp the
+    // tool ELM chose.
+    let fine_cfg = FineIkConfig {
+        net: small_sp(1000, false),
+        ..FineIkConfig::standard()
+    };
+    let hands: Vec<Vec<f64>> = samples.iter().map(|s| s.e_root()).collect();
+    let postures: Vec<Vec<f64>> = samples.iter().map(|s| s.q.clone()).collect();
+    let fine = tool_use::coupled::train_fine_ik(&fine_cfg, &hands, &postures, 1).unwrap();
+    let refined = model.clone().with_fine_ik(fine.clone()).unwrap();
+    let fine_trials =
+        run_grasp_trials(&refined, &arm, &stick(), &cfg, &StartPostures::Rest).unwrap();
+    let to_target = |t: &tool_use::trials::GraspTrial| {
+        let (g, _) = arm.grasp_of(&t.q).unwrap();
+        g.position.distance(DVec3::from_slice(&t.target[..3]))
+    };
+    for (coarse, t) in trials.iter().zip(&fine_trials) {
+        let r = t.refinement.expect("every trial runs the fine stage");
+        let moved = coarse
+            .q
+            .iter()
+            .zip(&t.q)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        assert!(moved <= fine_cfg.run.trust_radius + 1e-12, "{moved}");
+        if !r.kept {
+            assert_eq!(t.q, coarse.q, "a fine run beyond the radius is undone");
+        }
+        assert!(arm.contains(&t.q), "the joint box holds: {:?}", t.q);
+    }
+    let median = |v: Vec<f64>| tool_use::trials::median(&v);
+    let before = median(trials.iter().map(to_target).collect());
+    let after = median(fine_trials.iter().map(to_target).collect());
+    assert!(
+        after < before,
+        "median hand-to-target {after} m, before {before} m"
+    );
+    assert!(
+        GraspTrialSummary::of(&fine_trials)
+            .refinement_kept_rate
+            .unwrap()
+            > 0.5
+    );
+    // Its file keeps the fine stage; a file without one (and every file written before it
+    // existed) loads without.
+    let text = refined.to_json(arm.name(), &path).unwrap();
+    let back = CoupledModel::from_json(&arm, &text).unwrap();
+    let pose = [0.01, 0.0, 0.0, 0.0, 0.05, 0.0];
+    assert_eq!(
+        back.grasp(&arm, &pose, arm.rest_posture()).unwrap(),
+        refined.grasp(&arm, &pose, arm.rest_posture()).unwrap()
+    );
+    assert_eq!(back.fine_ik.as_ref().map(|f| &f.run), Some(&fine_cfg.run));
+    let plain = model.to_json(arm.name(), &path).unwrap();
+    assert!(!plain.contains("fine_ik"));
+    assert!(
+        CoupledModel::from_json(&arm, &plain)
+            .unwrap()
+            .fine_ik
+            .is_none()
+    );
+    // A fine net of another shape, or a bad run, is a config error.
+    let wrong = tool_use::FineIk {
+        net: model.tool_net.clone(),
+        run: fine.run.clone(),
+    };
+    assert!(matches!(
+        model.clone().with_fine_ik(wrong),
+        Err(ToolUseError::Config { .. })
+    ));
+    let mut no_steps = fine;
+    no_steps.run.max_steps = 0;
+    assert!(matches!(
+        model.clone().with_fine_ik(no_steps),
+        Err(ToolUseError::Config { .. })
+    ));
+
     // Bad input is a typed error, not a panic.
     let bad_pose = [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0];
     assert!(matches!(

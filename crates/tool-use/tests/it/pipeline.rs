@@ -233,6 +233,7 @@ fn grasp_trial_summary_of_hand_built_trials() {
             steps,
             converged: true,
             diverged: false,
+            refinement: None,
             oracle: OracleReach {
                 reached,
                 q: vec![0.0; 7],
@@ -241,6 +242,7 @@ fn grasp_trial_summary_of_hand_built_trials() {
         })
         .collect();
     let s = GraspTrialSummary::of(&trials);
+    assert_eq!(s.refinement_kept_rate, None, "no trial ran a fine stage");
     let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
     assert_eq!((s.n_trials, s.oracle_unreachable), (4, 1));
     assert!(close(s.oracle_reach_rate, 0.75));
@@ -255,6 +257,18 @@ fn grasp_trial_summary_of_hand_built_trials() {
     assert!(close(s.oracle_median_position_cm, 0.1));
     // The gap to the oracle over the reachable trials: (0.1 + 0.3 + 2.5) / 3.
     assert!(close(s.gap_to_oracle_cm, 2.9 / 3.0));
+    // The kept share counts the trials that ran a fine stage only: 2 of 3 here.
+    let mut trials = trials;
+    for (t, kept) in trials.iter_mut().zip([true, false, true]) {
+        t.refinement = Some(state_prediction::RefineReport {
+            steps: 20,
+            converged: false,
+            moved: if kept { 0.01 } else { 2.0 },
+            kept,
+        });
+    }
+    let s = GraspTrialSummary::of(&trials);
+    assert!(close(s.refinement_kept_rate.unwrap(), 2.0 / 3.0));
 }
 
 #[test]
