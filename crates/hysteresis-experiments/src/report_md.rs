@@ -571,6 +571,31 @@ fn tool_use_report(md: &mut String, results: &Results) {
         1000.0 * c.trials.oracle.position_tolerance_m,
         c.trials.oracle.axis_tolerance_rad.to_degrees(),
     );
+    if let Some(r) = &c.ik_refinement {
+        let kept: Vec<f64> = results
+            .per_seed
+            .iter()
+            .flat_map(|s| [&s.tool_use.grasp_trials, &s.tool_use.grasp_trials_from_d2])
+            .filter_map(|g| g.summary.refinement_kept_rate)
+            .collect();
+        let (lo, hi) = kept
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let _ = writeln!(
+            md,
+            "Fine IK stage (`tool_use.ik_refinement`, not in the paper): after Eq. 7-8 a second IK \
+             ELM (the paper's local sequences only, R = {}) takes at most {} steps toward the tool \
+             ELM's final grasp; its posture is kept within {} rad of the IK ELM's, in {:.0}-{:.0}% \
+             of the trials.\n",
+            r.net.elm.n_hidden,
+            r.run.max_steps,
+            r.run.trust_radius,
+            100.0 * lo,
+            100.0 * hi,
+        );
+    }
     let _ = writeln!(
         md,
         "| seed | start | trials | oracle reaches | success (of those) | success (all) | median / mean position (cm) | p90 (cm) | mean axis (deg) | thumb allowed | converged | median steps | oracle median (cm) |"

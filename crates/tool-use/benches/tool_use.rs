@@ -1,7 +1,9 @@
 //! `coupled_step/icub_left_torso`: one step of Eq. 7-8 (tool ELM 6 -> 6 with R = 700 and IK ELM
 //! 6 -> 10 with R = 800, the reproduction's sizes) on the iCub left arm with the torso released.
 //! `coupled_grasp/icub_left_torso`: one whole `CoupledModel::grasp` call from the rest posture
-//! (until both nets converge; the benchmarked one does, checked before timing). `grasp_data/icub_left_torso_100`: 100 grasp
+//! (until both nets converge; the benchmarked one does, checked before timing);
+//! `coupled_grasp/icub_left_torso_fine` the same with the fine IK stage after it
+//! (`FineIkConfig::standard`: R = 800, at most 20 steps). `grasp_data/icub_left_torso_100`: 100 grasp
 //! samples drawn and solved by the ground-truth solver. The nets are trained on 300 samples
 //! (the step cost does not depend on the data, only on R and the dimensions).
 //! `bimanual_grasp/icub_both_arms`: one whole `BimanualModel::grasp` call from both rest
@@ -52,7 +54,7 @@ fn setup() -> Setup {
     }
 }
 
-fn model(s: &Setup) -> CoupledModel {
+fn model(s: &Setup) -> (CoupledModel, CoupledModel) {
     let mut cfg = GraspDataConfig::standard(s.range, 11);
     cfg.n_samples = 300;
     let (samples, _) = generate(&s.arm, &s.stick, &s.placement, &cfg).unwrap();
@@ -94,12 +96,22 @@ fn model(s: &Setup) -> CoupledModel {
         1,
     )
     .unwrap();
-    CoupledModel::new(tool, ik, s.placement, CoupledConfig::standard(), &s.arm).unwrap()
+    let plain =
+        CoupledModel::new(tool, ik, s.placement, CoupledConfig::standard(), &s.arm).unwrap();
+    let fine = tool_use::coupled::train_fine_ik(
+        &tool_use::FineIkConfig::standard(),
+        &samples.iter().map(|x| x.e_root()).collect::<Vec<_>>(),
+        &samples.iter().map(|x| x.q.clone()).collect::<Vec<_>>(),
+        1,
+    )
+    .unwrap();
+    let refined = plain.clone().with_fine_ik(fine).unwrap();
+    (plain, refined)
 }
 
 fn bench(c: &mut Criterion) {
     let s = setup();
-    let m = model(&s);
+    let (m, refined) = model(&s);
     let p = [0.01, -0.005, 0.0, 0.05, -0.02, 0.03];
     let e0 = m.start_state(&s.arm, s.arm.rest_posture()).unwrap();
     let mut cascade = Cascade::new(
@@ -134,6 +146,14 @@ fn bench(c: &mut Criterion) {
     );
     group.bench_function("icub_left_torso", |b| {
         b.iter(|| black_box(m.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap()))
+    });
+    let out = refined.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap();
+    assert!(
+        out.refinement.is_some_and(|r| r.kept),
+        "the benchmarked fine stage is kept: {out:?}"
+    );
+    group.bench_function("icub_left_torso_fine", |b| {
+        b.iter(|| black_box(refined.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap()))
     });
     group.finish();
     let mut group = c.benchmark_group("grasp_data");
