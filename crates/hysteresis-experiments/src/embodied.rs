@@ -257,8 +257,7 @@ impl EmbodiedConfig {
                 .map_err(|e| ExperimentError::config(f("ik_wide_family"), e.to_string()))?;
         }
         if let Some(r) = &self.ik_refinement {
-            r.validate(&f("ik_refinement"))
-                .map_err(|e| ExperimentError::config(f("ik_refinement"), e.to_string()))?;
+            r.validate(&f("ik_refinement"))?;
         }
         if !(self.d2_margin_m.is_finite() && self.d2_margin_m >= 0.0) {
             return Err(ExperimentError::config(
@@ -358,12 +357,7 @@ pub fn train(
         CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?.with_tool_outline(
             stick_tool::Tool::outline(&cfg.stick, &stick_tool::ToolConfig::NOMINAL),
         );
-    Ok(match &cfg.ik_refinement {
-        Some(r) => model.with_fine_ik(tool_use::coupled::train_fine_ik(
-            r, &hands, &postures, seed,
-        )?)?,
-        None => model,
-    })
+    Ok(model.with_trained_fine_ik(cfg.ik_refinement.as_ref(), &hands, &postures, seed)?)
 }
 
 /// A set of grasp trials: the numbers and every trial.
@@ -440,10 +434,7 @@ pub fn run_sweep(
         &[0.0; 6],
         tool_use::coupled::tool_to_root_map(model.placement),
     )?;
-    if model.config.clamp_to_limits {
-        let (l, u) = arm.joint_box();
-        cascade.second_mut().set_state_box(&l, &u)?;
-    }
+    model.limit_trial(arm, cascade.second_mut())?;
     let n = cfg.ramp_points;
     let mut driven = ArmLoop {
         cascade,

@@ -578,22 +578,21 @@ fn tool_use_report(md: &mut String, results: &Results) {
             .flat_map(|s| [&s.tool_use.grasp_trials, &s.tool_use.grasp_trials_from_d2])
             .filter_map(|g| g.summary.refinement_kept_rate)
             .collect();
-        let (lo, hi) = kept
+        let share = match kept
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
+            .copied()
+            .reduce(f64::min)
+            .zip(kept.iter().copied().reduce(f64::max))
+        {
+            Some((lo, hi)) => format!("in {:.0}-{:.0}% of the trials", 100.0 * lo, 100.0 * hi),
+            None => "in none (no trial ran it)".into(),
+        };
         let _ = writeln!(
             md,
             "Fine IK stage (`tool_use.ik_refinement`, not in the paper): after Eq. 7-8 a second IK \
-             ELM (the paper's local sequences only, R = {}) takes at most {} steps toward the tool \
-             ELM's final grasp; its posture is kept within {} rad of the IK ELM's, in {:.0}-{:.0}% \
-             of the trials.\n",
-            r.net.elm.n_hidden,
-            r.run.max_steps,
-            r.run.trust_radius,
-            100.0 * lo,
-            100.0 * hi,
+             ELM (R = {}, without the IK ELM's extra sequences) takes at most {} steps toward the \
+             tool ELM's final grasp; its posture is kept within {} rad of the IK ELM's, {share}.\n",
+            r.net.elm.n_hidden, r.run.max_steps, r.run.trust_radius,
         );
     }
     let _ = writeln!(

@@ -434,6 +434,56 @@ impl Trial<'_> {
             .sqrt()
     }
 
+    /// [`Trial::run`] with `after_step` applied to the state after every step, before the
+    /// imposed components are written again (a projection onto a robot's constraints, say):
+    /// the step change, the convergence test and the divergence test see the state after it.
+    ///
+    /// # Panics
+    /// If `x.len() != X`.
+    #[track_caller]
+    pub fn run_with(
+        &mut self,
+        x: &mut [f64],
+        max_steps: usize,
+        tol: f64,
+        mut after_step: impl FnMut(&mut [f64]),
+    ) -> RunReport {
+        assert_eq!(x.len(), self.net.n_state(), "run: state length");
+        self.apply_imposed(x);
+        let mut report = RunReport {
+            steps: 0,
+            converged: false,
+            final_step_norm: f64::INFINITY,
+            diverged: self.is_diverged(x),
+        };
+        if report.diverged {
+            return report;
+        }
+        let mut previous = x.to_vec();
+        while report.steps < max_steps {
+            previous.copy_from_slice(x);
+            self.step(x);
+            after_step(x);
+            self.apply_imposed(x);
+            report.final_step_norm = x
+                .iter()
+                .zip(&previous)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            report.steps += 1;
+            if self.is_diverged(x) {
+                report.diverged = true;
+                break;
+            }
+            if report.final_step_norm < tol {
+                report.converged = true;
+                break;
+            }
+        }
+        report
+    }
+
     /// Iterates from `x` (updated in place) for at most `max_steps` steps.
     ///
     /// Convergence criterion: the run stops as converged after the first step whose state

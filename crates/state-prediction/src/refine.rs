@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Dynamics, SpError, Trial};
+use crate::{Dynamics, RunReport, SpError, Trial};
 
 /// How the fine net settles after the coarse one ([`Refinement::refine`]).
 ///
@@ -57,7 +57,8 @@ pub struct RefineReport {
     pub steps: usize,
     /// Whether the fine run converged within `max_steps`.
     pub converged: bool,
-    /// Distance from the start to where the fine run ended (state units; NaN if it diverged).
+    /// Distance from the start to where the fine run ended (state units; NaN if it diverged,
+    /// which JSON writes as `null`).
     pub moved: f64,
     /// Whether the fine run's end state was kept (finite and within the trust radius).
     pub kept: bool,
@@ -121,9 +122,34 @@ impl Refinement {
     ) -> RefineReport {
         start.copy_from_slice(x);
         let run = trial.run(x, self.max_steps, self.tolerance);
+        self.keep_or_restore(x, start, run)
+    }
+
+    /// [`Refinement::refine_in`] with `after_step` applied after every step of the fine run
+    /// ([`Trial::run_with`]: a projection onto a robot's constraints, say), so that the
+    /// convergence test, the trust radius and [`RefineReport::moved`] see the state after it.
+    ///
+    /// # Panics
+    /// As [`Refinement::refine_in`].
+    #[track_caller]
+    pub fn refine_with(
+        &self,
+        trial: &mut Trial<'_>,
+        x: &mut [f64],
+        start: &mut [f64],
+        after_step: impl FnMut(&mut [f64]),
+    ) -> RefineReport {
+        start.copy_from_slice(x);
+        let run = trial.run_with(x, self.max_steps, self.tolerance, after_step);
+        self.keep_or_restore(x, start, run)
+    }
+
+    /// Keeps the fine run's end state `x` if it is finite and within the trust radius of
+    /// `start`, else restores `start`.
+    fn keep_or_restore(&self, x: &mut [f64], start: &[f64], run: RunReport) -> RefineReport {
         let moved = x
             .iter()
-            .zip(start.iter())
+            .zip(start)
             .map(|(a, b)| (a - b) * (a - b))
             .sum::<f64>()
             .sqrt();

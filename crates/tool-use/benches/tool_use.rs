@@ -106,7 +106,10 @@ fn model(s: &Setup) -> (CoupledModel, CoupledModel) {
     )
     .unwrap();
     let refined = plain.clone().with_fine_ik(fine).unwrap();
-    (plain, refined)
+    // Both models' nets are clones in fresh allocations: where the weights lie moves the grasp's
+    // time by up to 10% (measured: 1.50 ms for the original against 1.42 ms for a clone with
+    // the fine stage after it), which would hide the stage's cost.
+    (plain.clone(), refined)
 }
 
 fn bench(c: &mut Criterion) {

@@ -103,8 +103,8 @@ pub struct CoupledModel {
     /// e.g. a stick's two ends), kept with the model so that a user of a model file can place
     /// the tool ([`CoupledModel::placed_outline`]); empty if unknown.
     pub tool_outline: Vec<DVec3>,
-    /// A fine IK stage run after Eq. 7-8 converge ([`FineIk`]); `None`: the IK ELM's posture
-    /// is the answer.
+    /// A fine IK stage run after Eq. 7-8 end, unless the run diverged ([`FineIk`]); `None`:
+    /// the IK ELM's posture is the answer. [`CoupledModel::with_fine_ik`] checks it.
     pub fine_ik: Option<FineIk>,
 }
 
@@ -112,8 +112,9 @@ pub struct CoupledModel {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default = "FineIkConfig::standard", deny_unknown_fields)]
 pub struct FineIkConfig {
-    /// The fine IK ELM's state prediction: the paper's local sequences only (S = 7, K = 5,
-    /// Sigma = 0.001 I, W_in U(-0.2, 0.2)), dt = 1, R = 800 (the arms' IK ELM's R).
+    /// The fine IK ELM's state prediction, with none of the IK ELM's extra families (the
+    /// preset: the paper's local sequences, S = 7, K = 5, Sigma = 0.001 I, W_in U(-0.2, 0.2),
+    /// dt = 1, R = 800, the arms' IK ELM's R).
     pub net: SpConfig,
     /// The fine run: at most 20 steps, to a step below 1e-6 rad, kept within 0.2 rad of the IK
     /// ELM's posture (the median fine run moves 0.03 rad; 1 rad, the reproduction's radius,
@@ -154,10 +155,11 @@ impl FineIkConfig {
 /// A coupled model's fine IK stage (beyond the paper): a second IK ELM, trained on the same
 /// (e, q) pairs by the paper's local sequences alone, settles from where Eq. 7-8 left the
 /// posture, with the tool ELM's final grasp as its parameters
-/// ([`state_prediction::Refinement`]). The IK ELM's wide and approach sequences give it the
+/// ([`state_prediction::Refinement::refine_with`]). The IK ELM's wide and approach sequences give it the
 /// basins a run from the rest posture needs but cost accuracy (its fixpoints lie about 0.2 cm
 /// from the targets); the fine net's fixpoints lie within about 0.05 cm, and its trust radius
-/// keeps it from choosing another basin. The joint limits hold for it as for the cascade.
+/// keeps it from choosing another basin. Where the model clamps, the joint box and the arm's
+/// linear constraints hold after every fine step as after every step of Eq. 7-8.
 #[derive(Clone, Debug)]
 pub struct FineIk {
     /// The fine IK ELM: parameters e in the root frame (6), state q.
@@ -170,8 +172,10 @@ pub struct FineIk {
 pub const TOOL_NET_STREAM: u64 = 1;
 /// The ChaCha8 stream of a network seed that draws the IK ELM.
 pub const IK_NET_STREAM: u64 = 2;
-/// The ChaCha8 stream of a network seed that draws the fine IK ELM ([`FineIk`]).
-pub const FINE_IK_NET_STREAM: u64 = 3;
+/// The ChaCha8 stream of a network seed that draws the fine IK ELM ([`FineIk`]). The
+/// bimanual model draws its IK ELMs from `IK_NET_STREAM + hand` (2 and 3), so the fine
+/// stream lies apart from those.
+pub const FINE_IK_NET_STREAM: u64 = 30;
 
 /// The generator of one purpose (`stream`) of one seed.
 pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -424,7 +428,9 @@ struct FineIkFile {
 }
 
 const FORMAT: &str = "tool-use coupled model";
-const VERSION: u32 = 1;
+/// The newest format version: 2 holds a fine IK stage, 1 (still written for a model without
+/// one, so that older builds read it) does not.
+const VERSION: u32 = 2;
 
 impl CoupledModel {
     /// The model from its parts.
@@ -457,7 +463,7 @@ impl CoupledModel {
     ///
     /// # Errors
     /// [`ToolUseError::Config`] unless the fine net has the IK ELM's shape and its run is
-    /// valid.
+    /// valid with a finite trust radius.
     pub fn with_fine_ik(mut self, fine: FineIk) -> Result<Self, ToolUseError> {
         let (want, got) = (
             (self.ik_net.n_params(), self.ik_net.n_state()),
@@ -475,8 +481,49 @@ impl CoupledModel {
         fine.run
             .validate()
             .map_err(|e| ToolUseError::config("fine_ik.run", e.to_string()))?;
+        if !fine.run.trust_radius.is_finite() {
+            return Err(ToolUseError::config(
+                "fine_ik.run.trust_radius",
+                "must be finite (a model file holds finite numbers)",
+            ));
+        }
         self.fine_ik = Some(fine);
         Ok(self)
+    }
+
+    /// This model with a fine IK stage trained by [`train_fine_ik`] on the IK ELM's pairs
+    /// (e, q), if `cfg` is given; unchanged otherwise.
+    ///
+    /// # Errors
+    /// As [`train_fine_ik`] and [`CoupledModel::with_fine_ik`].
+    pub fn with_trained_fine_ik(
+        self,
+        cfg: Option<&FineIkConfig>,
+        hands: &[Vec<f64>],
+        postures: &[Vec<f64>],
+        seed: u64,
+    ) -> Result<Self, ToolUseError> {
+        match cfg {
+            Some(c) => self.with_fine_ik(train_fine_ik(c, hands, postures, seed)?),
+            None => Ok(self),
+        }
+    }
+
+    /// Boxes `trial` (of the IK ELM or the fine IK ELM) in the arm's joint limits when
+    /// [`CoupledConfig::clamp_to_limits`] is set.
+    ///
+    /// # Errors
+    /// A state-prediction error for a trial of another state size than the arm's joints.
+    pub fn limit_trial(
+        &self,
+        arm: &ArmDescription,
+        trial: &mut state_prediction::Trial<'_>,
+    ) -> Result<(), ToolUseError> {
+        if self.config.clamp_to_limits {
+            let (lo, hi) = arm.joint_box();
+            trial.set_state_box(&lo, &hi)?;
+        }
+        Ok(())
     }
 
     /// This model with the tool's outline at p = 0 (nominal tool frame).
@@ -499,6 +546,10 @@ impl CoupledModel {
             self.ik_net.n_params(),
             self.ik_net.n_state(),
         );
+        let fine = self
+            .fine_ik
+            .as_ref()
+            .map(|f| (f.net.n_params(), f.net.n_state()));
         if shapes != (6, 6, 6, arm.dof()) {
             return Err(ToolUseError::config(
                 "nets",
@@ -510,6 +561,18 @@ impl CoupledModel {
                     shapes.1,
                     shapes.2,
                     shapes.3
+                ),
+            ));
+        }
+        if let Some(f) = fine.filter(|f| *f != (6, arm.dof())) {
+            return Err(ToolUseError::config(
+                "fine_ik.net",
+                format!(
+                    "needs the IK ELM's shape 6 -> {} (the arm `{}`), got {} -> {}",
+                    arm.dof(),
+                    arm.name(),
+                    f.0,
+                    f.1
                 ),
             ));
         }
@@ -564,10 +627,7 @@ impl CoupledModel {
             tool_pose,
             tool_to_root_map(self.placement),
         )?;
-        if self.config.clamp_to_limits {
-            let (lo, hi) = arm.joint_box();
-            cascade.second_mut().set_state_box(&lo, &hi)?;
-        }
+        self.limit_trial(arm, cascade.second_mut())?;
         // Eq. 7-8 step by step: after each step the posture is projected onto the arm's
         // linear constraints (the box is the IK trial's), and its change is measured after
         // that projection, so a posture held at a constraint counts as converged.
@@ -623,8 +683,8 @@ impl CoupledModel {
     }
 
     /// The fine IK stage from `q` (where Eq. 7-8 left the posture) toward the grasp `target`
-    /// (root frame), within the joint limits and projected onto the arm's constraints where
-    /// the model clamps.
+    /// (root frame); where the model clamps, every fine step is boxed in the joint limits and
+    /// projected onto the arm's constraints, as the steps of Eq. 7-8 are.
     fn refine(
         &self,
         fine: &FineIk,
@@ -633,14 +693,11 @@ impl CoupledModel {
         q: &mut [f64],
     ) -> Result<RefineReport, ToolUseError> {
         let mut trial = fine.net.trial(&target.to_array());
-        if self.config.clamp_to_limits {
-            let (lo, hi) = arm.joint_box();
-            trial.set_state_box(&lo, &hi)?;
-        }
+        self.limit_trial(arm, &mut trial)?;
         let mut start = q.to_vec();
-        let report = fine.run.refine_in(&mut trial, q, &mut start);
-        self.project_posture(arm, q);
-        Ok(report)
+        Ok(fine
+            .run
+            .refine_with(&mut trial, q, &mut start, |q| self.project_posture(arm, q)))
     }
 
     /// [`CoupledModel::grasp`] for a [`ToolConfig`].
@@ -674,7 +731,7 @@ impl CoupledModel {
         };
         let file = ModelFile {
             format: FORMAT.into(),
-            version: VERSION,
+            version: if self.fine_ik.is_some() { VERSION } else { 1 },
             arm: arm_name.into(),
             dof: self.ik_net.n_state(),
             placement: self.placement,
@@ -728,9 +785,9 @@ impl CoupledModel {
                 file.format
             )));
         }
-        if file.version != VERSION {
+        if !(1..=VERSION).contains(&file.version) {
             return Err(fail(format!(
-                "version {} (this build reads {VERSION})",
+                "version {} (this build reads 1 to {VERSION})",
                 file.version
             )));
         }

@@ -10,7 +10,9 @@
 //!
 //! - [`CoupledModel::grasp`]: a tool pose p and the robot's current posture q0 in, the grasp,
 //!   the joint angles, the steps and whether both nets converged out (Eq. 7-8 through
-//!   [`state_prediction::Cascade`], the IK state held inside the joint limits);
+//!   [`state_prediction::Cascade`], the IK state held inside the joint limits), then, for a
+//!   model with one, its [`FineIk`] stage: a second IK ELM of the paper's local sequences that
+//!   polishes the posture toward the chosen grasp within a trust radius (beyond the paper);
 //! - [`data::generate`]: training data drawn from what the tool asks for and solved by the
 //!   ground-truth cartesian solver in the drawn solution family (D1 and D2 in one pass);
 //! - [`trials::run_grasp_trials`]: the model judged only through the FK of the joint angles it

@@ -662,12 +662,7 @@ pub fn train(
         crate::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
     let model = CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
         .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL));
-    Ok(match &cfg.ik_refinement {
-        Some(r) => {
-            model.with_fine_ik(crate::coupled::train_fine_ik(r, &hands, &postures, seed)?)?
-        }
-        None => model,
-    })
+    model.with_trained_fine_ik(cfg.ik_refinement.as_ref(), &hands, &postures, seed)
 }
 
 /// The tool ELM of `cfg` (its input scales from the data) with `families` on (p, e).

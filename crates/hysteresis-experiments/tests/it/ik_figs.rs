@@ -625,4 +625,12 @@ fn ik_refinement_errors_name_the_field() {
     let mut cfg = ExperimentConfig::paper();
     cfg.ik_refinement = None;
     assert!(cfg.validate().is_ok());
+    // The tool use's fine stage is named by its own path, once.
+    let mut cfg = ExperimentConfig::paper();
+    cfg.tool_use.ik_refinement.as_mut().unwrap().run.max_steps = 0;
+    let err = cfg.validate().unwrap_err().to_string();
+    assert!(err.contains("tool_use.ik_refinement.run"), "{err}");
+    assert_eq!(err.matches("ik_refinement").count(), 1, "{err}");
+    cfg.tool_use.ik_refinement = None;
+    assert!(cfg.validate().is_ok());
 }

@@ -1533,6 +1533,28 @@ mod refinement {
     }
 
     #[test]
+    fn a_step_hook_constrains_the_fine_run_and_what_it_measures() {
+        // The fixpoint 0.3 lies beyond the constraint x >= 0.31 the hook enforces: the run
+        // settles on the constraint, and `moved` is measured there.
+        let net = half_net();
+        let (mut x, mut start) = ([0.32], [0.0]);
+        let mut calls = 0;
+        let report = run(0.1).refine_with(&mut net.trial(&[0.6]), &mut x, &mut start, |x| {
+            calls += 1;
+            x[0] = x[0].max(0.31);
+        });
+        assert!(report.kept && report.converged);
+        assert_eq!(x, [0.31]);
+        assert_eq!(calls, report.steps, "once per step");
+        assert!((report.moved - 0.01).abs() < 1e-15);
+        // Without a hook, `refine_with` is `refine_in` (the same run, bit for bit).
+        let (mut a, mut b) = ([0.32], [0.32]);
+        let with = run(0.1).refine_with(&mut net.trial(&[0.6]), &mut a, &mut start, |_| {});
+        let plain = run(0.1).refine_in(&mut net.trial(&[0.6]), &mut b, &mut start);
+        assert_eq!((a, with), (b, plain));
+    }
+
+    #[test]
     fn an_infinite_radius_keeps_every_finite_run() {
         let net = half_net();
         let (mut x, mut start) = ([-0.9], [0.0]);

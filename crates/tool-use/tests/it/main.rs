@@ -294,6 +294,36 @@ fn a_second_arm_needs_no_code_change_and_grasps_the_stick() {
         model.clone().with_fine_ik(wrong),
         Err(ToolUseError::Config { .. })
     ));
+    let mut unbounded = fine.clone();
+    unbounded.run.trust_radius = f64::INFINITY;
+    assert!(matches!(
+        model.clone().with_fine_ik(unbounded),
+        Err(ToolUseError::Config { .. })
+    ));
+    // ... and one put into the public field by hand is caught before it runs.
+    let mut swapped = refined.clone();
+    swapped.fine_ik.as_mut().unwrap().net = model.tool_net.clone();
+    assert!(matches!(
+        swapped.grasp(&arm, &pose, arm.rest_posture()),
+        Err(ToolUseError::Config { .. })
+    ));
+    // A radius below any move undoes every fine run: the posture Eq. 7-8 left stands.
+    let mut tight = fine.clone();
+    tight.run.trust_radius = 1e-12;
+    let tight = model.clone().with_fine_ik(tight).unwrap();
+    for t in trials.iter().take(10) {
+        let out = tight.grasp(&arm, &t.tool_pose, &t.q0).unwrap();
+        assert!(!out.refinement.unwrap().kept);
+        assert_eq!(out.q, t.q);
+    }
+    // Files: version 1 without a fine stage (older builds read them), 2 with one; a newer
+    // version is refused.
+    assert!(plain.contains("\"version\":1") && text.contains("\"version\":2"));
+    let newer = text.replace("\"version\":2", "\"version\":3");
+    assert!(matches!(
+        CoupledModel::from_json(&arm, &newer),
+        Err(ToolUseError::ModelFile { .. })
+    ));
     let mut no_steps = fine;
     no_steps.run.max_steps = 0;
     assert!(matches!(

@@ -96,6 +96,17 @@ fn a_patch_changes_only_what_it_names_at_any_depth() {
     let e = cfg.validate(&arm).unwrap_err().to_string();
     assert!(e.contains("tool_input_scales"), "{e}");
     assert!(pipeline::generate_data(&cfg, &arm).is_err());
+    // The fine IK stage: on in the preset, `null` turns it off, a bad run value is named.
+    assert!(preset.ik_refinement.is_some());
+    let off = preset
+        .patched(serde_json::json!({"ik_refinement": null}))
+        .unwrap();
+    assert_eq!(off.ik_refinement, None);
+    let cfg = preset
+        .patched(serde_json::json!({"ik_refinement": {"run": {"max_steps": 0}}}))
+        .unwrap();
+    let e = cfg.validate(&arm).unwrap_err().to_string();
+    assert!(e.contains("ik_refinement.run"), "{e}");
     // Another rest posture: taken when the arm allows it, refused outside its limits.
     let q = vec![0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 2.3];
     let cfg = preset
