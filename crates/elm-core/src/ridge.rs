@@ -378,6 +378,7 @@ fn block_partial(hidden: &HiddenLayer, block: &Block, spare: &Spare) -> Partial 
 
 /// The normal equations of Eq. 3: `H^T H` (lower triangle) and `H^T Y`; with row weights
 /// `H^T W H` and `H^T W Y`.
+#[derive(Clone)]
 pub struct NormalEquations {
     /// Lower triangle of `[H Y]^T [H Y]`.
     aug: Mat<f64>,

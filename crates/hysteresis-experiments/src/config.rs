@@ -64,6 +64,18 @@ pub struct ExperimentConfig {
     /// Extra sequences of the IK ELM where D2 holds one family only, from the nearest
     /// other-family posture to the sample (not in the paper; `null`: none).
     pub ik_cross_sequences: Option<CrossFamilySequences>,
+    /// Revisit sequences of the IK ELM (beyond the paper; a second pass of its training,
+    /// `model::train_ik_committee`): the committee trained on everything above runs from each
+    /// D2 sample's family start posture as Table 1 runs it, and each member's fit then gains,
+    /// per sample, sequences from where that run ended to the sample, drawn after the
+    /// member's own (`StartSequences` fields; preset [`StartSequences::revisit_preset`]: one
+    /// sequence, K = 10, row weight 0.3, the end itself). The classic correction of a learned
+    /// policy where its own runs go (DAgger-style); it costs the new rows and a solve per
+    /// member (`state_prediction::OpenFit`). None (the preset): one pass. Off in the preset
+    /// for its cost in `reproduce` (about 13 s of wall on 2 cores, over the 60 s target);
+    /// `fixtures/configs/ik_revisits.json` turns it on (`docs/REPRODUCTION.md`, Table 1).
+    #[serde(default)]
+    pub ik_revisits: Option<StartSequences>,
     /// A fine IK ELM that settles from where the IK ELM converged, in Table 1 and Fig. 9 right
     /// (not in the paper; `null`: the IK ELM's posture is the answer).
     pub ik_refinement: Option<IkRefinement>,
@@ -167,6 +179,7 @@ impl ExperimentConfig {
             ik_families: Vec::new(),
             ik_start_sequences: Some(StartSequences::preset()),
             ik_cross_sequences: Some(CrossFamilySequences::preset()),
+            ik_revisits: None,
             ik_refinement: Some(IkRefinement::preset()),
             network_seeds: vec![1, 2, 3, 4, 5],
             fig5: Fig5Config::paper(),
@@ -224,6 +237,9 @@ impl ExperimentConfig {
         }
         self.tool_committee.validate("tool_committee")?;
         self.ik_committee.validate("ik_committee")?;
+        if let Some(s) = &self.ik_revisits {
+            s.validate("ik_revisits")?;
+        }
         if let Some(s) = &self.ik_cross_sequences {
             s.validate("ik_cross_sequences")?;
         }

@@ -13,7 +13,9 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use state_prediction::{Committee, DynamicElm, SequenceFamily, SpConfig, SpError, train_families};
+use state_prediction::{
+    Committee, DynamicElm, OpenFit, SequenceFamily, SpConfig, SpError, train_families,
+};
 use stick_tool::Stick;
 use tool_use::ExtraFamily;
 
@@ -247,6 +249,17 @@ impl StartSequences {
         }
     }
 
+    /// The revisit sequences' preset (`ExperimentConfig::ik_revisits`): 1 sequence per sample,
+    /// K = 10, row weight 0.3, no perturbation (the run's end itself).
+    pub fn revisit_preset() -> Self {
+        Self {
+            n_sequences: 1,
+            n_steps: 10,
+            weight: 0.3,
+            variance: 0.0,
+        }
+    }
+
     /// Checks the values.
     ///
     /// # Errors
@@ -430,6 +443,7 @@ impl IkRefinement {
             families: &[],
             start: None,
             cross: None,
+            revisits: None,
         };
         self.committee.train(seed, |s| {
             train_ik_net_on(&self.net, &none, data, s, IK_FINE_NET_STREAM)
@@ -465,6 +479,23 @@ pub struct IkSequences<'a> {
     pub start: Option<(&'a StartSequences, &'a StartPostures)>,
     /// Cross-family sequences.
     pub cross: Option<&'a CrossFamilySequences>,
+    /// Revisit sequences (a second pass from where the first pass's runs end).
+    pub revisits: Option<Revisits<'a>>,
+}
+
+/// What a second pass of IK ELM training needs ([`IkSequences::revisits`]): the sequences, the
+/// start posture of each family's runs, and how those runs go (Table 1's settings in the
+/// preset).
+#[derive(Clone, Copy, Debug)]
+pub struct Revisits<'a> {
+    /// The sequences from each run's end to its sample.
+    pub sequences: &'a StartSequences,
+    /// Where each sample's run starts (its family's).
+    pub from: &'a StartPostures,
+    /// At most this many steps per run.
+    pub max_steps: usize,
+    /// A run has converged at a step below this (rad).
+    pub tolerance_rad: f64,
 }
 
 impl<'a> IkSequences<'a> {
@@ -474,6 +505,12 @@ impl<'a> IkSequences<'a> {
             families: &cfg.ik_families,
             start: cfg.ik_start_sequences.as_ref().map(|s| (s, start)),
             cross: cfg.ik_cross_sequences.as_ref(),
+            revisits: cfg.ik_revisits.as_ref().map(|sequences| Revisits {
+                sequences,
+                from: start,
+                max_steps: cfg.table1.max_steps,
+                tolerance_rad: cfg.table1.tolerance_rad,
+            }),
         }
     }
 }
@@ -587,7 +624,55 @@ pub fn train_ik_committee(
     data: &[RobotSample],
     seed: u64,
 ) -> Result<Committee, ExperimentError> {
-    committee.train(seed, |s| train_ik_net_with(cfg, sequences, data, s))
+    let Some(r) = sequences.revisits else {
+        return committee.train(seed, |s| train_ik_net_with(cfg, sequences, data, s));
+    };
+    // First pass: the committee of the other sequences, each member's fit kept open.
+    let mut fits = committee
+        .member_seeds(seed)?
+        .into_par_iter()
+        .map(|s| {
+            let mut rng = rng_for(s, IK_NET_STREAM);
+            let fit = open_ik_fit(cfg, sequences, data, &mut rng)?;
+            Ok((fit, rng))
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let first = Committee::new(
+        fits.iter()
+            .map(|(f, _)| f.net())
+            .collect::<Result<Vec<_>, _>>()?,
+    )?;
+    // Where its runs on the training samples end, as Table 1 runs them.
+    let ends: Vec<Vec<f64>> = data
+        .par_iter()
+        .map(|s| {
+            let mut q = r.from.of(s.family).to_vec();
+            first
+                .trial(&s.e())
+                .run(&mut q, r.max_steps, r.tolerance_rad);
+            if q.iter().all(|v| v.is_finite()) {
+                q
+            } else {
+                s.q.clone()
+            }
+        })
+        .collect();
+    let revisits = FromPostures {
+        n_sequences: r.sequences.n_sequences,
+        n_steps: r.sequences.n_steps,
+        weight: r.sequences.weight,
+        variance: r.sequences.variance,
+        start_of: ends.iter().map(Vec::as_slice).collect(),
+    };
+    // Second pass: each member's fit gains the revisit rows, drawn from its own generator.
+    let (e, q) = ik_matrices(data)?;
+    fits.par_iter_mut()
+        .try_for_each(|(fit, rng)| fit.add(e.as_ref(), q.as_ref(), &[&revisits], rng))?;
+    Ok(Committee::new(
+        fits.iter()
+            .map(|(f, _)| f.net())
+            .collect::<Result<Vec<_>, _>>()?,
+    )?)
 }
 
 /// [`train_ik_net`] with, where given, the [`StartSequences`] from each sample's family's start
@@ -606,6 +691,7 @@ pub fn train_ik_net_from_starts(
         families,
         start,
         cross: None,
+        revisits: None,
     };
     train_ik_net_with(cfg, &sequences, data, seed)
 }
@@ -634,10 +720,22 @@ fn train_ik_net_on(
     seed: u64,
     stream: u64,
 ) -> Result<DynamicElm, ExperimentError> {
+    Ok(open_ik_fit(cfg, sequences, data, &mut rng_for(seed, stream))?.net()?)
+}
+
+/// The IK ELM's fit on D2 with the sequences of `sequences` but its revisits (the standard
+/// ones, then the extra families, the start and the cross-family sequences), kept open.
+fn open_ik_fit(
+    cfg: &SpConfig,
+    sequences: &IkSequences<'_>,
+    data: &[RobotSample],
+    rng: &mut impl Rng,
+) -> Result<OpenFit, ExperimentError> {
     let IkSequences {
         families,
         start,
         cross,
+        revisits: _,
     } = *sequences;
     let families = families
         .iter()
@@ -664,6 +762,15 @@ fn train_ik_net_on(
     if let Some(f) = &cross {
         families.push(f);
     }
+    let (e, q) = ik_matrices(data)?;
+    Ok(OpenFit::new(cfg, e.as_ref(), q.as_ref(), &families, rng)?)
+}
+
+/// D2 as the IK ELM's matrices: e (N x 6) and q (N x DOF).
+///
+/// # Errors
+/// [`ExperimentError::Generation`] if the samples' joint vectors differ in length.
+fn ik_matrices(data: &[RobotSample]) -> Result<(Mat<f64>, Mat<f64>), ExperimentError> {
     let e = matrix(data.iter().map(RobotSample::e));
     let dof = data.first().map_or(0, |s| s.q.len());
     if let Some((i, s)) = data.iter().enumerate().find(|(_, s)| s.q.len() != dof) {
@@ -675,13 +782,5 @@ fn train_ik_net_on(
             ),
         });
     }
-    let q = Mat::from_fn(data.len(), dof, |i, j| data[i].q[j]);
-    let mut rng = rng_for(seed, stream);
-    Ok(train_families(
-        cfg,
-        e.as_ref(),
-        q.as_ref(),
-        &families,
-        &mut rng,
-    )?)
+    Ok((e, Mat::from_fn(data.len(), dof, |i, j| data[i].q[j])))
 }

@@ -463,6 +463,7 @@ fn score_point(
                 families: &point.families,
                 start: point.start_sequences.as_ref().map(|s| (s, start)),
                 cross: point.cross_sequences.as_ref(),
+                revisits: None,
             };
             let net = model::train_ik_committee(
                 &point.config,

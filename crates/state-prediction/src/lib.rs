@@ -68,7 +68,7 @@ pub use dynamic::{DynamicElm, Dynamics, RunReport, StepScratch, Trial, project_u
 pub use error::SpError;
 pub use refine::{RefineReport, Refinement};
 pub use synth::{
-    GaussianFamily, GaussianPerturbation, PerturbationSampler, SequenceFamily, SpDataset,
-    decay_onto, fit_scaling, synthesize, synthesize_families, train, train_families,
-    train_families_with_sampler, train_family_weights, train_with_sampler,
+    GaussianFamily, GaussianPerturbation, OpenFit, PerturbationSampler, SequenceFamily, SpDataset,
+    decay_onto, fit_scaling, synthesize, synthesize_families, synthesize_family_rows, train,
+    train_families, train_families_with_sampler, train_family_weights, train_with_sampler,
 };

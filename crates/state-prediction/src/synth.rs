@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use elm_core::{Elm, HiddenLayer, InputScaling, RidgeAccumulator};
+use elm_core::{Elm, HiddenLayer, InputScaling, NormalEquations, RidgeAccumulator};
 use faer::{Mat, MatRef};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -313,6 +313,11 @@ fn check_all(
     check_data(params, states)?;
     let (p, x) = (params.ncols(), states.ncols());
     check_unit_blocks(&cfg.unit_blocks, x)?;
+    check_families(p, x, families)
+}
+
+/// Checks each family's K, row weight and own validation against P and X.
+fn check_families(p: usize, x: usize, families: &[&dyn SequenceFamily]) -> Result<(), SpError> {
     for f in families {
         if f.n_steps() < 2 {
             return Err(SpError::InvalidConfig {
@@ -378,9 +383,50 @@ pub fn synthesize_families<S: PerturbationSampler, R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<SpDataset, SpError> {
     check_all(cfg, params, states, families)?;
+    Ok(write_sequences(
+        Some((cfg, sampler)),
+        params,
+        states,
+        families,
+        rng,
+    ))
+}
+
+/// The rows of `families` alone (no standard sequences), drawn as [`synthesize_families`]
+/// draws them after the standard ones: what [`OpenFit::add`] accumulates.
+///
+/// # Errors
+/// [`SpError::DimensionMismatch`] / [`SpError::NonFinite`] for bad data, a family's own
+/// validation error, [`SpError::InvalidConfig`] for a family with K < 2 or a bad weight.
+pub fn synthesize_family_rows<R: Rng + ?Sized>(
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    families: &[&dyn SequenceFamily],
+    rng: &mut R,
+) -> Result<SpDataset, SpError> {
+    check_data(params, states)?;
+    check_families(params.ncols(), states.ncols(), families)?;
+    Ok(write_sequences(
+        None::<(&SpConfig, &GaussianPerturbation)>,
+        params,
+        states,
+        families,
+        rng,
+    ))
+}
+
+/// Writes the standard sequences of `standard` (if given) and then those of each family, in
+/// the documented draw order; the inputs are checked.
+fn write_sequences<S: PerturbationSampler, R: Rng + ?Sized>(
+    standard: Option<(&SpConfig, &S)>,
+    params: MatRef<'_, f64>,
+    states: MatRef<'_, f64>,
+    families: &[&dyn SequenceFamily],
+    rng: &mut R,
+) -> SpDataset {
     let (n, p, x) = (states.nrows(), params.ncols(), states.ncols());
-    let k_max = cfg.n_steps;
-    let rows = n * cfg.rows_per_sample()
+    let k_max = standard.map_or(0, |(cfg, _)| cfg.n_steps);
+    let rows = n * standard.map_or(0, |(cfg, _)| cfg.rows_per_sample())
         + families
             .iter()
             .map(|f| n * f.n_sequences() * (f.n_steps() - 1))
@@ -403,26 +449,28 @@ pub fn synthesize_families<S: PerturbationSampler, R: Rng + ?Sized>(
             *v = states[(sample, i)];
         }
     };
-    // (1 - k/K)^2 for k = 0..=K.
-    let decay: Vec<f64> = (0..=k_max)
-        .map(|k| {
-            let c = 1.0 - k as f64 / k_max as f64;
-            c * c
-        })
-        .collect();
     let mut row = 0;
-    for sample in 0..n {
-        load(sample, &mut p_n, &mut x_n);
-        for s in 0..cfg.n_sequences {
-            sampler.sample(sample, s, &p_n, &x_n, rng, &mut nu);
-            let pts = &mut points[..k_max * x];
-            for (k, point) in (1..=k_max).zip(pts.chunks_exact_mut(x)) {
-                for i in 0..x {
-                    point[i] = x_n[i] + decay[k] * nu[i];
+    if let Some((cfg, sampler)) = standard {
+        // (1 - k/K)^2 for k = 0..=K.
+        let decay: Vec<f64> = (0..=k_max)
+            .map(|k| {
+                let c = 1.0 - k as f64 / k_max as f64;
+                c * c
+            })
+            .collect();
+        for sample in 0..n {
+            load(sample, &mut p_n, &mut x_n);
+            for s in 0..cfg.n_sequences {
+                sampler.sample(sample, s, &p_n, &x_n, rng, &mut nu);
+                let pts = &mut points[..k_max * x];
+                for (k, point) in (1..=k_max).zip(pts.chunks_exact_mut(x)) {
+                    for i in 0..x {
+                        point[i] = x_n[i] + decay[k] * nu[i];
+                    }
+                    project_unit_blocks(&cfg.unit_blocks, point);
                 }
-                project_unit_blocks(&cfg.unit_blocks, point);
+                write_rows(&mut data, &mut row, &p_n, pts, 1.0);
             }
-            write_rows(&mut data, &mut row, &p_n, pts, 1.0);
         }
     }
     let mut rng_ref: &mut R = rng;
@@ -439,7 +487,7 @@ pub fn synthesize_families<S: PerturbationSampler, R: Rng + ?Sized>(
         }
     }
     debug_assert_eq!(row, rows);
-    Ok(data)
+    data
 }
 
 /// Trains a dynamic ELM by state prediction with the Gaussian perturbations of `cfg`.
@@ -651,12 +699,144 @@ pub fn train_families_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
         });
     }
     let (hidden, data) = hidden_and_rows(cfg, params, states, scaling, sampler, families, rng)?;
-    let mut acc = RidgeAccumulator::new(&hidden, states.ncols());
-    // Standard rows have weight 1: blocks of only such rows keep the unweighted bits.
-    acc.push_weighted(data.inputs.as_ref(), data.targets.as_ref(), &data.weights)?;
-    let normal = acc.finish()?;
+    let normal = accumulate(&hidden, &data)?;
     let elm = Elm::from_normal_equations(hidden, &normal, cfg.elm.ridge_alpha)?;
     dynamic_net(cfg, elm, params.ncols())
+}
+
+/// The normal equations of `data`'s weighted rows on `hidden`.
+fn accumulate(hidden: &HiddenLayer, data: &SpDataset) -> Result<NormalEquations, SpError> {
+    let mut acc = RidgeAccumulator::new(hidden, data.targets.ncols());
+    // Standard rows have weight 1: blocks of only such rows keep the unweighted bits.
+    acc.push_weighted(data.inputs.as_ref(), data.targets.as_ref(), &data.weights)?;
+    Ok(acc.finish()?)
+}
+
+/// A state-prediction fit kept open: its hidden layer and its normal equations, so that
+/// sequences drawn *after* the net exists (from where the net's own runs end, say) can be
+/// added, and the net solved again, at the cost of the new rows and one Cholesky solve
+/// instead of a second training. [`OpenFit::new`] then [`OpenFit::net`] is
+/// [`train_families`], bit for bit.
+///
+/// ```
+/// use faer::Mat;
+/// use rand::SeedableRng;
+/// use state_prediction::{GaussianFamily, OpenFit, SpConfig, Variance, train_families};
+///
+/// let p = Mat::from_fn(51, 1, |i, _| -1.0 + i as f64 / 25.0);
+/// let x = Mat::from_fn(51, 1, |i, _| 0.5 * p[(i, 0)]);
+/// let cfg = SpConfig::paper().with_elm(elm_core::ElmConfig::cor_lab(60));
+/// let rng = || rand_chacha::ChaCha8Rng::seed_from_u64(3);
+/// let mut fit = OpenFit::new(&cfg, p.as_ref(), x.as_ref(), &[], &mut rng())?;
+/// assert_eq!(fit.net()?, train_families(&cfg, p.as_ref(), x.as_ref(), &[], &mut rng())?);
+///
+/// // More sequences later: here wider ones, from the net's own draws onward.
+/// let wide = GaussianFamily {
+///     n_sequences: 2,
+///     n_steps: 10,
+///     weight: 0.3,
+///     variance: Variance::Isotropic(0.2),
+///     unit_blocks: Vec::new(),
+/// };
+/// fit.add(p.as_ref(), x.as_ref(), &[&wide], &mut rng())?;
+/// let net = fit.net()?;
+/// assert_eq!(net.n_state(), 1);
+/// # Ok::<(), state_prediction::SpError>(())
+/// ```
+#[derive(Clone)]
+pub struct OpenFit {
+    cfg: SpConfig,
+    n_params: usize,
+    hidden: HiddenLayer,
+    normal: NormalEquations,
+}
+
+impl std::fmt::Debug for OpenFit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OpenFit")
+            .field("n_params", &self.n_params)
+            .field("n_hidden", &self.hidden.n_hidden())
+            .field("rows", &self.normal.n_rows())
+            .finish_non_exhaustive()
+    }
+}
+
+impl OpenFit {
+    /// Draws and accumulates what [`train_families`] does (same checks, same draw order).
+    ///
+    /// # Errors
+    /// As [`train_families`].
+    pub fn new<R: Rng + ?Sized>(
+        cfg: &SpConfig,
+        params: MatRef<'_, f64>,
+        states: MatRef<'_, f64>,
+        families: &[&dyn SequenceFamily],
+        rng: &mut R,
+    ) -> Result<Self, SpError> {
+        check_all(cfg, params, states, families)?;
+        let (scaling, sampler) = default_sampler(cfg, params, states)?;
+        let (hidden, data) =
+            hidden_and_rows(cfg, params, states, scaling, &sampler, families, rng)?;
+        let normal = accumulate(&hidden, &data)?;
+        Ok(Self {
+            cfg: cfg.clone(),
+            n_params: params.ncols(),
+            hidden,
+            normal,
+        })
+    }
+
+    /// Adds the rows of `families` on (`params`, `states`) (the same P and X as the fit;
+    /// no standard sequences; the hidden layer stays as drawn, also with BIP).
+    ///
+    /// # Errors
+    /// [`SpError::DimensionMismatch`] for data of another P or X than the fit, and the errors
+    /// of [`synthesize_family_rows`].
+    pub fn add<R: Rng + ?Sized>(
+        &mut self,
+        params: MatRef<'_, f64>,
+        states: MatRef<'_, f64>,
+        families: &[&dyn SequenceFamily],
+        rng: &mut R,
+    ) -> Result<(), SpError> {
+        let n_state = self.hidden.n_inputs() - self.n_params;
+        for (what, expected, found) in [
+            (
+                "parameters of the added rows (P)",
+                self.n_params,
+                params.ncols(),
+            ),
+            ("states of the added rows (X)", n_state, states.ncols()),
+        ] {
+            if expected != found {
+                return Err(SpError::DimensionMismatch {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        let data = synthesize_family_rows(params, states, families, rng)?;
+        if data.weights.is_empty() {
+            return Ok(());
+        }
+        let added = accumulate(&self.hidden, &data)?;
+        self.normal = NormalEquations::weighted_sum(&[(&self.normal, 1.0), (&added, 1.0)])?;
+        Ok(())
+    }
+
+    /// The net of everything accumulated so far (one ridge solve, alpha of the config).
+    ///
+    /// # Errors
+    /// A singular system or a non-finite solution ([`SpError`] from `elm-core`).
+    pub fn net(&self) -> Result<DynamicElm, SpError> {
+        let elm = Elm::from_normal_equations(
+            self.hidden.clone(),
+            &self.normal,
+            self.cfg.elm.ridge_alpha,
+        )?;
+        dynamic_net(&self.cfg, elm, self.n_params)
+    }
 }
 
 /// The input scaling fitted to the unperturbed samples and the Gaussian sampler of `cfg`.

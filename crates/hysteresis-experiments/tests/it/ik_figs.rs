@@ -498,6 +498,7 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
             families: &[],
             start: starts,
             cross: None,
+            revisits: None,
         };
         model::train_ik_committee(&sp, &sequences, &c, &train, 4).unwrap()
     };
@@ -516,6 +517,34 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
     assert_eq!(c.len(), samples.len());
     assert!(c.iter().all(|r| r.position_error_m.is_finite()));
     assert_ne!(c, a);
+
+    // Revisits: a second pass from where the first pass's committee runs end. It changes
+    // both members, deterministically, and keeps every row of the first pass.
+    let revisit = |weight: f64| {
+        let r = model::StartSequences {
+            weight,
+            ..model::StartSequences::revisit_preset()
+        };
+        let sequences = model::IkSequences {
+            families: &[],
+            start: starts,
+            cross: None,
+            revisits: Some(model::Revisits {
+                sequences: &r,
+                from: &start,
+                max_steps: protocol.max_steps,
+                tolerance_rad: protocol.tolerance_rad,
+            }),
+        };
+        model::train_ik_committee(&sp, &sequences, &CommitteeConfig::ik_preset(), &train, 4)
+            .unwrap()
+    };
+    let revisited = revisit(0.3);
+    assert_eq!(revisited, revisit(0.3));
+    assert_ne!(revisited.nets()[0], two.nets()[0]);
+    assert_ne!(revisited.nets()[1], two.nets()[1]);
+    // Rows of weight 0 add exact zeros to the first pass's sums: its nets, bit for bit.
+    assert_eq!(revisit(0.0).nets(), two.nets());
 }
 
 #[test]
@@ -625,6 +654,14 @@ fn ik_refinement_errors_name_the_field() {
     let mut cfg = ExperimentConfig::paper();
     cfg.ik_refinement = None;
     assert!(cfg.validate().is_ok());
+    // The revisit sequences, by field.
+    let mut cfg = ExperimentConfig::paper();
+    cfg.ik_revisits = Some(model::StartSequences {
+        n_steps: 1,
+        ..model::StartSequences::revisit_preset()
+    });
+    let err = cfg.validate().unwrap_err().to_string();
+    assert!(err.contains("ik_revisits.n_steps"), "{err}");
     // The tool use's fine stage is named by its own path, once.
     let mut cfg = ExperimentConfig::paper();
     cfg.tool_use.ik_refinement.as_mut().unwrap().run.max_steps = 0;

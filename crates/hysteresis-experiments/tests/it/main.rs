@@ -270,6 +270,7 @@ fn cross_family_sequences_start_at_the_nearest_other_family_where_only_one_famil
             families: &[],
             start: None,
             cross,
+            revisits: None,
         };
         model::train_ik_net_with(&sp, &seqs, &train, 1)
             .unwrap()

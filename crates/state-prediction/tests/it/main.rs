@@ -1482,6 +1482,77 @@ fn a_committee_of_one_steps_as_its_net_and_of_several_by_the_mean_velocity() {
 }
 
 // ---------------------------------------------------------------------------------------
+// An open fit: sequences added after the net exists.
+
+mod open_fit {
+    use super::*;
+    use state_prediction::{GaussianFamily, OpenFit, train_families};
+
+    fn wide(weight: f64) -> GaussianFamily {
+        GaussianFamily {
+            n_sequences: 2,
+            n_steps: 6,
+            weight,
+            variance: Variance::Isotropic(0.2),
+            unit_blocks: Vec::new(),
+        }
+    }
+
+    fn data() -> (Mat<f64>, Mat<f64>) {
+        let p = grid(41, -1.0, 1.0);
+        let x = Mat::from_fn(41, 1, |i, _| 0.5 * p[(i, 0)]);
+        (p, x)
+    }
+
+    fn cfg() -> SpConfig {
+        SpConfig::paper().with_elm(ElmConfig::paper().with_n_hidden(40))
+    }
+
+    #[test]
+    fn new_then_net_is_train_families_and_added_rows_equal_a_longer_training() {
+        let (p, x) = data();
+        let (a, b) = (wide(1.0), wide(0.3));
+        let fit = OpenFit::new(&cfg(), p.as_ref(), x.as_ref(), &[&a], &mut rng(5)).unwrap();
+        let once = train_families(&cfg(), p.as_ref(), x.as_ref(), &[&a], &mut rng(5)).unwrap();
+        assert_eq!(fit.net().unwrap(), once);
+        // Family b added later, from the same generator, draws what a training with [a, b]
+        // draws after a: the same net up to the grouping of the sums.
+        let mut r = rng(5);
+        let mut fit = OpenFit::new(&cfg(), p.as_ref(), x.as_ref(), &[&a], &mut r).unwrap();
+        fit.add(p.as_ref(), x.as_ref(), &[&b], &mut r).unwrap();
+        let both = train_families(&cfg(), p.as_ref(), x.as_ref(), &[&a, &b], &mut rng(5)).unwrap();
+        let (mut u, mut v) = ([0.1], [0.1]);
+        let added = fit.net().unwrap();
+        added.step(&[0.4], &mut u, &mut added.scratch());
+        both.step(&[0.4], &mut v, &mut both.scratch());
+        assert!((u[0] - v[0]).abs() < 1e-9, "{} vs {}", u[0], v[0]);
+        assert_ne!(added, once, "the added rows change the net");
+    }
+
+    #[test]
+    fn added_rows_of_another_shape_are_refused() {
+        let (p, x) = data();
+        let mut fit = OpenFit::new(&cfg(), p.as_ref(), x.as_ref(), &[], &mut rng(5)).unwrap();
+        let two_states = Mat::from_fn(41, 2, |i, _| x[(i, 0)]);
+        assert!(matches!(
+            fit.add(p.as_ref(), two_states.as_ref(), &[&wide(1.0)], &mut rng(6)),
+            Err(SpError::DimensionMismatch { .. })
+        ));
+        let bad = GaussianFamily {
+            n_steps: 1,
+            ..wide(1.0)
+        };
+        assert!(matches!(
+            fit.add(p.as_ref(), x.as_ref(), &[&bad], &mut rng(6)),
+            Err(SpError::InvalidConfig { .. })
+        ));
+        // Nothing was added by the refused calls.
+        let plain = train_families(&cfg(), p.as_ref(), x.as_ref(), &[], &mut rng(5)).unwrap();
+        assert_eq!(fit.net().unwrap(), plain);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
 // Coarse-to-fine refinement.
 
 mod refinement {
