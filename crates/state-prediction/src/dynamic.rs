@@ -172,6 +172,9 @@ impl DynamicElm {
     }
 }
 
+/// What [`Trial::run_with`] applies after every step.
+type StepHook<'h> = &'h mut dyn FnMut(&mut [f64]);
+
 /// One trial of a [`DynamicElm`] or of a [`Committee`](crate::Committee): fixed (or explicitly
 /// updated) parameters, optional imposed state components, and its own work space. Steps do
 /// not allocate.
@@ -427,6 +430,12 @@ impl Trial<'_> {
             }
         }
         self.apply_imposed(x);
+        self.change_from_previous(x)
+    }
+
+    /// `||x - x_before||_2` with the state before the last [`Trial::step`] (kept in the
+    /// scratch).
+    fn change_from_previous(&self, x: &[f64]) -> f64 {
         x.iter()
             .zip(&self.scratch.previous)
             .map(|(a, b)| (a - b) * (a - b))
@@ -448,40 +457,7 @@ impl Trial<'_> {
         tol: f64,
         mut after_step: impl FnMut(&mut [f64]),
     ) -> RunReport {
-        assert_eq!(x.len(), self.net.n_state(), "run: state length");
-        self.apply_imposed(x);
-        let mut report = RunReport {
-            steps: 0,
-            converged: false,
-            final_step_norm: f64::INFINITY,
-            diverged: self.is_diverged(x),
-        };
-        if report.diverged {
-            return report;
-        }
-        let mut previous = x.to_vec();
-        while report.steps < max_steps {
-            previous.copy_from_slice(x);
-            self.step(x);
-            after_step(x);
-            self.apply_imposed(x);
-            report.final_step_norm = x
-                .iter()
-                .zip(&previous)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                .sqrt();
-            report.steps += 1;
-            if self.is_diverged(x) {
-                report.diverged = true;
-                break;
-            }
-            if report.final_step_norm < tol {
-                report.converged = true;
-                break;
-            }
-        }
-        report
+        self.run_hooked(x, max_steps, tol, Some(&mut after_step))
     }
 
     /// Iterates from `x` (updated in place) for at most `max_steps` steps.
@@ -499,6 +475,20 @@ impl Trial<'_> {
     /// If `x.len() != X`.
     #[track_caller]
     pub fn run(&mut self, x: &mut [f64], max_steps: usize, tol: f64) -> RunReport {
+        self.run_hooked(x, max_steps, tol, None)
+    }
+
+    /// [`Trial::run`], with `hook` applied after every step (then the imposed components
+    /// again, and the step change measured against the state before the step, which
+    /// [`Trial::step`] leaves in the scratch).
+    #[track_caller]
+    fn run_hooked(
+        &mut self,
+        x: &mut [f64],
+        max_steps: usize,
+        tol: f64,
+        mut hook: Option<StepHook<'_>>,
+    ) -> RunReport {
         assert_eq!(x.len(), self.net.n_state(), "run: state length");
         self.apply_imposed(x);
         let mut report = RunReport {
@@ -511,7 +501,15 @@ impl Trial<'_> {
             return report;
         }
         while report.steps < max_steps {
-            report.final_step_norm = self.step(x);
+            let norm = self.step(x);
+            report.final_step_norm = match hook.as_mut() {
+                None => norm,
+                Some(h) => {
+                    h(x);
+                    self.apply_imposed(x);
+                    self.change_from_previous(x)
+                }
+            };
             report.steps += 1;
             if self.is_diverged(x) {
                 report.diverged = true;

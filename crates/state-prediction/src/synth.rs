@@ -555,9 +555,7 @@ pub fn train_families<R: Rng + ?Sized>(
     families: &[&dyn SequenceFamily],
     rng: &mut R,
 ) -> Result<DynamicElm, SpError> {
-    check_all(cfg, params, states, families)?;
-    let (scaling, sampler) = default_sampler(cfg, params, states)?;
-    train_families_with_sampler(cfg, params, states, scaling, &sampler, families, rng)
+    OpenFit::new(cfg, params, states, families, rng)?.net()
 }
 
 /// [`train_families`] for several settings of the families' row weights at once: one net per
@@ -698,10 +696,7 @@ pub fn train_families_with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
             found: scaling.n_inputs(),
         });
     }
-    let (hidden, data) = hidden_and_rows(cfg, params, states, scaling, sampler, families, rng)?;
-    let normal = accumulate(&hidden, &data)?;
-    let elm = Elm::from_normal_equations(hidden, &normal, cfg.elm.ridge_alpha)?;
-    dynamic_net(cfg, elm, params.ncols())
+    OpenFit::with_sampler(cfg, params, states, scaling, sampler, families, rng)?.net()
 }
 
 /// The normal equations of `data`'s weighted rows on `hidden`.
@@ -775,8 +770,20 @@ impl OpenFit {
     ) -> Result<Self, SpError> {
         check_all(cfg, params, states, families)?;
         let (scaling, sampler) = default_sampler(cfg, params, states)?;
-        let (hidden, data) =
-            hidden_and_rows(cfg, params, states, scaling, &sampler, families, rng)?;
+        Self::with_sampler(cfg, params, states, scaling, &sampler, families, rng)
+    }
+
+    /// [`OpenFit::new`] with a caller's scaling and sampler (checked by the caller).
+    fn with_sampler<S: PerturbationSampler, R: Rng + ?Sized>(
+        cfg: &SpConfig,
+        params: MatRef<'_, f64>,
+        states: MatRef<'_, f64>,
+        scaling: InputScaling,
+        sampler: &S,
+        families: &[&dyn SequenceFamily],
+        rng: &mut R,
+    ) -> Result<Self, SpError> {
+        let (hidden, data) = hidden_and_rows(cfg, params, states, scaling, sampler, families, rng)?;
         let normal = accumulate(&hidden, &data)?;
         Ok(Self {
             cfg: cfg.clone(),
