@@ -396,7 +396,7 @@ pub fn synthesize_families<S: PerturbationSampler, R: Rng + ?Sized>(
 /// draws them after the standard ones: what [`OpenFit::add`] accumulates.
 ///
 /// # Errors
-/// [`SpError::DimensionMismatch`] / [`SpError::NonFinite`] for bad data, a family's own
+/// [`SpError::DimensionMismatch`] or an empty set ([`SpError::Elm`]) for bad data, a family's own
 /// validation error, [`SpError::InvalidConfig`] for a family with K < 2 or a bad weight.
 pub fn synthesize_family_rows<R: Rng + ?Sized>(
     params: MatRef<'_, f64>,
