@@ -249,8 +249,9 @@ impl StartSequences {
         }
     }
 
-    /// The revisit sequences' preset (`ExperimentConfig::ik_revisits`): 1 sequence per sample,
-    /// K = 10, row weight 0.3, no perturbation (the run's end itself).
+    /// The revisit sequences' values (`ExperimentConfig::ik_revisits`, off in the preset;
+    /// `fixtures/configs/ik_revisits.json`): 1 sequence per sample, K = 10, row weight 0.3, no
+    /// perturbation (the run's end itself).
     pub fn revisit_preset() -> Self {
         Self {
             n_sequences: 1,
@@ -700,15 +701,22 @@ pub fn train_ik_net_from_starts(
 /// start sequences, then the cross-family sequences).
 ///
 /// # Errors
-/// [`ExperimentError::Config`] for a family that needs a tool, [`ExperimentError::Generation`]
-/// if the samples' joint vectors differ in length; the state-prediction errors (config,
-/// non-finite data, a start posture of the wrong length, a singular system).
+/// [`ExperimentError::Config`] for a family that needs a tool or for revisits (they need a
+/// committee's runs: [`train_ik_committee`]), [`ExperimentError::Generation`] if the samples'
+/// joint vectors differ in length; the state-prediction errors (config, non-finite data, a
+/// start posture of the wrong length, a singular system).
 pub fn train_ik_net_with(
     cfg: &SpConfig,
     sequences: &IkSequences<'_>,
     data: &[RobotSample],
     seed: u64,
 ) -> Result<DynamicElm, ExperimentError> {
+    if sequences.revisits.is_some() {
+        return Err(ExperimentError::config(
+            "ik_revisits",
+            "revisit sequences start where a committee's runs end: train with train_ik_committee",
+        ));
+    }
     train_ik_net_on(cfg, sequences, data, seed, IK_NET_STREAM)
 }
 

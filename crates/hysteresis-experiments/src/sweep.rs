@@ -463,7 +463,13 @@ fn score_point(
                 families: &point.families,
                 start: point.start_sequences.as_ref().map(|s| (s, start)),
                 cross: point.cross_sequences.as_ref(),
-                revisits: None,
+                // The base config's revisits, if set, for every point.
+                revisits: base.ik_revisits.as_ref().map(|sequences| model::Revisits {
+                    sequences,
+                    from: start,
+                    max_steps: base.table1.max_steps,
+                    tolerance_rad: base.table1.tolerance_rad,
+                }),
             };
             let net = model::train_ik_committee(
                 &point.config,

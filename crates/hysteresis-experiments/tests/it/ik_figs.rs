@@ -540,6 +540,23 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
             .unwrap()
     };
     let revisited = revisit(0.3);
+    // One net cannot revisit: the runs are a committee's.
+    let r = model::StartSequences::revisit_preset();
+    let one_net = model::IkSequences {
+        families: &[],
+        start: starts,
+        cross: None,
+        revisits: Some(model::Revisits {
+            sequences: &r,
+            from: &start,
+            max_steps: protocol.max_steps,
+            tolerance_rad: protocol.tolerance_rad,
+        }),
+    };
+    assert!(matches!(
+        model::train_ik_net_with(&sp, &one_net, &train, 4),
+        Err(ExperimentError::Config { .. })
+    ));
     assert_eq!(revisited, revisit(0.3));
     assert_ne!(revisited.nets()[0], two.nets()[0]);
     assert_ne!(revisited.nets()[1], two.nets()[1]);
