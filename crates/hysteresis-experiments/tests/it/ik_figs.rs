@@ -520,48 +520,36 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
 
     // Revisits: a second pass from where the first pass's committee runs end. It changes
     // both members, deterministically, and keeps every row of the first pass.
-    let revisit = |weight: f64| {
-        let r = model::StartSequences {
-            weight,
-            ..model::StartSequences::revisit_preset()
-        };
-        let sequences = model::IkSequences {
-            families: &[],
-            start: starts,
-            cross: None,
-            revisits: Some(model::Revisits {
-                sequences: &r,
-                from: &start,
-                max_steps: protocol.max_steps,
-                tolerance_rad: protocol.tolerance_rad,
-            }),
-        };
-        model::train_ik_committee(&sp, &sequences, &CommitteeConfig::ik_preset(), &train, 4)
-            .unwrap()
+    let weighted = |weight| model::StartSequences {
+        weight,
+        ..model::StartSequences::revisit_preset()
     };
-    let revisited = revisit(0.3);
-    // One net cannot revisit: the runs are a committee's.
-    let r = model::StartSequences::revisit_preset();
-    let one_net = model::IkSequences {
+    let (preset, none) = (weighted(0.3), weighted(0.0));
+    let with_revisits = |r| model::IkSequences {
         families: &[],
         start: starts,
         cross: None,
         revisits: Some(model::Revisits {
-            sequences: &r,
+            sequences: r,
             from: &start,
             max_steps: protocol.max_steps,
             tolerance_rad: protocol.tolerance_rad,
         }),
     };
+    let committee = CommitteeConfig::ik_preset();
+    let revisit =
+        |r| model::train_ik_committee(&sp, &with_revisits(r), &committee, &train, 4).unwrap();
+    let revisited = revisit(&preset);
+    // One net cannot revisit: the runs are a committee's.
     assert!(matches!(
-        model::train_ik_net_with(&sp, &one_net, &train, 4),
+        model::train_ik_net_with(&sp, &with_revisits(&preset), &train, 4),
         Err(ExperimentError::Config { .. })
     ));
-    assert_eq!(revisited, revisit(0.3));
+    assert_eq!(revisited, revisit(&preset));
     assert_ne!(revisited.nets()[0], two.nets()[0]);
     assert_ne!(revisited.nets()[1], two.nets()[1]);
     // Rows of weight 0 add exact zeros to the first pass's sums: its nets, bit for bit.
-    assert_eq!(revisit(0.0).nets(), two.nets());
+    assert_eq!(revisit(&none).nets(), two.nets());
 }
 
 #[test]
