@@ -651,19 +651,20 @@ pub fn train_ik_committee(
             first
                 .trial(&s.e())
                 .run(&mut q, r.max_steps, r.tolerance_rad);
-            if q.iter().all(|v| v.is_finite()) {
-                q
-            } else {
-                s.q.clone()
-            }
+            q
         })
         .collect();
+    let limit = posture_diameter(data);
     let revisits = FromPostures {
         n_sequences: r.sequences.n_sequences,
         n_steps: r.sequences.n_steps,
         weight: r.sequences.weight,
         variance: r.sequences.variance,
-        start_of: ends.iter().map(Vec::as_slice).collect(),
+        start_of: ends
+            .iter()
+            .zip(data)
+            .map(|(end, s)| revisit_start(end, &s.q, limit))
+            .collect(),
     };
     // Second pass: each member's fit gains the revisit rows, drawn from its own generator.
     let (e, q) = ik_matrices(data)?;
@@ -674,6 +675,42 @@ pub fn train_ik_committee(
             .map(|(f, _)| f.net())
             .collect::<Result<Vec<_>, _>>()?,
     )?)
+}
+
+/// Where the revisit of a sample of posture `sample` starts when the first pass's run on it
+/// ended at `end` ([`train_ik_committee`]): the end if it lies within `limit` of the sample (the
+/// Euclidean norm over the joints), else the sample itself, whose sequences then stay there
+/// (zero increments, weighting the sample's own fixpoint). A run that ends farther from its
+/// sample than any two training postures lie apart ([`posture_diameter`]) has left the data, as
+/// a diverged run does (one ended 18,000 rad away on network seed 6), and sequences from there
+/// would put rows far outside it. A non-finite end is no start either.
+pub fn revisit_start<'a>(end: &'a [f64], sample: &'a [f64], limit: f64) -> &'a [f64] {
+    let distance = end
+        .iter()
+        .zip(sample)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    // NaN compares false.
+    if end.len() == sample.len() && distance <= limit {
+        end
+    } else {
+        sample
+    }
+}
+
+/// The largest distance between two postures of `data` (rad, the Euclidean norm over the
+/// joints; 0 for fewer than two samples): the revisits' limit ([`revisit_start`]; 3.88 rad on
+/// the committed D2, whose converged runs end at most 3.4 rad from their samples).
+pub fn posture_diameter(data: &[RobotSample]) -> f64 {
+    let mut largest = 0.0f64;
+    for (i, a) in data.iter().enumerate() {
+        for b in &data[i + 1..] {
+            let d2: f64 = a.q.iter().zip(&b.q).map(|(x, y)| (x - y) * (x - y)).sum();
+            largest = largest.max(d2);
+        }
+    }
+    largest.sqrt()
 }
 
 /// [`train_ik_net`] with, where given, the [`StartSequences`] from each sample's family's start

@@ -553,6 +553,37 @@ fn an_ik_committee_of_one_is_the_single_net_and_table1_runs_on_any_committee() {
 }
 
 #[test]
+fn a_revisit_starts_at_the_runs_end_only_within_the_datas_diameter() {
+    let sample = [0.0, 0.0, 0.0];
+    // 2.9 rad away within a limit of 3: the end; 3.1 rad away, non-finite or of another
+    // length: the sample.
+    let near = [2.9, 0.0, 0.0];
+    assert_eq!(model::revisit_start(&near, &sample, 3.0), &near);
+    for end in [
+        [0.0, 3.1, 0.0],
+        [f64::NAN, 0.0, 0.0],
+        [f64::INFINITY, 0.0, 0.0],
+    ] {
+        assert_eq!(model::revisit_start(&end, &sample, 3.0), &sample, "{end:?}");
+    }
+    assert_eq!(model::revisit_start(&[0.1, 0.1], &sample, 3.0), &sample);
+    // The diameter is the farthest pair's distance, whichever samples they are.
+    let data: Vec<RobotSample> = d2().into_iter().take(50).collect();
+    let diameter = model::posture_diameter(&data);
+    let mut farthest = 0.0f64;
+    for a in &data {
+        for b in &data {
+            let d: f64 = a.q.iter().zip(&b.q).map(|(x, y)| (x - y).powi(2)).sum();
+            farthest = farthest.max(d.sqrt());
+        }
+    }
+    assert!((diameter - farthest).abs() < 1e-12, "{diameter} {farthest}");
+    assert!(diameter > 1.0, "{diameter}");
+    assert_eq!(model::posture_diameter(&data[..1]), 0.0);
+    assert_eq!(model::posture_diameter(&[]), 0.0);
+}
+
+#[test]
 fn the_fine_stage_polishes_where_the_ik_elm_converged_and_only_within_its_radius() {
     use hysteresis_experiments::model::{CommitteeConfig, FineStage, IkRefinement};
     use hysteresis_experiments::table1;
