@@ -679,11 +679,12 @@ pub fn train_ik_committee(
 
 /// Where the revisit of a sample of posture `sample` starts when the first pass's run on it
 /// ended at `end` ([`train_ik_committee`]): the end if it lies within `limit` of the sample (the
-/// Euclidean norm over the joints), else the sample itself, whose sequences then stay there
-/// (zero increments, weighting the sample's own fixpoint). A run that ends farther from its
-/// sample than any two training postures lie apart ([`posture_diameter`]) has left the data, as
-/// a diverged run does (one ended 18,000 rad away on network seed 6), and sequences from there
-/// would put rows far outside it. A non-finite end is no start either.
+/// Euclidean norm over the joints), else the sample itself: its sequences then start there
+/// (perturbed by the revisits' variance; with the preset's 0 they are zero increments that
+/// weight the sample's own fixpoint). A run that ends farther from its sample than any two
+/// training postures lie apart ([`posture_diameter`]) has left the data, as a diverged run does
+/// (one ended 18,000 rad away on network seed 6), and sequences from there would put rows far
+/// outside it. A non-finite end, or one with another number of joints, is no start either.
 pub fn revisit_start<'a>(end: &'a [f64], sample: &'a [f64], limit: f64) -> &'a [f64] {
     let distance = end
         .iter()

@@ -567,18 +567,21 @@ fn a_revisit_starts_at_the_runs_end_only_within_the_datas_diameter() {
         assert_eq!(model::revisit_start(&end, &sample, 3.0), &sample, "{end:?}");
     }
     assert_eq!(model::revisit_start(&[0.1, 0.1], &sample, 3.0), &sample);
-    // The diameter is the farthest pair's distance, whichever samples they are.
-    let data: Vec<RobotSample> = d2().into_iter().take(50).collect();
-    let diameter = model::posture_diameter(&data);
-    let mut farthest = 0.0f64;
-    for a in &data {
-        for b in &data {
-            let d: f64 = a.q.iter().zip(&b.q).map(|(x, y)| (x - y).powi(2)).sum();
-            farthest = farthest.max(d.sqrt());
-        }
-    }
-    assert!((diameter - farthest).abs() < 1e-12, "{diameter} {farthest}");
-    assert!(diameter > 1.0, "{diameter}");
+    // Exactly at the limit still counts as within it.
+    assert_eq!(
+        model::revisit_start(&[3.0, 0.0, 0.0], &sample, 3.0),
+        &[3.0, 0.0, 0.0]
+    );
+    // The diameter is the farthest pair's distance, whichever samples they are: here the
+    // first and the third (3-4-5), not the neighbours.
+    let at = |q: Vec<f64>| RobotSample {
+        position: DVec3::ZERO,
+        axis: DVec3::X,
+        q,
+        family: Family::Upper,
+    };
+    let data = vec![at(vec![0.0, 0.0]), at(vec![1.0, 1.0]), at(vec![3.0, 4.0])];
+    assert_eq!(model::posture_diameter(&data), 5.0);
     assert_eq!(model::posture_diameter(&data[..1]), 0.0);
     assert_eq!(model::posture_diameter(&[]), 0.0);
 }
