@@ -71,12 +71,12 @@ pub struct ExperimentConfig {
     /// member's own (`StartSequences` fields; preset [`StartSequences::revisit_preset`]: one
     /// sequence, K = 10, row weight 0.3, the end itself); for a run that left the data (ended
     /// farther from its sample than D2's postures lie apart, `model::revisit_start`) the
-    /// sequences start at the sample instead. The classic correction of a learned policy where its own runs go
-    /// (DAgger-style); it costs the new rows and a solve per member
-    /// (`state_prediction::OpenFit`). None (the preset): one pass. Off in the preset: it adds
-    /// 4-14 s of wall to `reproduce` on 2 cores (against the 60 s target), and on the held-out network
-    /// seeds 6-10 it loses Fig. 9 right's loop on one; `fixtures/configs/ik_revisits.json`
-    /// turns it on (`docs/REPRODUCTION.md`, Table 1).
+    /// sequences start at the sample instead. The classic correction of a learned policy
+    /// where its own runs go (DAgger-style); it costs the new rows and a solve per member
+    /// (`state_prediction::OpenFit`). None (the preset): one pass. Off in the preset: it
+    /// adds 4-14 s of wall to `reproduce` on 2 cores (against the 60 s target), and on the
+    /// held-out network seeds 6-10 it loses Fig. 9 right's loop on one;
+    /// `fixtures/configs/ik_revisits.json` turns it on (`docs/REPRODUCTION.md`, Table 1).
     #[serde(default)]
     pub ik_revisits: Option<StartSequences>,
     /// A fine IK ELM that settles from where the IK ELM converged, in Table 1 and Fig. 9 right
