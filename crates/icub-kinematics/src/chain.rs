@@ -543,6 +543,33 @@ impl Chain {
         &self.limits
     }
 
+    /// This chain with other joint limits (chain order), e.g. a URDF's +-2 pi narrowed to one
+    /// turn; FK and Jacobians are unchanged.
+    ///
+    /// # Errors
+    /// [`KinematicsError::WrongJointCount`] for a wrong number of limits,
+    /// [`KinematicsError::InvalidLimits`] for a NaN bound or `lower > upper`.
+    pub fn with_limits(mut self, limits: Vec<JointLimits>) -> Result<Self, KinematicsError> {
+        if limits.len() != self.names.len() {
+            return Err(KinematicsError::WrongJointCount {
+                what: "limits",
+                expected: self.names.len(),
+                got: limits.len(),
+            });
+        }
+        for (name, l) in self.names.iter().zip(&limits) {
+            if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
+                return Err(KinematicsError::InvalidLimits {
+                    joint: name.clone(),
+                    lower: l.lower,
+                    upper: l.upper,
+                });
+            }
+        }
+        self.limits = limits;
+        Ok(self)
+    }
+
     /// Names of the links on the path, base excluded, tip last: the order of
     /// [`Chain::forward_all`]'s frames.
     pub fn link_names(&self) -> impl ExactSizeIterator<Item = &str> {

@@ -194,6 +194,8 @@ pub struct ArmDescription {
     families: FamilyClassifier,
     rest_posture: Vec<f64>,
     family_postures: Vec<Vec<f64>>,
+    /// The arm file and URDF it was built from, if any (model files embed it).
+    source: Option<Box<crate::ArmSource>>,
 }
 
 fn unit(field: &str, v: DVec3) -> Result<DVec3, ToolUseError> {
@@ -242,6 +244,7 @@ impl ArmDescription {
             families: FamilyClassifier::Single { name: "any".into() },
             rest_posture: Vec::new(),
             family_postures: Vec::new(),
+            source: None,
         };
         arm.check_posture("rest_posture", &rest_posture)?;
         Ok(Self {
@@ -259,8 +262,23 @@ impl ArmDescription {
     /// limits or violating the constraints.
     pub fn with_rest_posture(mut self, q: Vec<f64>) -> Result<Self, ToolUseError> {
         self.check_posture("rest_posture", &q)?;
+        if let Some(s) = self.source.take() {
+            self.source = Some(Box::new(s.with_rest_posture_rad(q.clone())));
+        }
         self.rest_posture = q;
         Ok(self)
+    }
+
+    /// This arm recording the arm file and URDF it was built from ([`ArmDescription::source`]).
+    pub(crate) fn with_source(mut self, source: crate::ArmSource) -> Self {
+        self.source = Some(Box::new(source));
+        self
+    }
+
+    /// The arm file and URDF this arm was built from ([`crate::ArmSource::build`]), with the
+    /// rest posture in use; `None` for an arm built in code.
+    pub fn source(&self) -> Option<&crate::ArmSource> {
+        self.source.as_deref()
     }
 
     /// This arm with linear joint constraints `A q <= b` (kept by the solver and by
@@ -390,55 +408,18 @@ impl ArmDescription {
     /// # Errors
     /// None in practice (the preset is tested); the `Result` is the loader's.
     pub fn panda() -> Result<Self, ToolUseError> {
-        let deg = |v: [f64; 7]| v.iter().map(|x| x.to_radians()).collect::<Vec<_>>();
-        let chain = Chain::from_urdf_str(PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
-        Self::new(
-            "panda",
-            chain,
-            HandAxes {
-                grasp_axis: DVec3::X,
-                point_axis: DVec3::Z,
-            },
-            deg(PANDA_REST_POSTURE_DEG),
-        )?
-        .with_body_frame(BodyFrame {
-            up: DVec3::Z,
-            front: DVec3::X,
-        })?
-        .with_families(
-            FamilyClassifier::TipAxisSign {
-                tip_axis: DVec3::Z,
-                base_direction: DVec3::NEG_Z,
-                names: ["above".into(), "below".into()],
-            },
-            vec![deg(PANDA_ABOVE_POSTURE_DEG), deg(PANDA_BELOW_POSTURE_DEG)],
-        )
+        Self::preset("panda")
     }
 
     /// A preset by its name ([`ArmDescription::PRESETS`], the names [`ArmDescription::name`]
-    /// gives): `icub-left`, `icub-left-torso`, `icub-right`, `icub-right-torso` or `panda`.
+    /// gives): `icub-left`, `icub-left-torso`, `icub-right`, `icub-right-torso` or `panda`,
+    /// read from its arm file `fixtures/arms/<name>.json` (embedded at compile time,
+    /// [`crate::ArmSource::preset`]), like any arm file.
     ///
     /// # Errors
     /// [`ToolUseError::Arm`] for an unknown name, listing the known ones.
     pub fn preset(name: &str) -> Result<Self, ToolUseError> {
-        use icub::{Side, Torso};
-        let (side, torso) = match name {
-            "icub-left" => (Side::Left, Torso::Blocked),
-            "icub-left-torso" => (Side::Left, Torso::Free),
-            "icub-right" => (Side::Right, Torso::Blocked),
-            "icub-right-torso" => (Side::Right, Torso::Free),
-            "panda" => return Self::panda(),
-            other => {
-                return Err(ToolUseError::arm(
-                    "name",
-                    format!(
-                        "unknown arm `{other}` (known: {})",
-                        Self::PRESETS.join(", ")
-                    ),
-                ));
-            }
-        };
-        Self::icub_v2(side, torso)
+        crate::ArmSource::preset(name)?.build()
     }
 
     /// One iCub arm, hardware version 2 (iKin's `iCubArm("left_v2")` or `("right_v2")`), with
@@ -455,37 +436,10 @@ impl ArmDescription {
     /// # Errors
     /// None in practice (the presets are tested); the `Result` is the loader's.
     pub fn icub_v2(side: icub::Side, torso: icub::Torso) -> Result<Self, ToolUseError> {
-        let torso_zeros = match torso {
-            icub::Torso::Blocked => 0,
-            icub::Torso::Free => icub::TORSO_DOF,
-        };
-        let posture = |v: [f64; 7]| {
-            std::iter::repeat_n(0.0, torso_zeros)
-                .chain(v.iter().map(|x| x.to_radians()))
-                .collect::<Vec<_>>()
-        };
-        let name = match torso {
+        Self::preset(&match torso {
             icub::Torso::Blocked => format!("icub-{}", side.name()),
             icub::Torso::Free => format!("icub-{}-torso", side.name()),
-        };
-        Self::new(
-            name,
-            icub::arm_v2(side, torso)?,
-            HandAxes {
-                grasp_axis: icub::GRASP_AXIS,
-                point_axis: icub::POINT_AXIS,
-            },
-            posture(ICUB_REST_POSTURE_DEG),
-        )?
-        .with_body_frame(BodyFrame::icub())?
-        .with_constraints(icub::arm_v2_constraints(side, torso))?
-        .with_families(
-            FamilyClassifier::icub(),
-            vec![
-                posture(ICUB_UPPER_POSTURE_DEG),
-                posture(ICUB_LOWER_POSTURE_DEG),
-            ],
-        )
+        })
     }
 
     fn check_posture(&self, field: &str, q: &[f64]) -> Result<(), ToolUseError> {

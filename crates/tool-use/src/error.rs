@@ -38,6 +38,16 @@ pub enum ToolUseError {
         /// Why it failed.
         reason: String,
     },
+    /// An arm file could not be read or understood (`docs/arms.md`).
+    #[error("{}: `{field}`: {reason}", path.display())]
+    ArmFile {
+        /// The file.
+        path: PathBuf,
+        /// The dotted path of the offending key (empty for the whole file).
+        field: String,
+        /// What went wrong.
+        reason: String,
+    },
     /// A model file could not be read, written or understood.
     #[error("{}: {reason}", path.display())]
     ModelFile {

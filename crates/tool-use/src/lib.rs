@@ -69,7 +69,9 @@
 pub mod along_axis;
 pub mod approach;
 pub mod arm;
+pub mod arm_file;
 pub mod bimanual;
+pub mod choose;
 pub mod coupled;
 pub mod data;
 mod error;
@@ -84,6 +86,7 @@ pub mod trials;
 pub use along_axis::AlongAxisSequences;
 pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
+pub use arm_file::{ArmSource, ArmSpec, FamiliesSpec};
 pub use coupled::{CoupledConfig, CoupledModel, FineIk, FineIkConfig, GraspOutcome};
 pub use error::ToolUseError;
 pub use families::ExtraFamily;

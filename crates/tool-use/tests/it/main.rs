@@ -1,6 +1,7 @@
 //! API tests of `tool-use`: a small non-iCub arm built for the tests, end to end, and the
 //! typed errors of bad input.
 
+mod arm_files;
 mod bimanual;
 mod families;
 mod grasp_command;

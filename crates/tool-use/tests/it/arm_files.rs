@@ -1,0 +1,354 @@
+//! Arms as data files: the presets' files against the code that described them before, bad
+//! files answered with the file and the field, wide joints narrowed to one turn, and the
+//! placement and rest-posture choices for an arm that names neither.
+
+use std::path::{Path, PathBuf};
+
+use icub_kinematics::icub::{self, Side, Torso};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use stick_tool::{GraspMorphology, Stick, Tool, ToolConfigRange};
+use tool_use::arm::{
+    ICUB_LOWER_POSTURE_DEG, ICUB_REST_POSTURE_DEG, ICUB_UPPER_POSTURE_DEG, PANDA_REST_POSTURE_DEG,
+};
+use tool_use::choose::{PlacementScanConfig, choose_placement, choose_rest_posture};
+use tool_use::{ArmDescription, ArmSource, ArmSpec, ToolUseError};
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures")
+}
+
+/// FK of both arms at the same random postures, bit for bit.
+fn same_fk(a: &ArmDescription, b: &ArmDescription, seed: u64) {
+    assert_eq!(a.chain().joint_names(), b.chain().joint_names());
+    assert_eq!(a.limits(), b.limits());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..50 {
+        let q: Vec<f64> = a
+            .limits()
+            .iter()
+            .map(|l| rng.random_range(l.lower..=l.upper))
+            .collect();
+        let (fa, fb) = (
+            a.chain().forward(&q).unwrap(),
+            b.chain().forward(&q).unwrap(),
+        );
+        assert_eq!(fa, fb);
+    }
+}
+
+#[test]
+fn every_preset_is_its_file_on_disk() {
+    for name in ArmDescription::PRESETS {
+        let path = fixtures().join(format!("arms/{name}.json"));
+        let from_disk = ArmSource::load(&path).unwrap();
+        let embedded = ArmSource::preset(name).unwrap();
+        assert_eq!(
+            from_disk, embedded,
+            "{name}: the embedded files differ from disk"
+        );
+        let arm = from_disk.build().unwrap();
+        assert_eq!(arm.name(), name);
+        assert_eq!(arm.source(), Some(&embedded));
+    }
+}
+
+#[test]
+fn icub_files_describe_the_ikin_arms() {
+    for (side, torso) in [
+        (Side::Left, Torso::Blocked),
+        (Side::Left, Torso::Free),
+        (Side::Right, Torso::Blocked),
+        (Side::Right, Torso::Free),
+    ] {
+        let arm = ArmDescription::icub_v2(side, torso).unwrap();
+        let chain = icub::arm_v2(side, torso).unwrap();
+        assert_eq!(arm.chain().base_link(), icub::BASE_LINK);
+        assert_eq!(arm.chain().tip_link(), side.tip_link());
+        assert_eq!(arm.chain().joint_names(), chain.joint_names());
+        assert_eq!(arm.limits(), chain.limits());
+        assert_eq!(
+            arm.constraints(),
+            Some(&icub::arm_v2_constraints(side, torso))
+        );
+        let zeros = match torso {
+            Torso::Blocked => 0,
+            Torso::Free => icub::TORSO_DOF,
+        };
+        let rad = |v: [f64; 7]| {
+            std::iter::repeat_n(0.0, zeros)
+                .chain(v.iter().map(|x| x.to_radians()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(arm.rest_posture(), rad(ICUB_REST_POSTURE_DEG));
+        assert_eq!(arm.family_posture(0), rad(ICUB_UPPER_POSTURE_DEG));
+        assert_eq!(arm.family_posture(1), rad(ICUB_LOWER_POSTURE_DEG));
+        assert_eq!(arm.families().names(), ["upper", "lower"]);
+        assert_eq!(arm.hand().grasp_axis, icub::GRASP_AXIS);
+        assert_eq!(arm.hand().point_axis, icub::POINT_AXIS);
+        let body = arm.body_frame().unwrap();
+        assert_eq!((body.up, body.front), (glam::DVec3::Z, glam::DVec3::NEG_X));
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..50 {
+            let q: Vec<f64> = chain
+                .limits()
+                .iter()
+                .map(|l| rng.random_range(l.lower..=l.upper))
+                .collect();
+            assert_eq!(arm.chain().forward(&q).unwrap(), chain.forward(&q).unwrap());
+        }
+    }
+}
+
+#[test]
+fn panda_file_describes_the_vendored_urdf() {
+    let arm = ArmDescription::panda().unwrap();
+    let chain = icub_kinematics::Chain::from_urdf_str(
+        tool_use::arm::PANDA_URDF,
+        "panda_link0",
+        "panda_hand_tcp",
+    )
+    .unwrap();
+    let reference = ArmDescription::new(
+        "panda",
+        chain,
+        tool_use::HandAxes {
+            grasp_axis: glam::DVec3::X,
+            point_axis: glam::DVec3::Z,
+        },
+        PANDA_REST_POSTURE_DEG.map(f64::to_radians).to_vec(),
+    )
+    .unwrap();
+    same_fk(&arm, &reference, 4);
+    assert_eq!(arm.rest_posture(), reference.rest_posture());
+    assert_eq!(arm.families().names(), ["above", "below"]);
+    assert!(arm.constraints().is_none());
+}
+
+/// An arm file's text with `edit` applied to its JSON, written beside the UR5's file so that
+/// its relative URDF path still resolves.
+fn edited_ur5(edit: impl FnOnce(&mut serde_json::Value), tag: &str) -> PathBuf {
+    let path = fixtures().join("arms/ur5.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    edit(&mut v);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("arm_files_{tag}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The URDF path is made absolute, as a user's file elsewhere would name it.
+    v["urdf"] = serde_json::Value::String(
+        fixtures()
+            .join("robots/ur5/ur5_robot.urdf")
+            .to_string_lossy()
+            .into_owned(),
+    );
+    let out = dir.join("arm.json");
+    std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    out
+}
+
+fn file_error(path: &Path) -> (String, String) {
+    match ArmSource::load(path).and_then(|s| s.build()) {
+        Err(ToolUseError::ArmFile {
+            path: p,
+            field,
+            reason,
+        }) => {
+            assert_eq!(p, path);
+            (field, reason)
+        }
+        Err(ToolUseError::Arm { field, reason }) => (field, reason),
+        Err(ToolUseError::Kinematics(e)) => ("kinematics".into(), e.to_string()),
+        other => panic!("expected an arm file error, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_arm_files_name_the_file_and_the_field() {
+    type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
+        (
+            "unknown",
+            Box::new(|v| v["hand_axes"] = serde_json::json!(1)),
+            "hand_axes",
+        ),
+        (
+            "missing",
+            Box::new(|v| {
+                v.as_object_mut().unwrap().remove("tip_link");
+            }),
+            "",
+        ),
+        (
+            "type",
+            Box::new(|v| v["hand"]["grasp_axis"] = serde_json::json!("x")),
+            "hand.grasp_axis",
+        ),
+        (
+            "link",
+            Box::new(|v| v["tip_link"] = serde_json::json!("gripper")),
+            "kinematics",
+        ),
+        (
+            "rest_len",
+            Box::new(|v| v["rest_posture_deg"] = serde_json::json!([0, 0])),
+            "rest_posture",
+        ),
+        (
+            "both_rests",
+            Box::new(|v| {
+                v["rest_posture_deg"] = serde_json::json!([0, 0, 0, 0, 0, 0]);
+                v["rest_posture_rad"] = serde_json::json!([0, 0, 0, 0, 0, 0]);
+            }),
+            "rest_posture_rad",
+        ),
+        (
+            "axes",
+            Box::new(|v| v["hand"]["point_axis"] = serde_json::json!([1.0, 0.0, 0.0])),
+            "hand.point_axis",
+        ),
+        (
+            "family_joint",
+            Box::new(|v| {
+                v["families"] = serde_json::json!({
+                    "classifier": {"kind": "joint_sign", "joint": 9, "threshold_rad": 0.0,
+                                   "names": ["a", "b"]},
+                    "postures_deg": [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]]
+                });
+            }),
+            "families.joint",
+        ),
+    ];
+    for (tag, edit, field) in cases {
+        let path = edited_ur5(edit, tag);
+        let (got_field, reason) = file_error(&path);
+        assert_eq!(got_field, field, "{tag}: {reason}");
+        assert!(!reason.is_empty());
+    }
+    // A URDF path that does not exist names the `urdf` key and the path it tried.
+    let path = edited_ur5(|_| {}, "urdf_missing");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    v["urdf"] = serde_json::json!("no/such.urdf");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let (field, reason) = file_error(&path);
+    assert_eq!(field, "urdf");
+    assert!(reason.contains("no/such.urdf"), "{reason}");
+    // Not JSON at all.
+    std::fs::write(&path, "urdf = 'x'").unwrap();
+    let (field, _) = file_error(&path);
+    assert_eq!(field, "");
+}
+
+#[test]
+fn wide_joints_are_narrowed_to_one_turn_about_the_rest_posture() {
+    use std::f64::consts::PI;
+    // The URDF's bounds, as written in it (11 digits of 2 pi and pi).
+    let (urdf_two_pi, urdf_pi) = (
+        "6.28318530718".parse::<f64>().unwrap(),
+        "3.14159265359".parse::<f64>().unwrap(),
+    );
+    let source = ArmSource::load(&fixtures().join("arms/ur5.json")).unwrap();
+    // The URDF as shipped: +-2 pi on every joint but the elbow (+-pi).
+    let raw =
+        icub_kinematics::Chain::from_urdf_str(&source.urdf_text, "base_link", "tool0").unwrap();
+    assert_eq!(raw.limits()[0].upper, urdf_two_pi);
+    assert_eq!(raw.limits()[2].upper, urdf_pi);
+    // No rest posture in the file: one turn about the middle of the limits (0).
+    let arm = source.build().unwrap();
+    for (j, l) in arm.limits().iter().enumerate() {
+        if j == 2 {
+            assert_eq!(*l, raw.limits()[2], "the elbow spans one turn already");
+        } else {
+            assert_eq!((l.lower, l.upper), (-PI, PI), "joint {j}");
+        }
+    }
+    assert_eq!(arm.rest_posture(), [0.0; 6]);
+    // A rest posture 1 rad from the URDF's upper limit of joint 0: the window shifts inside.
+    let rest = vec![urdf_two_pi - 1.0, -1.0, 1.0, -1.0, 0.5, 0.0];
+    let arm = source
+        .clone()
+        .with_rest_posture_rad(rest.clone())
+        .build()
+        .unwrap();
+    let l0 = arm.limits()[0];
+    assert_eq!(l0.upper, urdf_two_pi);
+    assert!((l0.upper - l0.lower - 2.0 * PI).abs() < 1e-12);
+    let l1 = arm.limits()[1];
+    assert_eq!((l1.lower, l1.upper), (-1.0 - PI, -1.0 + PI));
+    assert_eq!(arm.rest_posture(), rest);
+    // The source records the posture in rad, so the arm is rebuilt to the bit.
+    let again = arm.source().unwrap().build().unwrap();
+    assert_eq!(again.limits(), arm.limits());
+    assert_eq!(again.rest_posture(), arm.rest_posture());
+}
+
+#[test]
+fn a_new_arm_gets_a_placement_and_rest_posture_the_solver_confirms() {
+    let arm = ArmSource::load(&fixtures().join("arms/ur5.json"))
+        .unwrap()
+        .build()
+        .unwrap();
+    let stick = Stick {
+        length_m: 0.3,
+        morphology: GraspMorphology {
+            indifference_half_width_m: 0.075,
+            ..GraspMorphology::paper()
+        },
+    };
+    let range = ToolConfigRange {
+        max_translation_m: 0.03,
+        max_angle_rad: 10f64.to_radians(),
+    };
+    let cfg = PlacementScanConfig {
+        n_centres: 6,
+        second_pass_candidates: 3,
+        second_pass_grasps: 20,
+        ..PlacementScanConfig::standard()
+    };
+    let choice = choose_placement(&arm, &stick, &range, &cfg).unwrap();
+    // 4 yaws level, 3 facing (at yaw 90 deg the tool's x is along the front, which a tool
+    // facing the arm cannot have).
+    assert_eq!(choice.candidates.len(), 6 * 7);
+    // The chosen candidate has the best second-pass score of all.
+    let best = choice
+        .candidates
+        .iter()
+        .filter_map(|c| c.second_pass_score)
+        .fold(0.0, f64::max);
+    assert_eq!(choice.score, best);
+    assert!(choice.score >= 0.5, "{}: {}", choice.name, choice.score);
+    // Deterministic.
+    assert_eq!(
+        choose_placement(&arm, &stick, &range, &cfg).unwrap(),
+        choice
+    );
+
+    let rest = choose_rest_posture(&arm, &stick, &choice.placement).unwrap();
+    assert!(arm.contains(&rest.q));
+    // Through FK, the hand is where the rule put it, with the grasp axis along the stick.
+    let (hand, _) = arm.grasp_of(&rest.q).unwrap();
+    let target = glam::DVec3::from_slice(&rest.target[..3]);
+    assert!((hand.position - target).length() < 1e-3);
+    let axis = glam::DVec3::from_slice(&rest.target[3..]);
+    assert!(hand.axis.normalize().dot(axis) > 1f64.to_radians().cos());
+    let tool_axis = choice.placement.tool_x_in_root;
+    assert!(axis.dot(tool_axis).abs() > 1.0 - 1e-9);
+    // The stick's own geometry: the rest grasp lies retreat_m from the stick.
+    let in_tool = choice.placement.grasp_to_tool(&hand);
+    let d = stick.position_error(&stick_tool::ToolConfig::NOMINAL, &in_tool);
+    assert!(
+        (d - rest.retreat_m).abs() < 2e-3,
+        "{d} vs {}",
+        rest.retreat_m
+    );
+}
+
+#[test]
+fn arm_spec_parses_what_it_writes() {
+    let spec = ArmSource::preset("icub-left-torso").unwrap().spec;
+    let text = serde_json::to_string(&spec).unwrap();
+    assert_eq!(
+        ArmSpec::from_json(&text, Path::new("x.json")).unwrap(),
+        spec
+    );
+}
