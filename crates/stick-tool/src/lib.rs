@@ -20,6 +20,10 @@
 //! grasped with the axis tangent to it and the thumb up along the rim on either side
 //! ([`wheel`]).
 //!
+//! [`Polyline`] is a general tool read from a file: a polyline of grasp segments, open or
+//! closed, the grasp axis along each segment and a thumb rule per segment ([`polyline`]), so
+//! that a hook or an L-shaped handle needs no code.
+//!
 //! [`sample_dataset`] draws D1 for any [`Tool`]: tool configurations uniform in a range, one
 //! valid grasp each.
 //!
@@ -52,11 +56,13 @@
 
 mod bimanual;
 mod config;
+pub mod polyline;
 mod stick;
 pub mod wheel;
 
 pub use bimanual::{BimanualStick, Hand, HandOnStick};
 pub use config::{ToolConfig, ToolConfigRange};
+pub use polyline::{Polyline, Segment, ThumbRule};
 pub use stick::{Allowed, EndThumbs, GraspMorphology, Solution, Stick};
 pub use wheel::{RimAllowed, RimDirection, Wheel, WheelMorphology};
 
@@ -206,6 +212,15 @@ pub enum ToolError {
     Invalid {
         /// The field's name.
         field: &'static str,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// A parameter of a tool with lists (a [`Polyline`]) is out of its valid domain; the field
+    /// is its path, e.g. `points[3]`.
+    #[error("invalid {field}: {reason}")]
+    InvalidField {
+        /// The field's path, e.g. `points[3]` or `segments`.
+        field: String,
         /// Why it is invalid.
         reason: String,
     },

@@ -11,6 +11,7 @@ use stick_tool::{
     ToolError,
 };
 
+mod polyline;
 mod wheel;
 
 fn deg(x: f64) -> f64 {
