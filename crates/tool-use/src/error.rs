@@ -46,6 +46,17 @@ pub enum ToolUseError {
         /// What went wrong.
         reason: String,
     },
+    /// A tool file could not be read, or a field of it is refused.
+    #[error("{}: field `{field}`: {reason}", path.display())]
+    ToolFile {
+        /// The file.
+        path: PathBuf,
+        /// The path of the refused field inside it, e.g. `segments[1].thumb` (`.` for the
+        /// whole file).
+        field: String,
+        /// Why it was refused.
+        reason: String,
+    },
     /// The kinematics (loader, FK or solver) rejected its input.
     #[error(transparent)]
     Kinematics(#[from] icub_kinematics::KinematicsError),

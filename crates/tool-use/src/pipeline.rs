@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance};
-use stick_tool::{GraspMorphology, Stick, Tool, ToolConfig, ToolConfigRange, Wheel};
+use stick_tool::{GraspMorphology, Polyline, Stick, Tool, ToolConfig, ToolConfigRange, Wheel};
 
 use crate::data::{GraspDataConfig, GraspDataStats, GraspSample, generate};
 use crate::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
@@ -16,25 +16,151 @@ use crate::{
 };
 
 /// The tools the pipeline knows, by name (a config's `"kind"`). Each is a [`Tool`]; this enum
-/// is [`Tool`] too, by delegation, so the pipeline is written once.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// is [`Tool`] too, by delegation, so the pipeline is written once. A tool file
+/// ([`ToolSpec::from_file`], `docs/tools.md`) is this enum in JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ToolSpec {
     /// A stick ([`Stick`]).
     Stick(Stick),
     /// A steering wheel ([`Wheel`]).
     Wheel(Wheel),
+    /// A polyline of grasp segments ([`Polyline`]): a hook, an L-shaped handle, ...
+    Polyline(Polyline),
 }
 
 impl ToolSpec {
-    /// The names [`PipelineConfig::preset`] takes.
+    /// The names [`PipelineConfig::preset`] and [`ToolSpec::resolve`] take.
     pub const NAMES: [&'static str; 2] = ["stick", "wheel"];
 
-    /// The tool's name (`stick`, `wheel`).
+    /// The tool's kind (`stick`, `wheel`, `polyline`).
     pub fn name(&self) -> &'static str {
         match self {
             Self::Stick(_) => "stick",
             Self::Wheel(_) => "wheel",
+            Self::Polyline(_) => "polyline",
+        }
+    }
+
+    /// The named tool of the presets for `arm` (`stick` or `wheel`): the Panda's stick is
+    /// 0.4 m long with indifference over its middle half, an iCub's (and any other arm's) the
+    /// paper's nominal stick, 0.5 m, indifference over [-0.125, 0.125] m; the wheel is
+    /// [`Wheel::standard`] on every arm.
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for `tool` if `name` is none of [`ToolSpec::NAMES`].
+    pub fn named(name: &str, arm: &str) -> Result<Self, ToolUseError> {
+        let panda = arm == "panda";
+        match name {
+            "stick" => Ok(Self::Stick(Stick {
+                length_m: if panda { 0.4 } else { 0.5 },
+                morphology: GraspMorphology {
+                    indifference_half_width_m: if panda { 0.1 } else { 0.125 },
+                    ..GraspMorphology::paper()
+                },
+            })),
+            "wheel" => Ok(Self::Wheel(Wheel::standard())),
+            other => Err(ToolUseError::config(
+                "tool",
+                format!(
+                    "unknown tool `{other}` (known: {}, or a tool file such as \
+                     fixtures/tools/hook.json)",
+                    ToolSpec::NAMES.join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// A tool by name or file, arm-free: one of [`ToolSpec::NAMES`] gives the iCub presets'
+    /// tool of that name ([`ToolSpec::named`], the tools of `fixtures/tools/stick.json` and
+    /// `wheel.json`), anything else is read as a tool file ([`ToolSpec::from_file`]). A name
+    /// wins over a file of the same name in the working directory (write `./stick`).
+    ///
+    /// # Errors
+    /// [`ToolUseError::ToolFile`] for a file that cannot be read, parsed or validated.
+    pub fn resolve(name_or_path: &str) -> Result<Self, ToolUseError> {
+        Self::resolve_for(name_or_path, "icub-left")
+    }
+
+    /// [`ToolSpec::resolve`] with the names of `arm`'s presets: a string that names no file,
+    /// has no extension and no path separator is a name, and an unknown one is a
+    /// [`ToolUseError::Config`] for `tool`.
+    fn resolve_for(name_or_path: &str, arm: &str) -> Result<Self, ToolUseError> {
+        let path = std::path::Path::new(name_or_path);
+        let file_like = path.exists()
+            || path.extension().is_some()
+            || name_or_path.contains(std::path::MAIN_SEPARATOR)
+            || name_or_path.contains('/');
+        if Self::NAMES.contains(&name_or_path) || !file_like {
+            Self::named(name_or_path, arm)
+        } else {
+            Self::from_file(path)
+        }
+    }
+
+    /// Reads a tool file: a JSON object whose `"kind"` is `stick`, `wheel` or `polyline` and
+    /// whose other keys are that tool's fields (`docs/tools.md`), checked
+    /// ([`ToolSpec::validate`]).
+    ///
+    /// # Errors
+    /// [`ToolUseError::ToolFile`] naming the file and the field: a file that cannot be read,
+    /// is not JSON, has no known `kind`, an unknown or ill-typed field (`segments[1].thumb`),
+    /// or a value the tool's validation refuses (`points[3]`).
+    pub fn from_file(path: &std::path::Path) -> Result<Self, ToolUseError> {
+        let fail = |field: &str, reason: String| ToolUseError::ToolFile {
+            path: path.to_owned(),
+            field: field.to_owned(),
+            reason,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            fail(
+                ".",
+                format!("cannot read it ({e}); not a tool name either (known: stick, wheel)"),
+            )
+        })?;
+        let mut value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| fail(".", format!("not JSON: {e}")))?;
+        let kinds = "`stick`, `wheel` or `polyline`";
+        let Some(object) = value.as_object_mut() else {
+            return Err(fail(
+                ".",
+                format!("must be an object with a `kind` ({kinds})"),
+            ));
+        };
+        let kind = match object.remove("kind") {
+            Some(serde_json::Value::String(k)) => k,
+            Some(other) => return Err(fail("kind", format!("must be {kinds}, got {other}"))),
+            None => return Err(fail("kind", format!("missing (one of {kinds})"))),
+        };
+        // Each kind's fields read on their own, so that a refused field is named by its path
+        // (serde's internally tagged enums lose it).
+        fn read<T: serde::de::DeserializeOwned>(
+            value: serde_json::Value,
+        ) -> Result<T, (String, String)> {
+            serde_path_to_error::deserialize(value)
+                .map_err(|e| (e.path().to_string(), e.into_inner().to_string()))
+        }
+        let tool = match kind.as_str() {
+            "stick" => read(value).map(Self::Stick),
+            "wheel" => read(value).map(Self::Wheel),
+            "polyline" => read(value).map(Self::Polyline),
+            other => return Err(fail("kind", format!("unknown `{other}` (one of {kinds})"))),
+        }
+        .map_err(|(field, reason)| fail(&field, reason))?;
+        tool.tool_error().map_err(|e| match e {
+            stick_tool::ToolError::Invalid { field, reason } => fail(field, reason),
+            stick_tool::ToolError::InvalidField { field, reason } => fail(&field, reason),
+            other => fail(".", other.to_string()),
+        })?;
+        Ok(tool)
+    }
+
+    /// The tool's own validation.
+    fn tool_error(&self) -> Result<(), stick_tool::ToolError> {
+        match self {
+            Self::Stick(s) => s.validate(),
+            Self::Wheel(w) => w.validate(),
+            Self::Polyline(p) => p.validate(),
         }
     }
 
@@ -43,11 +169,12 @@ impl ToolSpec {
     /// # Errors
     /// [`ToolUseError::Config`] naming the field.
     pub fn validate(&self, prefix: &str) -> Result<(), ToolUseError> {
-        match self {
-            Self::Stick(s) => s.validate(),
-            Self::Wheel(w) => w.validate(),
-        }
-        .map_err(|e| ToolUseError::config(prefix, e.to_string()))
+        self.tool_error().map_err(|e| match e {
+            stick_tool::ToolError::InvalidField { field, reason } => {
+                ToolUseError::config(format!("{prefix}.{field}"), reason)
+            }
+            other => ToolUseError::config(prefix, other.to_string()),
+        })
     }
 }
 
@@ -60,6 +187,7 @@ impl Tool for ToolSpec {
         match self {
             Self::Stick(t) => t.sample_grasp(config, rng),
             Self::Wheel(t) => t.sample_grasp(config, rng),
+            Self::Polyline(t) => t.sample_grasp(config, rng),
         }
     }
 
@@ -67,6 +195,7 @@ impl Tool for ToolSpec {
         match self {
             Self::Stick(t) => t.position_error(config, grasp),
             Self::Wheel(t) => t.position_error(config, grasp),
+            Self::Polyline(t) => t.position_error(config, grasp),
         }
     }
 
@@ -74,6 +203,7 @@ impl Tool for ToolSpec {
         match self {
             Self::Stick(t) => t.orientation_error(config, grasp),
             Self::Wheel(t) => t.orientation_error(config, grasp),
+            Self::Polyline(t) => t.orientation_error(config, grasp),
         }
     }
 
@@ -81,6 +211,7 @@ impl Tool for ToolSpec {
         match self {
             Self::Stick(t) => t.allows(config, grasp),
             Self::Wheel(t) => t.allows(config, grasp),
+            Self::Polyline(t) => t.allows(config, grasp),
         }
     }
 
@@ -88,6 +219,7 @@ impl Tool for ToolSpec {
         match self {
             Self::Stick(t) => t.nearest_grasp(config, grasp),
             Self::Wheel(t) => t.nearest_grasp(config, grasp),
+            Self::Polyline(t) => t.nearest_grasp(config, grasp),
         }
     }
 
@@ -95,6 +227,7 @@ impl Tool for ToolSpec {
         match self {
             Self::Stick(t) => t.outline(config),
             Self::Wheel(t) => t.outline(config),
+            Self::Polyline(t) => t.outline(config),
         }
     }
 }
@@ -415,6 +548,11 @@ pub fn attractor_runs(
         .collect()
 }
 
+/// The graspable length (m) above which a polyline gets the wheel's tool ELM and data size in
+/// [`PipelineConfig::preset_with_tool`] (R = 1000, 1500 samples) instead of the stick's (700,
+/// 1000): 0.6 m, between the presets' sticks (0.4-0.5 m) and the wheel's rim (1.13 m).
+pub const LARGE_TOOL_M: f64 = 0.6;
+
 /// The tool pose range of the presets: +-3 cm, +-10 deg.
 fn preset_range() -> ToolConfigRange {
     ToolConfigRange {
@@ -425,7 +563,18 @@ fn preset_range() -> ToolConfigRange {
 
 impl PipelineConfig {
     /// The preset of one combination: `--arm` any [`ArmDescription::PRESETS`] name, `--tool`
-    /// `stick` or `wheel` ([`ToolSpec::NAMES`]).
+    /// `stick` or `wheel` ([`ToolSpec::NAMES`], the arm's tool of that name:
+    /// [`ToolSpec::named`]) or a tool file ([`ToolSpec::from_file`]), whose tool is used as it
+    /// is; then [`PipelineConfig::preset_with_tool`].
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for an unknown arm or tool name, [`ToolUseError::ToolFile`] for
+    /// a tool file refused.
+    pub fn preset(arm: &str, tool: &str) -> Result<Self, ToolUseError> {
+        Self::preset_with_tool(arm, ToolSpec::resolve_for(tool, arm)?)
+    }
+
+    /// The preset of one arm with `tool`:
     ///
     /// - Tools: the Panda's stick is 0.4 m long, 0.5 m in front of its base and 0.3 m up, level
     ///   and turned 45 deg from the base's x toward its y (where its solver keeps the two
@@ -433,24 +582,29 @@ impl PipelineConfig {
     ///   over the middle half; an iCub's stick is the paper's nominal one, 0.5 m long. The wheel
     ///   ([`Wheel::standard`], r = 0.18 m) stands upright facing the robot where the stick would
     ///   be: tool x (3 o'clock) to the robot's right (root +y on the iCub, whose front is -x; -y
-    ///   on the Panda), tool y (12 o'clock) up, its axis toward the robot.
+    ///   on the Panda), tool y (12 o'clock) up, its axis toward the robot. A polyline is placed
+    ///   as the stick: its tool frame is the stick's (on an iCub tool x along the robot's right,
+    ///   z up).
     /// - Tool poses within +-3 cm and +-10 deg; 1000 samples for a stick, 1500 for the wheel
     ///   (seed 11).
     /// - The tool ELM: the preset of [`crate::coupled::tool_net_preset`] with R = 700 for a
     ///   stick and 1000 for the wheel (a rim of 1.13 m against a stick of 0.4-0.5 m), W_in
     ///   scales isotropic per block ([`ToolInputScales::standard`]), 2 approach sequences
     ///   ([`ApproachConfig::standard`]) and 3 grasp-axis sequences per sample (K = 20, row weight
-    ///   0.1, [`GraspAxisSequences`]), the values of the embodied iCub stick's tool ELM.
+    ///   0.1, [`GraspAxisSequences`]), the values of the embodied iCub stick's tool ELM. A
+    ///   polyline gets the stick's R and samples if its graspable length is at most
+    ///   [`LARGE_TOOL_M`] (0.6 m), the wheel's above; the stick's attractor poses.
     /// - The IK ELM: the paper's 7 local sequences, dt = 1, R = 800, 3 wide sequences with row
     ///   weight 0.3 and 2 approach sequences from the rest posture.
     /// - 100 trials per seed from rest (seed 21), seeds 1-3.
     ///
     /// What each choice is worth is measured in `docs/REPRODUCTION.md` ("Another arm and another
-    /// tool"), each with a `--config` file under `fixtures/configs/tool-use/`.
+    /// tool"), each with a `--config` file under `fixtures/configs/tool-use/`; the polylines in
+    /// `docs/tools.md`.
     ///
     /// # Errors
-    /// [`ToolUseError::Config`] for an unknown arm or tool name.
-    pub fn preset(arm: &str, tool: &str) -> Result<Self, ToolUseError> {
+    /// [`ToolUseError::Config`] for an unknown arm.
+    pub fn preset_with_tool(arm: &str, tool: ToolSpec) -> Result<Self, ToolUseError> {
         let panda = arm == "panda";
         if !ArmDescription::PRESETS.contains(&arm) {
             return Err(ToolUseError::config(
@@ -472,45 +626,29 @@ impl PipelineConfig {
             let nominal = Placement::paper();
             (nominal.stick_centre_m, glam::DVec3::NEG_X, glam::DVec3::Y)
         };
-        let (tool, placement) = match tool {
-            "stick" => (
-                ToolSpec::Stick(Stick {
-                    length_m: if panda { 0.4 } else { 0.5 },
-                    morphology: GraspMorphology {
-                        indifference_half_width_m: if panda { 0.1 } else { 0.125 },
-                        ..GraspMorphology::paper()
-                    },
-                }),
-                Placement::through(
-                    centre,
-                    if panda {
-                        glam::DVec3::new(1.0, 1.0, 0.0).normalize()
-                    } else {
-                        glam::DVec3::Y
-                    },
-                    glam::DVec3::Z,
-                )?,
-            ),
-            "wheel" => (
-                ToolSpec::Wheel(Wheel::standard()),
-                // Tool x (3 o'clock) to the robot's right and tool z toward the robot (against
-                // its front), so tool y = z x x, the wheel's top, is up.
-                Placement::through(centre, right, -front)?,
-            ),
-            other => {
-                return Err(ToolUseError::config(
-                    "tool",
-                    format!(
-                        "unknown tool `{other}` (known: {})",
-                        ToolSpec::NAMES.join(", ")
-                    ),
-                ));
-            }
+        let placement = match &tool {
+            ToolSpec::Stick(_) | ToolSpec::Polyline(_) => Placement::through(
+                centre,
+                if panda {
+                    glam::DVec3::new(1.0, 1.0, 0.0).normalize()
+                } else {
+                    glam::DVec3::Y
+                },
+                glam::DVec3::Z,
+            )?,
+            // Tool x (3 o'clock) to the robot's right and tool z toward the robot (against
+            // its front), so tool y = z x x, the wheel's top, is up.
+            ToolSpec::Wheel(_) => Placement::through(centre, right, -front)?,
         };
         let range = preset_range();
         let mut tool_net = crate::coupled::tool_net_preset();
         let wheel = matches!(tool, ToolSpec::Wheel(_));
-        tool_net.elm = tool_net.elm.with_n_hidden(if wheel { 1000 } else { 700 });
+        let large = match &tool {
+            ToolSpec::Stick(_) => false,
+            ToolSpec::Wheel(_) => true,
+            ToolSpec::Polyline(p) => p.graspable_length_m() > LARGE_TOOL_M,
+        };
+        tool_net.elm = tool_net.elm.with_n_hidden(if large { 1000 } else { 700 });
         let mut ik_net = SpConfig::paper().with_dt(1.0);
         ik_net.elm = ik_net.elm.with_n_hidden(800);
         Ok(Self {
@@ -519,7 +657,7 @@ impl PipelineConfig {
             tool,
             placement,
             data: GraspDataConfig {
-                n_samples: if wheel { 1500 } else { 1000 },
+                n_samples: if large { 1500 } else { 1000 },
                 ..GraspDataConfig::standard(range, 11)
             },
             tool_net,

@@ -314,3 +314,174 @@ fn every_committed_tool_use_config_patches_its_preset_and_validates() {
     }
     assert!(n >= 8, "{n} files");
 }
+
+/// A file of `fixtures/tools/`.
+fn tool_file(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/tools")
+        .join(name)
+}
+
+#[test]
+fn the_stick_and_wheel_files_are_the_presets_tools() {
+    let stick = ToolSpec::from_file(&tool_file("stick.json")).unwrap();
+    let wheel = ToolSpec::from_file(&tool_file("wheel.json")).unwrap();
+    assert_eq!(ToolSpec::resolve("stick").unwrap(), stick);
+    assert_eq!(ToolSpec::resolve("wheel").unwrap(), wheel);
+    for arm in ArmDescription::PRESETS {
+        let by_name = PipelineConfig::preset(arm, "wheel").unwrap();
+        assert_eq!(by_name.tool, wheel, "{arm}");
+        // The whole preset, given the file: the same config.
+        let path = tool_file("wheel.json");
+        assert_eq!(
+            PipelineConfig::preset(arm, path.to_str().unwrap()).unwrap(),
+            by_name
+        );
+        if arm.starts_with("icub") {
+            let by_name = PipelineConfig::preset(arm, "stick").unwrap();
+            assert_eq!(by_name.tool, stick, "{arm}");
+            let path = tool_file("stick.json");
+            assert_eq!(
+                PipelineConfig::preset(arm, path.to_str().unwrap()).unwrap(),
+                by_name
+            );
+        }
+    }
+    // The Panda's named stick is its own (0.4 m); the file's is used as it is.
+    let panda = PipelineConfig::preset("panda", "stick").unwrap();
+    assert_ne!(panda.tool, stick);
+    let with_file = PipelineConfig::preset_with_tool("panda", stick.clone()).unwrap();
+    assert_eq!(with_file.tool, stick);
+    assert_eq!(with_file.placement, panda.placement);
+}
+
+#[test]
+fn polyline_files_get_the_presets_by_their_graspable_length() {
+    use tool_use::stick_tool::Polyline;
+    let icub = PipelineConfig::preset("icub-left", "stick").unwrap();
+    let arm = ArmDescription::preset("icub-left").unwrap();
+    for name in ["hook.json", "l_handle.json"] {
+        let tool = ToolSpec::from_file(&tool_file(name)).unwrap();
+        assert_eq!(tool.name(), "polyline");
+        let ToolSpec::Polyline(p) = &tool else {
+            panic!("{name} is a polyline")
+        };
+        assert!(p.graspable_length_m() <= pipeline::LARGE_TOOL_M, "{name}");
+        let cfg = PipelineConfig::preset("icub-left", tool_file(name).to_str().unwrap()).unwrap();
+        cfg.validate(&arm).unwrap();
+        assert_eq!(cfg.tool, tool);
+        // Everything but the tool is the stick's preset: where it goes, R = 700, 1000 samples.
+        assert_eq!(
+            PipelineConfig {
+                tool: icub.tool.clone(),
+                ..cfg
+            },
+            icub
+        );
+    }
+    // Twice the hook: 0.94 m graspable, the wheel's R = 1000 and 1500 samples.
+    let ToolSpec::Polyline(hook) = ToolSpec::from_file(&tool_file("hook.json")).unwrap() else {
+        panic!("a polyline")
+    };
+    let big = Polyline {
+        points: hook.points.iter().map(|p| 2.0 * *p).collect(),
+        ..hook
+    };
+    assert!((big.graspable_length_m() - 0.9414).abs() < 1e-4);
+    let cfg = PipelineConfig::preset_with_tool("icub-left", ToolSpec::Polyline(big)).unwrap();
+    let wheel = PipelineConfig::preset("icub-left", "wheel").unwrap();
+    assert_eq!(cfg.tool_net.elm.n_hidden, wheel.tool_net.elm.n_hidden);
+    assert_eq!(cfg.data.n_samples, wheel.data.n_samples);
+    assert_eq!(cfg.placement, icub.placement);
+    assert_eq!(cfg.attractor, icub.attractor);
+}
+
+#[test]
+fn bad_tool_files_are_errors_naming_the_file_and_the_field() {
+    let dir = std::env::temp_dir().join(format!("tool-use-tool-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let line = r#""points": [[0, 0, 0], [0.3, 0, 0], [0.3, 0, 0.1]]"#;
+    // file contents, the field named
+    let table = [
+        ("not json", "."),
+        ("[1, 2]", "."),
+        (r#"{"length_m": 0.5}"#, "kind"),
+        (r#"{"kind": "hammer"}"#, "kind"),
+        (r#"{"kind": 3}"#, "kind"),
+        (
+            r#"{"kind": "stick", "length_m": -1, "morphology": {"indifference_half_width_m": 0}}"#,
+            "length_m",
+        ),
+        (
+            r#"{"kind": "stick", "length_m": 0.5, "morphology": {"indifference_half_width_m": 0.3}}"#,
+            "morphology.indifference_half_width_m",
+        ),
+        (
+            r#"{"kind": "stick", "length_m": "long", "morphology": {"indifference_half_width_m": 0}}"#,
+            "length_m",
+        ),
+        (
+            r#"{"kind": "wheel", "radius_m": 0.2, "morphology": {"indifference_half_angle_rad": 2}}"#,
+            "morphology.indifference_half_angle_rad",
+        ),
+        (
+            &format!(
+                r#"{{"kind": "polyline", {line}, "segments": [{{"thumb": "either"}}, {{"thumb": "up"}}]}}"#
+            ),
+            "segments[1].thumb",
+        ),
+        (
+            &format!(r#"{{"kind": "polyline", {line}, "segments": [{{"thumb": "either"}}]}}"#),
+            "segments",
+        ),
+        (
+            r#"{"kind": "polyline", "points": [[0, 0, 0], [0.3, 0, 0], [0.3, 0, 0]], "segments": [{"thumb": "either"}, {"thumb": "either"}]}"#,
+            "points[2]",
+        ),
+        (
+            r#"{"kind": "polyline", "points": [[0, 0, 0], [0.3, 0]], "segments": [{"thumb": "either"}]}"#,
+            "points[1]",
+        ),
+        (
+            &format!(
+                r#"{{"kind": "polyline", {line}, "closed": true, "segments": [{{"thumb": "either"}}, {{"thumb": "either"}}]}}"#
+            ),
+            "segments",
+        ),
+    ];
+    for (k, (text, field)) in table.iter().enumerate() {
+        let path = dir.join(format!("tool{k}.json"));
+        std::fs::write(&path, text).unwrap();
+        match ToolSpec::from_file(&path) {
+            Err(tool_use::ToolUseError::ToolFile {
+                path: p,
+                field: f,
+                reason,
+            }) => {
+                assert_eq!(p, path);
+                assert_eq!(&f, field, "{text}: {reason}");
+                let message = ToolSpec::from_file(&path).unwrap_err().to_string();
+                assert!(message.contains(&format!("tool{k}.json")), "{message}");
+            }
+            other => panic!("{text}: {other:?}"),
+        }
+        // The preset names the file too.
+        let e = PipelineConfig::preset("icub-left", path.to_str().unwrap()).unwrap_err();
+        assert!(e.to_string().contains(&format!("tool{k}.json")), "{e}");
+    }
+    // An unknown field, named in the reason.
+    let path = dir.join("unknown.json");
+    std::fs::write(
+        &path,
+        format!(r#"{{"kind": "polyline", {line}, "segments": [], "open": 1}}"#),
+    )
+    .unwrap();
+    let e = ToolSpec::from_file(&path).unwrap_err().to_string();
+    assert!(e.contains("unknown.json") && e.contains("open"), "{e}");
+    // A missing file, and a name that is neither a tool nor a file.
+    let e = ToolSpec::resolve(dir.join("missing.json").to_str().unwrap()).unwrap_err();
+    assert!(e.to_string().contains("missing.json"), "{e}");
+    let e = ToolSpec::resolve("hammer").unwrap_err().to_string();
+    assert!(e.contains("tool") && e.contains("stick, wheel"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
