@@ -4,7 +4,8 @@
 //! - `reproduce`: regenerate the datasets, train, evaluate every figure and table of the paper,
 //!   print them side by side with the published numbers, write `target/reproduce/`.
 //! - `tool-use --arm A --tool T`: one arm and one tool end to end (grasp data, the tool and IK
-//!   ELMs, grasp trials through FK), written to `target/tool-use/<arm>-<tool>/`.
+//!   ELMs, grasp trials through FK), written to `target/tool-use/<arm>-<tool>/`; the tool a name
+//!   or a tool file (`docs/tools.md`), whose stem names the directory.
 //! - `gen-urdf`: write `fixtures/icub/icub_{left,right}_arm_v2.urdf` (torso blocked, 7 joints)
 //!   and `fixtures/icub/icub_{left,right}_arm_v2_torso.urdf` (torso released, 10 joints) from the
 //!   DH tables in `icub-kinematics`.
@@ -71,13 +72,14 @@ enum Command {
         /// The arm preset: icub-left, icub-left-torso, icub-right, icub-right-torso, panda.
         #[arg(long)]
         arm: String,
-        /// The tool: stick or wheel.
+        /// The tool: stick, wheel, or a tool file (JSON, docs/tools.md), e.g.
+        /// fixtures/tools/hook.json.
         #[arg(long)]
         tool: String,
         /// A JSON file whose fields replace the preset's, at any depth.
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Where the files go (default target/tool-use/ARM-TOOL).
+        /// Where the files go (default target/tool-use/ARM-TOOL, TOOL a file's stem).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -204,7 +206,12 @@ fn main() -> Result<()> {
             config,
             out,
         } => {
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("target/tool-use/{arm}-{tool}")));
+            let out = out.unwrap_or_else(|| {
+                PathBuf::from(format!(
+                    "target/tool-use/{arm}-{}",
+                    tool_use_cmd::tool_stem(&tool)
+                ))
+            });
             let out = if out.is_absolute() {
                 out
             } else {

@@ -1,6 +1,8 @@
 //! `cargo xtask tool-use --arm A --tool T`: one arm and one tool end to end
 //! ([`tool_use::pipeline`]), written to `target/tool-use/<arm>-<tool>/`: `results.json`,
-//! `report.md`, `figures/arm_on_tool.svg` and the models.
+//! `report.md`, `figures/arm_on_tool.svg` and the models. `T` is a tool name or a tool file
+//! ([`tool_use::pipeline::ToolSpec::resolve`], `docs/tools.md`); a file's stem names the
+//! directory.
 
 use std::path::Path;
 use std::time::Instant;
@@ -24,7 +26,8 @@ struct Results<'a> {
     tip_link: &'a str,
     /// The movable joints, in the order of every `q`.
     joints: &'a [String],
-    /// The tool's name.
+    /// The tool's name: a preset's (`stick`, `wheel`) or a tool file's stem (`hook`); its
+    /// geometry is `config.tool`.
     tool: &'a str,
     /// The whole config of the run (preset and file merged).
     config: &'a PipelineConfig,
@@ -70,7 +73,18 @@ struct AttractorSummary<'a> {
     flow: &'a [[f64; 4]],
 }
 
-/// The config: the preset of `arm` and `tool`, with the fields of `file` (if any) on top at
+/// The name a tool argument gives the output directory: a name as it is, a file's stem
+/// (`fixtures/tools/hook.json` -> `hook`).
+pub fn tool_stem(tool: &str) -> String {
+    if tool_use::pipeline::ToolSpec::NAMES.contains(&tool) {
+        return tool.to_owned();
+    }
+    Path::new(tool)
+        .file_stem()
+        .map_or_else(|| tool.to_owned(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The config: the preset of `arm` and `tool` (a name or a tool file), with the fields of `file` (if any) on top at
 /// every depth ([`PipelineConfig::patched`]).
 fn config(arm: &str, tool: &str, file: Option<&Path>) -> Result<PipelineConfig> {
     let preset = PipelineConfig::preset(arm, tool)?;
@@ -165,7 +179,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         base_link: arm.chain().base_link(),
         tip_link: arm.chain().tip_link(),
         joints: arm.chain().joint_names(),
-        tool: cfg.tool.name(),
+        tool: &tool_stem(tool_name),
         config: &cfg,
         data: &stats,
         grasp_trials: &runs,
@@ -187,7 +201,9 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
             );
         }
     }
-    let report = report(&cfg, &arm, &stats, &runs, figure, &attractor, &whole);
+    let report = report(
+        &cfg, &arm, tool_name, &stats, &runs, figure, &attractor, &whole,
+    );
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");
     println!(
@@ -286,9 +302,11 @@ fn draw_attractor(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn report(
     cfg: &PipelineConfig,
     arm: &ArmDescription,
+    tool_arg: &str,
     stats: &GraspDataStats,
     runs: &[SeedRun],
     figure: &str,
@@ -306,9 +324,9 @@ fn report(
          model outputs; success: within {:.1} cm and {:.0} deg of the tool (the thumb's \
          direction is counted apart), among the trials whose final grasp the cartesian solver (the oracle) reaches.\n",
         cfg.arm,
-        cfg.tool.name(),
+        tool_stem(tool_arg),
         cfg.arm,
-        cfg.tool.name(),
+        tool_arg,
         arm.name(),
         arm.dof(),
         arm.chain().base_link(),
