@@ -20,11 +20,12 @@
 //! - [`graspability::scan_line`]: where an arm can hold a placed stick, per thumb direction;
 //! - [`bimanual`]: both hands on one tool, a bimanual tool ELM (e in R^12) and one IK ELM per
 //!   arm ([`bimanual::BimanualModel::grasp`]), its data and its trials;
-//! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick or a wheel)
-//!   end to end, the library side of `cargo xtask tool-use`; [`ApproachConfig`]: the approach
-//!   sequences from the rest posture that both nets train with; [`GraspAxisSequences`]: the
-//!   sequences that teach a tool ELM the tool's thumb morphology, for any tool;
-//!   [`ExtraFamily`]: an extra sequence family as a config names it (Gaussian or grasp-axis).
+//! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick, a wheel or a
+//!   polyline, by name or from a tool file) end to end, the library side of `cargo xtask
+//!   tool-use`; [`ApproachConfig`]: the approach sequences from the rest posture that both nets
+//!   train with; [`GraspAxisSequences`]: the sequences that teach a tool ELM the tool's thumb
+//!   morphology, for any tool; [`ExtraFamily`]: an extra sequence family as a config names it
+//!   (Gaussian or grasp-axis).
 //!
 //! Deliberately ignored: the paper's protocols (they live in `hysteresis-experiments`),
 //! dynamics and contact (a grasp is a hand pose), plotting.

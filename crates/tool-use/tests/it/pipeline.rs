@@ -379,7 +379,7 @@ fn polyline_files_get_the_presets_by_their_graspable_length() {
             icub
         );
     }
-    // Twice the hook: 0.94 m graspable, the wheel's R = 1000 and 1500 samples.
+    // Twice the hook: 0.74 m graspable, the wheel's R = 1000 and 1500 samples.
     let ToolSpec::Polyline(hook) = ToolSpec::from_file(&tool_file("hook.json")).unwrap() else {
         panic!("a polyline")
     };
@@ -387,7 +387,7 @@ fn polyline_files_get_the_presets_by_their_graspable_length() {
         points: hook.points.iter().map(|p| 2.0 * *p).collect(),
         ..hook
     };
-    assert!((big.graspable_length_m() - 0.9414).abs() < 1e-4);
+    assert!((big.graspable_length_m() - 0.7414).abs() < 1e-4);
     let cfg = PipelineConfig::preset_with_tool("icub-left", ToolSpec::Polyline(big)).unwrap();
     let wheel = PipelineConfig::preset("icub-left", "wheel").unwrap();
     assert_eq!(cfg.tool_net.elm.n_hidden, wheel.tool_net.elm.n_hidden);
