@@ -69,7 +69,8 @@ enum Command {
     /// One arm and one tool end to end: grasp data, the tool and IK ELMs, grasp trials through
     /// FK beside the oracle; writes target/tool-use/ARM-TOOL/.
     ToolUse {
-        /// The arm preset: icub-left, icub-left-torso, icub-right, icub-right-torso, panda.
+        /// The arm: a preset (icub-left, icub-left-torso, icub-right, icub-right-torso, panda)
+        /// or an arm file (JSON, docs/arms.md), e.g. fixtures/arms/ur5.json.
         #[arg(long)]
         arm: String,
         /// The tool: stick, wheel, or a tool file (JSON, docs/tools.md), e.g.
@@ -208,7 +209,8 @@ fn main() -> Result<()> {
         } => {
             let out = out.unwrap_or_else(|| {
                 PathBuf::from(format!(
-                    "target/tool-use/{arm}-{}",
+                    "target/tool-use/{}-{}",
+                    tool_use_cmd::arm_stem(&arm),
                     tool_use_cmd::tool_stem(&tool)
                 ))
             });

@@ -29,8 +29,11 @@ struct Results<'a> {
     /// The tool's name: a preset's (`stick`, `wheel`) or a tool file's stem (`hook`); its
     /// geometry is `config.tool`.
     tool: &'a str,
-    /// The whole config of the run (preset and file merged).
+    /// The whole config of the run (preset or defaults, file and choices merged).
     config: &'a PipelineConfig,
+    /// What the pipeline chose for an arm file that leaves the placement or the rest posture
+    /// open, with its reasons (every entry null for a preset).
+    choices: &'a pipeline::Choices,
     /// The grasp data's statistics.
     data: &'a GraspDataStats,
     /// Per network seed: the summary (`success_rate`, ...) and every trial.
@@ -84,28 +87,63 @@ pub fn tool_stem(tool: &str) -> String {
         .map_or_else(|| tool.to_owned(), |s| s.to_string_lossy().into_owned())
 }
 
-/// The config: the preset of `arm` and `tool` (a name or a tool file), with the fields of `file` (if any) on top at
-/// every depth ([`PipelineConfig::patched`]).
-fn config(arm: &str, tool: &str, file: Option<&Path>) -> Result<PipelineConfig> {
-    let preset = PipelineConfig::preset(arm, tool)?;
+/// The name an arm argument gives the output directory: a preset's name as it is, an arm
+/// file's stem (`fixtures/arms/ur5.json` -> `ur5`).
+pub fn arm_stem(arm: &str) -> String {
+    if ArmDescription::PRESETS.contains(&arm) {
+        return arm.to_owned();
+    }
+    Path::new(arm)
+        .file_stem()
+        .map_or_else(|| arm.to_owned(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The config's patch: the fields of `file` (if any).
+fn patch(file: Option<&Path>) -> Result<Option<serde_json::Value>> {
     let Some(path) = file else {
-        return Ok(preset);
+        return Ok(None);
     };
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let patch: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-    preset
-        .patched(patch)
-        .with_context(|| format!("{}: not a tool-use config", path.display()))
+    Ok(Some(patch))
 }
 
-/// Runs the combination and writes its files under `out`.
+/// Runs the combination and writes its files under `out`: the arm a preset name or an arm file,
+/// the tool a name or a tool file ([`pipeline::setup`], which also chooses what an arm file
+/// leaves open).
 pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> Result<()> {
-    let cfg = config(arm_name, tool_name, file)?;
-    let arm = pipeline::arm(&cfg)?;
-    cfg.validate(&arm)?;
-    let mut timing = Vec::new();
+    let t = Instant::now();
+    let setup = pipeline::setup(arm_name, tool_name, patch(file)?).with_context(|| match file {
+        Some(f) => format!(
+            "{}: not a tool-use config for this arm and tool",
+            f.display()
+        ),
+        None => "setting the run up".to_owned(),
+    })?;
+    let (cfg, arm, choices) = (setup.cfg, setup.arm, setup.choices);
+    if let Some(c) = &choices.placement {
+        eprintln!(
+            "  placement chosen: {} at ({:.3}, {:.3}, {:.3}) m, {:.0}% of scan grasps reached ({:.2} s)",
+            c.name,
+            c.placement.stick_centre_m.x,
+            c.placement.stick_centre_m.y,
+            c.placement.stick_centre_m.z,
+            100.0 * c.score,
+            t.elapsed().as_secs_f64()
+        );
+    }
+    if let Some(r) = &choices.rest_posture {
+        eprintln!(
+            "  rest posture chosen: {:?} deg, the hand {} m from the tool",
+            r.q.iter()
+                .map(|x| x.to_degrees().round())
+                .collect::<Vec<_>>(),
+            r.retreat_m
+        );
+    }
+    let mut timing = vec![("setup (choices)".to_owned(), t.elapsed().as_secs_f64())];
     let mut phase = |name: String, t: Instant| {
         let s = t.elapsed().as_secs_f64();
         eprintln!("  {name:<44} {s:>7.2} s");
@@ -181,6 +219,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         joints: arm.chain().joint_names(),
         tool: &tool_stem(tool_name),
         config: &cfg,
+        choices: &choices,
         data: &stats,
         grasp_trials: &runs,
         attractor: summary(&attractor),
@@ -202,7 +241,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         }
     }
     let report = report(
-        &cfg, &arm, tool_name, &stats, &runs, figure, &attractor, &whole,
+        &cfg, &arm, tool_name, &stats, &runs, figure, &attractor, &whole, &choices,
     );
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");
@@ -312,6 +351,7 @@ fn report(
     figure: &str,
     attractor: &[pipeline::AttractorRun],
     whole: &[pipeline::AttractorRun],
+    choices: &pipeline::Choices,
 ) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -341,6 +381,53 @@ fn report(
         100.0 * cfg.trials.success_position_m,
         cfg.trials.success_axis_rad.to_degrees(),
     );
+    if let Some(c) = &choices.placement {
+        let p = &c.placement;
+        let _ = writeln!(
+            s,
+            "**Placement chosen by the pipeline** (the arm file names none): `{}`, the tool's \
+             centre at ({:.3}, {:.3}, {:.3}) m, its x axis along ({:.2}, {:.2}, {:.2}) and its z \
+             along ({:.2}, {:.2}, {:.2}). The rule: {}. All {} candidates are in `results.json` \
+             (`choices.placement.candidates`).\n",
+            c.name,
+            p.stick_centre_m.x,
+            p.stick_centre_m.y,
+            p.stick_centre_m.z,
+            p.tool_x_in_root.x,
+            p.tool_x_in_root.y,
+            p.tool_x_in_root.z,
+            p.tool_z_in_root.x,
+            p.tool_z_in_root.y,
+            p.tool_z_in_root.z,
+            c.rule,
+            c.candidates.len(),
+        );
+    }
+    if let Some(r) = &choices.rest_posture {
+        let _ = writeln!(
+            s,
+            "**Rest posture chosen by the pipeline** (the arm file names none): ({}) deg. The \
+             rule: {}.\n",
+            r.q.iter()
+                .map(|x| format!("{:.1}", x.to_degrees()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            r.rule,
+        );
+    }
+    if let Some(c) = &choices.turn_centres_rad {
+        let _ = writeln!(
+            s,
+            "**Wide joints** (more than one turn in the URDF) narrowed to one turn about ({}) deg, \
+             each window's ends in the widest gap of the angles {} solved grasps take (a grasp \
+             then has one posture, and the thumb's two directions lie inside the window).\n",
+            c.iter()
+                .map(|x| format!("{:.0}", x.to_degrees()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            pipeline::TURN_CENTRE_DRAWS,
+        );
+    }
     let _ = writeln!(
         s,
         "| seed | trials | oracle reaches | success (of those) | success (all) | median / mean (cm) | mean axis (deg) | thumb allowed | converged |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"

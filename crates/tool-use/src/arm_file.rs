@@ -42,6 +42,11 @@ pub struct ArmSpec {
     /// that a chosen posture is kept to the bit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rest_posture_rad: Option<Vec<f64>>,
+    /// The centre of each wide joint's one-turn window (rad, chain order; the entries of joints
+    /// that span at most one turn are ignored); absent: the rest posture. The pipeline sets it
+    /// for an arm whose file gives no rest posture (`choose::choose_turn_centres`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_centres_rad: Option<Vec<f64>>,
     /// How postures are told apart into solution families, with one typical posture per
     /// family; absent: one family, `any`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -193,6 +198,29 @@ impl ArmSource {
         self.spec.rest_posture_rad = Some(q);
         self
     }
+
+    /// Which joints of the URDF as shipped span more than one turn (the ones
+    /// [`one_turn_limits`] narrows), chain order.
+    ///
+    /// # Errors
+    /// The loader's errors.
+    pub fn wide_joints(&self) -> Result<Vec<bool>, ToolUseError> {
+        let chain =
+            Chain::from_urdf_str(&self.urdf_text, &self.spec.root_link, &self.spec.tip_link)?;
+        Ok(chain
+            .limits()
+            .iter()
+            .zip(chain.joint_kinds())
+            .map(|(l, k)| *k == JointKind::Revolute && l.upper - l.lower > 2.0 * PI + 1e-9)
+            .collect())
+    }
+
+    /// This source with the wide joints' window centres `c` (rad, [`ArmSpec::turn_centres_rad`]).
+    #[must_use]
+    pub fn with_turn_centres_rad(mut self, c: Vec<f64>) -> Self {
+        self.spec.turn_centres_rad = Some(c);
+        self
+    }
 }
 
 impl ArmSpec {
@@ -231,8 +259,8 @@ impl ArmSpec {
     }
 
     /// The arm: the chain from `root_link` to `tip_link` of `urdf_text`, wide joints narrowed to
-    /// one turn about the rest posture ([`one_turn_limits`]; about the middle of the limits
-    /// without one), then the hand, rest posture (the middle of the limits if none), body frame,
+    /// one turn about `turn_centres_rad`, else the rest posture, else the middle of the limits
+    /// ([`one_turn_limits`]; the rest posture then wrapped into the window, [`wrap_into`]), then the hand, rest posture (the middle of the limits if none), body frame,
     /// constraints and families, each checked against the chain.
     ///
     /// # Errors
@@ -250,14 +278,20 @@ impl ArmSpec {
             crate::error::finite_vec("rest_posture", q, chain.dof())
                 .map_err(|e| ToolUseError::arm("rest_posture", e.to_string()))?;
         }
-        let centre: Vec<f64> = match &given {
-            Some(q) => q.clone(),
-            None => chain.limits().iter().map(middle).collect(),
+        if let Some(c) = &self.turn_centres_rad {
+            crate::error::finite_vec("turn_centres_rad", c, chain.dof())
+                .map_err(|e| ToolUseError::arm("turn_centres_rad", e.to_string()))?;
+        }
+        let centre: Vec<f64> = match (&self.turn_centres_rad, &given) {
+            (Some(c), _) => c.clone(),
+            (None, Some(q)) => q.clone(),
+            (None, None) => chain.limits().iter().map(middle).collect(),
         };
         let limits = one_turn_limits(chain.limits(), chain.joint_kinds(), &centre);
         let chain = chain.with_limits(limits)?;
+        // A rest posture outside a wide joint's window is the same posture a turn away.
         let rest = match given {
-            Some(q) => q,
+            Some(q) => wrap_into(&q, chain.limits(), chain.joint_kinds()),
             None => chain.limits().iter().map(middle).collect(),
         };
         let mut arm = ArmDescription::new(self.name.clone(), chain, self.hand, rest)?;
@@ -277,6 +311,23 @@ impl ArmSpec {
         }
         Ok(arm)
     }
+}
+
+/// `q` with every revolute joint outside its limits moved by whole turns into them where a
+/// turn does it (the same pose); other entries unchanged.
+pub fn wrap_into(q: &[f64], limits: &[JointLimits], kinds: &[JointKind]) -> Vec<f64> {
+    q.iter()
+        .zip(limits)
+        .zip(kinds)
+        .map(|((&v, l), k)| {
+            if *k != JointKind::Revolute || l.contains(v) || !v.is_finite() {
+                return v;
+            }
+            let turns = ((l.lower - v) / (2.0 * PI)).ceil();
+            let w = v + turns * 2.0 * PI;
+            if l.contains(w) { w } else { v }
+        })
+        .collect()
 }
 
 /// The middle of a joint's limits, 0 where a bound is infinite.

@@ -46,6 +46,9 @@ pub struct PlacementScanConfig {
     pub axis_tolerance_rad: f64,
     /// The solver (weighted; the arm's constraints are added); 8 restarts.
     pub solver: SolverConfig,
+    /// Candidates whose second-pass share is within this of the best compete on the spread
+    /// of their postures (the most compact wins: the IK ELM learns it more easily); 0.05.
+    pub score_margin: f64,
     /// Seed of the centres and grasps; 5.
     pub seed: u64,
 }
@@ -65,6 +68,7 @@ impl PlacementScanConfig {
                 max_restarts: 8,
                 ..SolverConfig::default()
             },
+            score_margin: 0.05,
             seed: 5,
         }
     }
@@ -91,8 +95,9 @@ impl PlacementScanConfig {
         for (f, v, max) in [
             ("position_tolerance_m", self.position_tolerance_m, 0.05),
             ("axis_tolerance_rad", self.axis_tolerance_rad, 0.5),
+            ("score_margin", self.score_margin, 1.0),
         ] {
-            if !(v.is_finite() && v > 0.0 && v <= max) {
+            if !(v.is_finite() && v >= 0.0 && v <= max) || (v == 0.0 && f != "score_margin") {
                 return Err(ToolUseError::config(
                     field(f),
                     format!("must be finite, > 0 and at most {max}, got {v}"),
@@ -114,8 +119,13 @@ pub struct PlacementCandidate {
     pub name: String,
     /// Share of the first pass's grasps reached.
     pub first_pass_score: f64,
+    /// The first pass's reached postures' spread (as `posture_spread_rad`).
+    pub first_pass_spread_rad: f64,
     /// Share of the second pass's grasps reached (`None`: not in the second pass).
     pub second_pass_score: Option<f64>,
+    /// The second pass's reached postures' spread: the sum over joints of their standard
+    /// deviation (rad; `None`: not in the second pass).
+    pub posture_spread_rad: Option<f64>,
 }
 
 /// What [`choose_placement`] chose, and why.
@@ -131,6 +141,8 @@ pub struct PlacementChoice {
     pub rule: String,
     /// Every candidate, in scan order.
     pub candidates: Vec<PlacementCandidate>,
+    /// The second pass's candidates (indices into `candidates`) by the rule, best first.
+    pub ranking: Vec<usize>,
 }
 
 /// The body frame of `arm`, or z up and +x in front where the arm file gives none.
@@ -141,16 +153,18 @@ pub fn body_or_default(arm: &ArmDescription) -> BodyFrame {
     })
 }
 
-/// The share of `grasps` (tool pose, grasp in the nominal tool frame) the solver reaches with
-/// the tool placed by `placement`, each solved from every family's typical posture.
+/// How well the solver reaches `grasps` (tool pose, grasp in the nominal tool frame) with the
+/// tool placed by `placement`, each solved from every family's typical posture: the share
+/// reached, and the spread of the reached postures (the sum over joints of their standard
+/// deviation, rad).
 fn score(
     arm: &ArmDescription,
     placement: &Placement,
     grasps: &[(ToolConfig, Grasp)],
     cfg: &PlacementScanConfig,
-) -> Result<f64, ToolUseError> {
+) -> Result<(f64, f64), ToolUseError> {
     let solver = arm.solver_config(&cfg.solver);
-    let mut reached = 0usize;
+    let mut postures: Vec<Vec<f64>> = Vec::new();
     for (_, g) in grasps {
         let root = placement.grasp_to_root(g);
         let target = IkTarget {
@@ -165,12 +179,23 @@ fn score(
             if sol.position_error_m <= cfg.position_tolerance_m
                 && sol.orientation_error_rad <= cfg.axis_tolerance_rad
             {
-                reached += 1;
+                postures.push(sol.q);
                 break;
             }
         }
     }
-    Ok(reached as f64 / grasps.len().max(1) as f64)
+    let n = postures.len();
+    let spread = if n == 0 {
+        f64::INFINITY
+    } else {
+        (0..arm.dof())
+            .map(|j| {
+                let mean = postures.iter().map(|q| q[j]).sum::<f64>() / n as f64;
+                (postures.iter().map(|q| (q[j] - mean).powi(2)).sum::<f64>() / n as f64).sqrt()
+            })
+            .sum()
+    };
+    Ok((n as f64 / grasps.len().max(1) as f64, spread))
 }
 
 /// Chooses where `tool` goes for `arm` by the module's rule, with tool poses drawn from
@@ -229,13 +254,23 @@ pub fn choose_placement<T: Tool + Sync>(
     };
     let first = draw(cfg.first_pass_grasps, 1);
     let second = draw(cfg.second_pass_grasps, 2);
-    let first_scores: Vec<f64> = candidates
+    let first_pass: Vec<(f64, f64)> = candidates
         .par_iter()
         .map(|(_, p)| score(arm, p, &first, cfg))
         .collect::<Result<_, _>>()?;
+    let first_scores: Vec<f64> = first_pass.iter().map(|s| s.0).collect();
+    let first_top = first_scores.iter().copied().fold(0.0, f64::max);
+    // Those within the margin of the best share first, the most compact first among them, then
+    // the rest by share; ties keep scan order (a stable sort).
+    let near_top = |i: usize| first_scores[i] + cfg.score_margin >= first_top;
     let mut order: Vec<usize> = (0..candidates.len()).collect();
-    // Best first; ties keep scan order (a stable sort).
-    order.sort_by(|&a, &b| first_scores[b].total_cmp(&first_scores[a]));
+    order.sort_by(|&a, &b| {
+        near_top(b).cmp(&near_top(a)).then(if near_top(a) {
+            first_pass[a].1.total_cmp(&first_pass[b].1)
+        } else {
+            first_scores[b].total_cmp(&first_scores[a])
+        })
+    });
     let kept: Vec<usize> = order
         .into_iter()
         .take(cfg.second_pass_candidates)
@@ -250,18 +285,24 @@ pub fn choose_placement<T: Tool + Sync>(
             ),
         });
     }
-    let second_scores: Vec<f64> = kept
+    let second: Vec<(f64, f64)> = kept
         .par_iter()
         .map(|&i| score(arm, &candidates[i].1, &second, cfg))
         .collect::<Result<_, _>>()?;
-    let mut best = 0;
-    for k in 1..kept.len() {
-        let better = second_scores[k] > second_scores[best]
-            || (second_scores[k] == second_scores[best] && kept[k] < kept[best]);
-        if better {
-            best = k;
-        }
-    }
+    let second_scores: Vec<f64> = second.iter().map(|s| s.0).collect();
+    // Those within `score_margin` of the best share first, the most compact first among
+    // them, then the rest by share; ties keep scan order (a stable sort).
+    let top = second_scores.iter().copied().fold(0.0, f64::max);
+    let near = |k: usize| second_scores[k] + cfg.score_margin >= top;
+    let mut ranked: Vec<usize> = (0..kept.len()).collect();
+    ranked.sort_by(|&a, &b| {
+        near(b).cmp(&near(a)).then(if near(a) {
+            second[a].1.total_cmp(&second[b].1)
+        } else {
+            second_scores[b].total_cmp(&second_scores[a])
+        })
+    });
+    let best = ranked[0];
     let records = candidates
         .iter()
         .enumerate()
@@ -269,7 +310,9 @@ pub fn choose_placement<T: Tool + Sync>(
             placement: *p,
             name: name.clone(),
             first_pass_score: first_scores[i],
+            first_pass_spread_rad: first_pass[i].1,
             second_pass_score: kept.iter().position(|&k| k == i).map(|k| second_scores[k]),
+            posture_spread_rad: kept.iter().position(|&k| k == i).map(|k| second[k].1),
         })
         .collect();
     let (name, placement) = candidates[kept[best]].clone();
@@ -279,16 +322,20 @@ pub fn choose_placement<T: Tool + Sync>(
         score: second_scores[best],
         rule: format!(
             "of {} candidates ({} hand positions of random postures in front of the base, 4 yaws, \
-             level or facing), the one whose tool the solver reaches most often: {} of {} grasps \
-             drawn from the tool-pose range ({} mm, {} deg)",
+             level or facing), among those whose grasps the solver reaches within {} of the most \
+             often, the one with the most compact postures: {} of {} grasps drawn from the \
+             tool-pose range reached ({} mm, {} deg), a spread of {:.2} rad",
             candidates.len(),
             centres.len(),
+            cfg.score_margin,
             (second_scores[best] * cfg.second_pass_grasps as f64).round(),
             cfg.second_pass_grasps,
             1e3 * cfg.position_tolerance_m,
-            cfg.axis_tolerance_rad.to_degrees()
+            cfg.axis_tolerance_rad.to_degrees(),
+            second[best].1
         ),
         candidates: records,
+        ranking: ranked.iter().map(|&k| kept[k]).collect(),
     })
 }
 
@@ -356,3 +403,74 @@ pub fn choose_rest_posture<T: Tool>(
             .into(),
     })
 }
+
+/// The centre of every wide joint's one-turn window (`ArmSpec::turn_centres_rad`) for the
+/// grasps `cfg` draws of `tool` placed by `placement`: `n_draws` grasps are solved as the data
+/// solve them, and each joint marked in `wide` gets its window's boundary in the middle of the
+/// widest gap between the angles of the reached postures (on the circle), its centre half a
+/// turn from there, taken as the representative nearest the rest posture. Two postures that
+/// differ only in the thumb's direction (a half turn of the hand) then both lie inside the
+/// window, a quarter turn from its ends, instead of one of them on the boundary. Other joints,
+/// and a wide joint with fewer than two reached postures, keep the rest posture's angle.
+///
+/// # Errors
+/// The solver's errors; [`ToolUseError::Config`] for a bad `cfg` or `wide` of the wrong length.
+pub fn choose_turn_centres<T: Tool + Sync>(
+    arm: &ArmDescription,
+    tool: &T,
+    placement: &Placement,
+    cfg: &crate::data::GraspDataConfig,
+    wide: &[bool],
+    n_draws: usize,
+) -> Result<Vec<f64>, ToolUseError> {
+    use std::f64::consts::{PI, TAU};
+    cfg.validate("data", arm.dof())?;
+    if wide.len() != arm.dof() {
+        return Err(ToolUseError::config(
+            "wide",
+            format!("needs {} entries, got {}", arm.dof(), wide.len()),
+        ));
+    }
+    let solvers = crate::data::family_solvers(arm, cfg);
+    // A stream of its own, after the data's 0..N and the whole tool's.
+    let postures: Vec<Vec<f64>> = (0..n_draws)
+        .into_par_iter()
+        .map(|i| {
+            let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+            rng.set_stream(TURN_CENTRE_STREAM + i as u64);
+            let p = cfg.tool_range.sample(&mut rng);
+            let g = tool.sample_grasp(&p, &mut rng);
+            let family = rand::RngExt::random_range(&mut rng, 0..solvers.len());
+            crate::data::solve_draw(arm, placement, cfg, &solvers[family], p, g, family)
+                .map(|d| d.sample.map(|s| s.q))
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    let rest = arm.rest_posture();
+    Ok((0..arm.dof())
+        .map(|j| {
+            if !wide[j] || postures.len() < 2 {
+                return rest[j];
+            }
+            let mut a: Vec<f64> = postures.iter().map(|q| q[j].rem_euclid(TAU)).collect();
+            a.sort_by(f64::total_cmp);
+            let (mut gap, mut boundary) = (
+                a[0] + TAU - a[a.len() - 1],
+                0.5 * (a[0] + TAU + a[a.len() - 1]),
+            );
+            for w in a.windows(2) {
+                if w[1] - w[0] > gap {
+                    gap = w[1] - w[0];
+                    boundary = 0.5 * (w[0] + w[1]);
+                }
+            }
+            let centre = boundary + PI;
+            centre + ((rest[j] - centre) / TAU).round() * TAU
+        })
+        .collect())
+}
+
+/// The ChaCha8 streams of [`choose_turn_centres`] start here.
+pub const TURN_CENTRE_STREAM: u64 = 1 << 41;

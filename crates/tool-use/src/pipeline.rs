@@ -8,6 +8,12 @@ use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance};
 use stick_tool::{GraspMorphology, Polyline, Stick, Tool, ToolConfig, ToolConfigRange, Wheel};
 
+mod setup;
+pub use setup::{
+    Choices, FILE_ARM_REST_GAIN, PILOT_CANDIDATES, PILOT_SEED, PILOT_TRIALS, PilotRun, Setup,
+    TURN_CENTRE_DRAWS, setup,
+};
+
 use crate::data::{GraspDataConfig, GraspDataStats, GraspSample, generate};
 use crate::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
 use crate::{
@@ -239,8 +245,14 @@ impl Tool for ToolSpec {
 pub struct PipelineConfig {
     /// The arm, an [`ArmDescription::preset`] name.
     pub arm: String,
-    /// Another rest posture for the arm (rad, chain order); `None`: the preset's.
+    /// Another rest posture for the arm (rad, chain order); `None`: the arm file's (for an
+    /// arm file without one, [`setup`] chooses one and records it here).
     pub rest_posture: Option<Vec<f64>>,
+    /// The centres of the arm's wide joints' one-turn windows (rad, chain order;
+    /// [`crate::ArmSpec::turn_centres_rad`]); `None`: the arm file's, else the rest posture
+    /// ([`setup`] chooses them for an arm file without a rest posture).
+    #[serde(default)]
+    pub turn_centres_rad: Option<Vec<f64>>,
     /// The tool.
     pub tool: ToolSpec,
     /// Where the nominal tool frame lies in the arm's root frame.
@@ -640,6 +652,19 @@ impl PipelineConfig {
             // its front), so tool y = z x x, the wheel's top, is up.
             ToolSpec::Wheel(_) => Placement::through(centre, right, -front)?,
         };
+        Ok(Self {
+            arm: arm.to_owned(),
+            placement,
+            ..Self::defaults(tool)
+        })
+    }
+
+    /// The defaults for `tool` on any arm, every value but the arm's own (the `arm` field empty,
+    /// the placement the paper's nominal stick pose, both to be set:
+    /// [`setup`] sets them for an arm file and chooses a placement there): the values of the
+    /// list in [`PipelineConfig::preset_with_tool`] (tool poses, data, both nets, trials, seeds,
+    /// attractor runs), which hold for every arm.
+    pub fn defaults(tool: ToolSpec) -> Self {
         let range = preset_range();
         let mut tool_net = crate::coupled::tool_net_preset();
         let wheel = matches!(tool, ToolSpec::Wheel(_));
@@ -651,11 +676,12 @@ impl PipelineConfig {
         tool_net.elm = tool_net.elm.with_n_hidden(if large { 1000 } else { 700 });
         let mut ik_net = SpConfig::paper().with_dt(1.0);
         ik_net.elm = ik_net.elm.with_n_hidden(800);
-        Ok(Self {
-            arm: arm.to_owned(),
+        Self {
+            arm: String::new(),
             rest_posture: None,
+            turn_centres_rad: None,
             tool,
-            placement,
+            placement: Placement::paper(),
             data: GraspDataConfig {
                 n_samples: if large { 1500 } else { 1000 },
                 ..GraspDataConfig::standard(range, 11)
@@ -685,7 +711,7 @@ impl PipelineConfig {
             } else {
                 AttractorConfig::standard()
             },
-        })
+        }
     }
 
     /// This config with the fields of `patch` (a JSON object) on top, at every depth: objects
@@ -761,16 +787,22 @@ impl PipelineConfig {
     }
 }
 
-/// The arm of `cfg`: its preset, with `rest_posture` if given.
+/// The arm of `cfg`: `cfg.arm`, a preset name or an arm file ([`crate::ArmSource::resolve`]),
+/// built with `rest_posture` and `turn_centres_rad` if given (wide joints narrowed to one turn
+/// about the centres, else the rest posture, [`crate::arm_file::one_turn_limits`]).
 ///
 /// # Errors
-/// [`ToolUseError::Arm`] for an unknown preset or a rest posture the arm refuses.
+/// [`ToolUseError::Arm`] for an unknown preset or a rest posture the arm refuses,
+/// [`ToolUseError::ArmFile`] for a bad arm file.
 pub fn arm(cfg: &PipelineConfig) -> Result<ArmDescription, ToolUseError> {
-    let arm = ArmDescription::preset(&cfg.arm)?;
-    match &cfg.rest_posture {
-        Some(q) => arm.with_rest_posture(q.clone()),
-        None => Ok(arm),
+    let mut source = crate::ArmSource::resolve(&cfg.arm)?;
+    if let Some(c) = &cfg.turn_centres_rad {
+        source = source.with_turn_centres_rad(c.clone());
     }
+    if let Some(q) = &cfg.rest_posture {
+        source = source.with_rest_posture_rad(q.clone());
+    }
+    source.build()
 }
 
 /// Trains the coupled model of network seed `seed` on `samples`.
