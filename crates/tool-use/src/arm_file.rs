@@ -205,14 +205,29 @@ impl ArmSource {
     /// # Errors
     /// The loader's errors.
     pub fn wide_joints(&self) -> Result<Vec<bool>, ToolUseError> {
-        let chain =
-            Chain::from_urdf_str(&self.urdf_text, &self.spec.root_link, &self.spec.tip_link)?;
+        let chain = self.urdf_chain()?;
         Ok(chain
             .limits()
             .iter()
             .zip(chain.joint_kinds())
             .map(|(l, k)| *k == JointKind::Revolute && l.upper - l.lower > 2.0 * PI + 1e-9)
             .collect())
+    }
+
+    /// The joint limits of the URDF as shipped (before [`one_turn_limits`]), chain order.
+    ///
+    /// # Errors
+    /// The loader's errors.
+    pub fn urdf_limits(&self) -> Result<Vec<JointLimits>, ToolUseError> {
+        Ok(self.urdf_chain()?.limits().to_vec())
+    }
+
+    fn urdf_chain(&self) -> Result<Chain, ToolUseError> {
+        Ok(Chain::from_urdf_str(
+            &self.urdf_text,
+            &self.spec.root_link,
+            &self.spec.tip_link,
+        )?)
     }
 
     /// This source with the wide joints' window centres `c` (rad, [`ArmSpec::turn_centres_rad`]).

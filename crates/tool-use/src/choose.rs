@@ -410,8 +410,11 @@ pub fn choose_rest_posture<T: Tool>(
 /// widest gap between the angles of the reached postures (on the circle), its centre half a
 /// turn from there, taken as the representative nearest the rest posture. Two postures that
 /// differ only in the thumb's direction (a half turn of the hand) then both lie inside the
-/// window, a quarter turn from its ends, instead of one of them on the boundary. Other joints,
-/// and a wide joint with fewer than two reached postures, keep the rest posture's angle.
+/// window, a quarter turn from its ends, instead of one of them on the boundary. Of the
+/// centre's representatives a whole turn apart, the one whose window lies inside the joint's
+/// limits in `urdf_limits` (the URDF's, before narrowing) is taken, the one nearest the rest
+/// posture where several do. Other joints, and a wide joint with fewer than two reached
+/// postures, keep the rest posture's angle.
 ///
 /// # Errors
 /// The solver's errors; [`ToolUseError::Config`] for a bad `cfg` or `wide` of the wrong length.
@@ -421,14 +424,20 @@ pub fn choose_turn_centres<T: Tool + Sync>(
     placement: &Placement,
     cfg: &crate::data::GraspDataConfig,
     wide: &[bool],
+    urdf_limits: &[icub_kinematics::JointLimits],
     n_draws: usize,
 ) -> Result<Vec<f64>, ToolUseError> {
     use std::f64::consts::{PI, TAU};
     cfg.validate("data", arm.dof())?;
-    if wide.len() != arm.dof() {
+    if wide.len() != arm.dof() || urdf_limits.len() != arm.dof() {
         return Err(ToolUseError::config(
             "wide",
-            format!("needs {} entries, got {}", arm.dof(), wide.len()),
+            format!(
+                "needs {} entries and limits, got {} and {}",
+                arm.dof(),
+                wide.len(),
+                urdf_limits.len()
+            ),
         ));
     }
     let solvers = crate::data::family_solvers(arm, cfg);
@@ -467,7 +476,25 @@ pub fn choose_turn_centres<T: Tool + Sync>(
                 }
             }
             let centre = boundary + PI;
-            centre + ((rest[j] - centre) / TAU).round() * TAU
+            let near_rest = centre + ((rest[j] - centre) / TAU).round() * TAU;
+            // The representatives whose window fits the URDF's limits, nearest the rest first.
+            let l = urdf_limits[j];
+            let (lo, hi) = (l.lower + PI, l.upper - PI);
+            if lo <= hi {
+                let first = centre + ((lo - centre) / TAU).ceil() * TAU;
+                let mut best = f64::NAN;
+                let mut c = first;
+                while c <= hi + 1e-12 {
+                    if best.is_nan() || (c - rest[j]).abs() < (best - rest[j]).abs() {
+                        best = c;
+                    }
+                    c += TAU;
+                }
+                if best.is_finite() {
+                    return best;
+                }
+            }
+            near_rest
         })
         .collect())
 }

@@ -192,6 +192,7 @@ fn complete(
             &cfg.placement,
             &cfg.data,
             &source.wide_joints()?,
+            &source.urdf_limits()?,
             TURN_CENTRE_DRAWS,
         )?;
         cfg.turn_centres_rad = Some(centres.clone());

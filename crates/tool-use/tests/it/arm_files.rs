@@ -352,3 +352,65 @@ fn arm_spec_parses_what_it_writes() {
         spec
     );
 }
+
+#[test]
+fn setup_of_a_preset_is_its_preset() {
+    let s = tool_use::pipeline::setup("panda", "stick", None).unwrap();
+    assert_eq!(
+        s.cfg,
+        tool_use::pipeline::PipelineConfig::preset("panda", "stick").unwrap()
+    );
+    assert_eq!(s.choices, tool_use::pipeline::Choices::default());
+    assert_eq!(
+        s.arm.rest_posture(),
+        ArmDescription::panda().unwrap().rest_posture()
+    );
+}
+
+#[test]
+fn setup_of_an_arm_file_chooses_what_it_leaves_open_and_records_it() {
+    use std::f64::consts::PI;
+    let ur5 = fixtures().join("arms/ur5.json");
+    let ur5 = ur5.to_str().unwrap();
+    let placement = serde_json::json!({
+        "stick_centre_m": [0.45, -0.2, 0.4],
+        "tool_x_in_root": [0.0, -1.0, 0.0],
+        "tool_z_in_root": [0.0, 0.0, 1.0]
+    });
+    let patch = serde_json::json!({"placement": placement.clone(), "seeds": [1]});
+    let s = tool_use::pipeline::setup(ur5, "stick", Some(patch)).unwrap();
+    // The config's placement is the patch's: no scan, no pilot.
+    assert!(s.choices.placement.is_none() && s.choices.pilot.is_empty());
+    assert_eq!(serde_json::to_value(s.cfg.placement).unwrap(), placement);
+    // The defaults, not another arm's preset: the arm is the file, the pull the file arms'.
+    assert_eq!(s.cfg.arm, ur5);
+    assert_eq!(s.cfg.data.rest_gain, tool_use::pipeline::FILE_ARM_REST_GAIN);
+    // A rest posture and the windows were chosen and written into the config.
+    let rest = s.choices.rest_posture.as_ref().unwrap();
+    let centres = s.choices.turn_centres_rad.as_ref().unwrap();
+    assert_eq!(s.cfg.turn_centres_rad.as_ref(), Some(centres));
+    assert_eq!(s.cfg.rest_posture.as_deref(), Some(s.arm.rest_posture()));
+    // The chosen rest posture, wrapped into the windows, is the same pose.
+    let (a, _) = s.arm.grasp_of(&rest.q).unwrap();
+    let (b, _) = s.arm.grasp_of(s.arm.rest_posture()).unwrap();
+    assert!((a.position - b.position).length() < 1e-9);
+    assert!(s.arm.contains(s.arm.rest_posture()));
+    // Wide joints (all but the elbow) span one turn about their centre.
+    for (j, l) in s.arm.limits().iter().enumerate() {
+        if j != 2 {
+            assert!((l.upper - l.lower - 2.0 * PI).abs() < 1e-9, "joint {j}");
+            assert!(
+                (0.5 * (l.lower + l.upper) - centres[j]).abs() < 1e-9,
+                "joint {j}"
+            );
+        }
+    }
+    // The config alone rebuilds the same arm.
+    let again = tool_use::pipeline::arm(&s.cfg).unwrap();
+    assert_eq!(again.limits(), s.arm.limits());
+    assert_eq!(again.rest_posture(), s.arm.rest_posture());
+    // And the arm records its source for model files.
+    let src = s.arm.source().unwrap();
+    assert_eq!(src.spec.name, "ur5");
+    assert_eq!(src.spec.turn_centres_rad.as_ref(), Some(centres));
+}
