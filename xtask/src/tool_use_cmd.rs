@@ -175,18 +175,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
     };
     let json = serde_json::to_string_pretty(&results)?;
     write_atomic(&out.join("results.json"), json.as_bytes())?;
-    // A diverging config must not end as a run with NaN results and exit 0.
-    for r in &runs {
-        let m = &r.summary;
-        if !(m.success_rate_all.is_finite() && m.median_position_cm.is_finite()) {
-            anyhow::bail!(
-                "seed {}: the success rate or the median error is not finite (see {}; a \
-                 diverging config?)",
-                r.seed,
-                out.join("results.json").display()
-            );
-        }
-    }
+    check_headline(&runs, &out.join("results.json"))?;
     let report = report(&cfg, &arm, &stats, &runs, figure, &attractor, &whole);
     write_atomic(&out.join("report.md"), report.as_bytes())?;
     println!("{report}");
@@ -377,4 +366,35 @@ fn report(
             .join(", ")
     );
     s
+}
+
+/// Fails naming every headline number of `runs` that is not finite (written to `results` as
+/// null): a diverging config, or trials none of whose final grasps the oracle reaches (the
+/// success rate among those is then 0/0), must not end as a run that exits 0.
+fn check_headline(runs: &[SeedRun], results: &Path) -> Result<()> {
+    let bad: Vec<String> = runs
+        .iter()
+        .flat_map(|r| {
+            let m = &r.summary;
+            [
+                ("success_rate", m.success_rate),
+                ("success_rate_all", m.success_rate_all),
+                ("oracle_reach_rate", m.oracle_reach_rate),
+                ("median_position_cm", m.median_position_cm),
+                ("median_axis_deg", m.median_axis_deg),
+            ]
+            .into_iter()
+            .filter(|(_, v)| !v.is_finite())
+            .map(move |(name, v)| format!("seed {}: {name} = {v}", r.seed))
+        })
+        .collect();
+    if !bad.is_empty() {
+        anyhow::bail!(
+            "headline numbers not finite ({}; see {}): a diverging config, or no trial the \
+             oracle reaches?",
+            bad.join(", "),
+            results.display()
+        );
+    }
+    Ok(())
 }

@@ -220,7 +220,12 @@ pub fn train(
         stick_tool::Tool::outline(&cfg.tool.hand(Hand::Left), &stick_tool::ToolConfig::NOMINAL);
     Ok(
         BimanualModel::new(tool_net, [left, right], cfg.placement, cfg.coupled, arms)?
-            .with_tool_outline(outline),
+            .with_tool_outline(outline)
+            .with_domain(tool_use::ModelDomain {
+                tool: cfg.tool,
+                tool_range: cfg.data.tool_range,
+                judge: cfg.trials.rule(),
+            })?,
     )
 }
 

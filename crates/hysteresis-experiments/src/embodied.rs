@@ -353,10 +353,16 @@ pub fn train(
     let postures = data.d2.iter().map(|x| x.q.clone()).collect::<Vec<_>>();
     let ik_net =
         tool_use::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
-    let model =
-        CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?.with_tool_outline(
-            stick_tool::Tool::outline(&cfg.stick, &stick_tool::ToolConfig::NOMINAL),
-        );
+    let model = CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
+        .with_tool_outline(stick_tool::Tool::outline(
+            &cfg.stick,
+            &stick_tool::ToolConfig::NOMINAL,
+        ))
+        .with_domain(tool_use::ModelDomain {
+            tool: tool_use::pipeline::ToolSpec::Stick(cfg.stick),
+            tool_range: cfg.data.tool_range,
+            judge: cfg.trials.rule(),
+        })?;
     Ok(model.with_trained_fine_ik(cfg.ik_refinement.as_ref(), &hands, &postures, seed)?)
 }
 

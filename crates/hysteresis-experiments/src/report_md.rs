@@ -509,8 +509,9 @@ fn bimanual_report(md: &mut String, results: &Results) {
     );
     let _ = writeln!(
         md,
-        "\nThe bimanual models are saved as {} (`cargo run --release -p tool-use --example grasp \
-         -- --model FILE` reads them; `q0` then holds both arms' 14 angles, left first).",
+        "\nThe bimanual models are saved as {} (`cargo run --release -p tool-use --bin grasp -- \
+         --model FILE` reads them; `q0` then holds both arms' 14 angles, left first; \
+         `docs/grasp.md`).",
         b.models
             .iter()
             .map(|m| format!("`{m}`"))
@@ -660,7 +661,7 @@ fn tool_use_report(md: &mut String, results: &Results) {
     let _ = writeln!(
         md,
         "\nThe coupled models are saved as {} (read them with `cargo run --release -p tool-use \
-         --example grasp -- --model FILE`).",
+         --bin grasp -- --model FILE`, `docs/grasp.md`).",
         t.models
             .iter()
             .map(|m| format!("`{m}`"))

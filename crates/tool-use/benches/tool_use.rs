@@ -6,6 +6,9 @@
 //! (`FineIkConfig::standard`: R = 800, at most 20 steps). `grasp_data/icub_left_torso_100`: 100 grasp
 //! samples drawn and solved by the ground-truth solver. The nets are trained on 300 samples
 //! (the step cost does not depend on the data, only on R and the dimensions).
+//! `grasp_answer/icub_left_torso` (and `_fine`): the `grasp` binary's whole answer to one
+//! request line, `ServedModel::respond`: the JSON parsed and checked, the same grasp from rest,
+//! the verdict through FK against the stick, the answer serialised.
 //! `bimanual_grasp/icub_both_arms`: one whole `BimanualModel::grasp` call from both rest
 //! postures (tool ELM 6 -> 12 and two IK ELMs 6 -> 7, R = 500 each, the reproduction's sizes;
 //! trained on 300 samples). `bimanual_data/icub_both_arms_100`: 100 bimanual samples (both arms
@@ -158,6 +161,41 @@ fn bench(c: &mut Criterion) {
     group.bench_function("icub_left_torso_fine", |b| {
         b.iter(|| black_box(refined.grasp(&s.arm, &p, s.arm.rest_posture()).unwrap()))
     });
+    group.finish();
+    // The `grasp` binary's whole answer: the request parsed, the grasp from rest, the verdict
+    // through FK against the stick, the answer serialised.
+    let mut group = c.benchmark_group("grasp_answer");
+    group.sample_size(20);
+    let request = format!("{{\"tool_pose\":{p:?}}}");
+    let opts = tool_use::serve::ServeOptions::default();
+    for (name, m) in [("icub_left_torso", &m), ("icub_left_torso_fine", &refined)] {
+        let served = tool_use::serve::ServedModel::OneArm {
+            arm: Box::new(s.arm.clone()),
+            model: Box::new(
+                m.clone()
+                    .with_domain(tool_use::ModelDomain {
+                        tool: tool_use::pipeline::ToolSpec::Stick(s.stick),
+                        tool_range: s.range,
+                        judge: tool_use::trials::SuccessRule::standard(),
+                    })
+                    .unwrap(),
+            ),
+        };
+        let mut answer = String::new();
+        served
+            .respond(1, &request, &opts, &mut |l| answer = l)
+            .unwrap();
+        assert!(answer.contains("\"verdict\":{"), "{answer}");
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut n = 0;
+                served
+                    .respond(1, black_box(&request), &opts, &mut |l| n += l.len())
+                    .unwrap();
+                black_box(n)
+            })
+        });
+    }
     group.finish();
     let mut group = c.benchmark_group("grasp_data");
     group.sample_size(10);

@@ -27,9 +27,11 @@ use stick_tool::{BimanualStick, Grasp, Hand, Tool, ToolConfig};
 
 use crate::coupled::{IK_NET_STREAM, TOOL_NET_STREAM, matrix, rng_for, tool_to_root_map};
 use crate::data::{GraspDataConfig, GraspSample, family_solvers, solve_draw};
+use crate::domain::ModelDomain;
 use crate::error::finite_vec;
 use crate::trials::{
-    GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures, judge_outcome, oracle_solver,
+    GraspTrial, GraspTrialConfig, GraspTrialSummary, HandOnTool, StartPostures, SuccessRule,
+    judge_outcome, oracle_solver,
 };
 use crate::{ArmDescription, CoupledConfig, GraspOutcome, Placement, ToolUseError};
 
@@ -343,6 +345,52 @@ pub struct BimanualModel {
     pub config: CoupledConfig,
     /// The tool's outline at p = 0 in the nominal tool frame (the stick's ends).
     pub tool_outline: Vec<DVec3>,
+    /// What the model was trained for (the bimanual stick with its zones and separation, the
+    /// tool-pose range, the judge's tolerances); `None` for a model built without it or read
+    /// from a file of format version 1 ([`BimanualModel::with_domain`]).
+    pub domain: Option<ModelDomain<BimanualStick>>,
+}
+
+/// One step of Eq. 7-8 with both hands, as [`BimanualModel::grasp_observed`] reports it.
+#[derive(Clone, Copy, Debug)]
+pub struct BimanualStep<'a> {
+    /// The step's number, from 1.
+    pub step: usize,
+    /// The tool ELM's state after the step, e = (p^L, d^L, p^R, d^R), nominal tool frame.
+    pub e: &'a [f64],
+    /// The left arm's joint angles after the step (rad).
+    pub left: &'a [f64],
+    /// The right arm's.
+    pub right: &'a [f64],
+}
+
+/// The separation of two hands judged through FK ([`HandOnTool`], root frame) along the
+/// bimanual stick placed by `p` (m): positive when the left hand is on the left
+/// ([`BimanualStick::separation`]); NaN for a hand without a finite position.
+pub fn separation_of(
+    placement: &Placement,
+    tool: &BimanualStick,
+    p: &ToolConfig,
+    left: &HandOnTool,
+    right: &HandOnTool,
+) -> f64 {
+    let in_tool = |h: &HandOnTool| {
+        placement.grasp_to_tool(&Grasp::new(DVec3::from(h.position), DVec3::from(h.axis)))
+    };
+    tool.separation(p, &in_tool(left), &in_tool(right))
+}
+
+/// The bimanual success rule of the trials and the `grasp` command: each hand within the
+/// rule's tolerances with its thumb allowed, and the hands separated by at least the tool's
+/// minimum (`separated`).
+pub fn bimanual_success(
+    rule: &SuccessRule,
+    left: &HandOnTool,
+    right: &HandOnTool,
+    separated: bool,
+) -> bool {
+    let ok = |h: &HandOnTool| rule.accepts(h) && h.thumb_allowed;
+    ok(left) && ok(right) && separated
 }
 
 impl BimanualModel {
@@ -366,6 +414,7 @@ impl BimanualModel {
             placement,
             config,
             tool_outline: Vec::new(),
+            domain: None,
         };
         model.check_arms(arms)?;
         Ok(model)
@@ -376,6 +425,20 @@ impl BimanualModel {
     pub fn with_tool_outline(mut self, outline: Vec<DVec3>) -> Self {
         self.tool_outline = outline;
         self
+    }
+
+    /// This model with its domain, saved with it (format version 2).
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming the field of `domain` that is invalid.
+    pub fn with_domain(mut self, domain: ModelDomain<BimanualStick>) -> Result<Self, ToolUseError> {
+        domain.validate("domain")?;
+        domain
+            .tool
+            .validate()
+            .map_err(|e| ToolUseError::config("domain.tool", e.to_string()))?;
+        self.domain = Some(domain);
+        Ok(self)
     }
 
     /// The tool's outline placed by `tool_pose`, in the root frame.
@@ -435,6 +498,21 @@ impl BimanualModel {
         tool_pose: &[f64],
         q0: &[f64],
     ) -> Result<BimanualOutcome, ToolUseError> {
+        self.grasp_observed(arms, tool_pose, q0, |_| {})
+    }
+
+    /// [`BimanualModel::grasp`], calling `observe` after every step with the states after it.
+    /// The same numbers; with a closure that does nothing it compiles to the same loop.
+    ///
+    /// # Errors
+    /// As [`BimanualModel::grasp`].
+    pub fn grasp_observed(
+        &self,
+        arms: &BimanualArms,
+        tool_pose: &[f64],
+        q0: &[f64],
+        mut observe: impl FnMut(&BimanualStep<'_>),
+    ) -> Result<BimanualOutcome, ToolUseError> {
         finite_vec("tool pose", tool_pose, 6)?;
         arms.check_input("q0", q0)?;
         self.check_arms(arms)?;
@@ -491,6 +569,12 @@ impl BimanualModel {
                     .sqrt();
             }
             steps += 1;
+            observe(&BimanualStep {
+                step: steps,
+                e: &e,
+                left: &qs[0],
+                right: &qs[1],
+            });
             if is_diverged(&tool, &iks, &e, &qs) {
                 diverged = true;
             } else if norms.iter().all(|n| *n < self.config.tolerance) {
@@ -545,7 +629,7 @@ impl BimanualModel {
         };
         let file = ModelFile {
             format: FORMAT.into(),
-            version: VERSION,
+            version: if self.domain.is_some() { VERSION } else { 1 },
             arms: [arms.left.name().into(), arms.right.name().into()],
             dof: [arms.left.dof(), arms.right.dof()],
             placement: self.placement,
@@ -553,6 +637,7 @@ impl BimanualModel {
             tool_outline: self.tool_outline.clone(),
             tool_net: value(&self.tool_net)?,
             ik_nets: [value(&self.ik_nets[0])?, value(&self.ik_nets[1])?],
+            domain: self.domain.clone(),
         };
         serde_json::to_string(&file).map_err(|e| fail(e.to_string()))
     }
@@ -586,10 +671,21 @@ impl BimanualModel {
         };
         let file: ModelFile =
             serde_json::from_str(text).map_err(|e| fail(format!("not a bimanual model: {e}")))?;
-        if file.format != FORMAT || file.version != VERSION {
+        if file.format != FORMAT || !(1..=VERSION).contains(&file.version) {
             return Err(fail(format!(
-                "format `{}` version {}, expected `{FORMAT}` version {VERSION}",
+                "format `{}` version {}, expected `{FORMAT}` version 1 to {VERSION}",
                 file.format, file.version
+            )));
+        }
+        if (file.version >= 2) != file.domain.is_some() {
+            return Err(fail(format!(
+                "version {} {} a `domain` (version 2 on have one, version 1 none)",
+                file.version,
+                if file.domain.is_some() {
+                    "has"
+                } else {
+                    "lacks"
+                }
             )));
         }
         let names = [arms.left.name().to_owned(), arms.right.name().to_owned()];
@@ -611,6 +707,10 @@ impl BimanualModel {
             arms,
         )
         .map(|m| m.with_tool_outline(file.tool_outline))
+        .and_then(|m| match file.domain {
+            Some(d) => m.with_domain(d),
+            None => Ok(m),
+        })
         .map_err(|e| fail(e.to_string()))
     }
 }
@@ -629,11 +729,18 @@ struct ModelFile {
     tool_outline: Vec<DVec3>,
     tool_net: serde_json::Value,
     ik_nets: [serde_json::Value; 2],
+    /// The model's domain (version 2 on; absent in version 1). The arms are named by `arms`
+    /// (preset names); their own descriptions, when they are saved, go beside them as
+    /// `arm_descriptions` in a later version, read in preference to the names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    domain: Option<ModelDomain<BimanualStick>>,
 }
 
 /// The format name of a bimanual model file.
 pub const FORMAT: &str = "tool-use bimanual model";
-const VERSION: u32 = 1;
+/// The newest format version: 2 holds the model's domain, 1 does not (still written for a
+/// model without one); both are read.
+pub const VERSION: u32 = 2;
 
 /// One bimanual trial.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -704,20 +811,13 @@ pub fn run_trials(
             }
             let right = judged.pop().expect("two hands");
             let left = judged.pop().expect("two hands");
-            let hand_grasp = |t: &GraspTrial| {
-                model.placement.grasp_to_tool(&Grasp::new(
-                    DVec3::from(t.hand.position),
-                    DVec3::from(t.hand.axis),
-                ))
-            };
-            let separation = tool.separation(&p, &hand_grasp(&left), &hand_grasp(&right));
+            let separation = separation_of(&model.placement, tool, &p, &left.hand, &right.hand);
             let separated = separation >= tool.min_separation_m;
-            let ok = |t: &GraspTrial| t.success && t.hand.thumb_allowed;
             Ok(BimanualTrial {
                 tool_pose: p.to_array(),
                 separation_cm: 100.0 * separation,
                 separated,
-                success: ok(&left) && ok(&right) && separated,
+                success: bimanual_success(&cfg.rule(), &left.hand, &right.hand, separated),
                 oracle_reached_both: left.oracle.reached && right.oracle.reached,
                 left,
                 right,

@@ -14,8 +14,14 @@ use state_prediction::{
 };
 use stick_tool::{Grasp, ToolConfig};
 
+use crate::domain::ModelDomain;
 use crate::error::finite_vec;
+use crate::pipeline::ToolSpec;
 use crate::{ArmDescription, Placement, ToolUseError};
+
+/// The largest `max_steps` a model's config may have: 100 000 (a model file that asks for more
+/// would keep a served grasp running for minutes).
+pub const MAX_STEPS_LIMIT: usize = 100_000;
 
 /// How the coupled model is iterated.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,10 +52,13 @@ impl CoupledConfig {
     /// # Errors
     /// [`ToolUseError::Config`] naming the field.
     pub fn validate(&self, prefix: &str) -> Result<(), ToolUseError> {
-        if self.max_steps == 0 {
+        if !(1..=MAX_STEPS_LIMIT).contains(&self.max_steps) {
             return Err(ToolUseError::config(
                 format!("{prefix}.max_steps"),
-                "must be at least 1",
+                format!(
+                    "must be at least 1 and at most {MAX_STEPS_LIMIT}, got {}",
+                    self.max_steps
+                ),
             ));
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
@@ -106,6 +115,36 @@ pub struct CoupledModel {
     /// A fine IK stage run after Eq. 7-8 end, unless the run diverged ([`FineIk`]); `None`:
     /// the IK ELM's posture is the answer. [`CoupledModel::with_fine_ik`] checks it.
     pub fine_ik: Option<FineIk>,
+    /// What the model was trained for (tool, tool-pose range, the judge's tolerances), from
+    /// which every answer of the `grasp` command is judged; `None` for a model built without
+    /// it or read from a file of format version 1 or 2 ([`CoupledModel::with_domain`]).
+    pub domain: Option<ModelDomain<ToolSpec>>,
+}
+
+/// Which part of [`CoupledModel::grasp_observed`] a step belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspStage {
+    /// A step of Eq. 7-8 (tool ELM and IK ELM together).
+    Coupled,
+    /// A step of the fine IK stage ([`FineIk`]); the tool ELM's state is its final one.
+    Fine,
+}
+
+/// One step of a grasp as [`CoupledModel::grasp_observed`] reports it.
+#[derive(Clone, Copy, Debug)]
+pub struct GraspStep<'a> {
+    /// The stage.
+    pub stage: GraspStage,
+    /// The step's number within its stage, from 1.
+    pub step: usize,
+    /// The tool ELM's state after the step: the grasp (position m, unit axis), nominal tool
+    /// frame.
+    pub e: &'a [f64],
+    /// The joint angles after the step (rad, chain order; boxed and projected as the model
+    /// does). A fine step the trust radius discards is followed by the answer's `q`, the
+    /// posture before the fine stage.
+    pub q: &'a [f64],
 }
 
 /// How a coupled model's fine IK stage is trained and run ([`FineIk`]; beyond the paper).
@@ -417,6 +456,11 @@ struct ModelFile {
     /// Absent in files without a fine IK stage (and in those written before it existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     fine_ik: Option<FineIkFile>,
+    /// The model's domain (version 3 on; absent before). The arm is named by `arm` (a preset
+    /// name); its own description, when it is saved, goes beside it as `arm_description` in a
+    /// later version, read in preference to the name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    domain: Option<ModelDomain<ToolSpec>>,
 }
 
 /// The on-disk form of a [`FineIk`].
@@ -427,10 +471,13 @@ struct FineIkFile {
     run: Refinement,
 }
 
-const FORMAT: &str = "tool-use coupled model";
-/// The newest format version: 2 holds a fine IK stage, 1 (still written for a model without
-/// one, so that older builds read it) does not.
-const VERSION: u32 = 2;
+/// The format name of a one-arm coupled model file.
+pub const FORMAT: &str = "tool-use coupled model";
+/// The newest format version: 3 holds the model's domain (tool, trained tool-pose range, the
+/// judge's tolerances), 2 a fine IK stage without a domain, 1 neither. A model is written in
+/// the oldest version that holds it, so that older builds read what they can; every version
+/// is read.
+pub const VERSION: u32 = 3;
 
 impl CoupledModel {
     /// The model from its parts.
@@ -454,6 +501,7 @@ impl CoupledModel {
             config,
             tool_outline: Vec::new(),
             fine_ik: None,
+            domain: None,
         };
         model.check_arm(arm)?;
         Ok(model)
@@ -481,6 +529,15 @@ impl CoupledModel {
         fine.run
             .validate()
             .map_err(|e| ToolUseError::config("fine_ik.run", e.to_string()))?;
+        if fine.run.max_steps > MAX_STEPS_LIMIT {
+            return Err(ToolUseError::config(
+                "fine_ik.run.max_steps",
+                format!(
+                    "must be at most {MAX_STEPS_LIMIT}, got {}",
+                    fine.run.max_steps
+                ),
+            ));
+        }
         if !fine.run.trust_radius.is_finite() {
             return Err(ToolUseError::config(
                 "fine_ik.run.trust_radius",
@@ -531,6 +588,18 @@ impl CoupledModel {
     pub fn with_tool_outline(mut self, outline: Vec<DVec3>) -> Self {
         self.tool_outline = outline;
         self
+    }
+
+    /// This model with its domain (the tool, the trained tool-pose range, the judge's
+    /// tolerances), saved with it (format version 3).
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming the field of `domain` that is invalid.
+    pub fn with_domain(mut self, domain: ModelDomain<ToolSpec>) -> Result<Self, ToolUseError> {
+        domain.validate("domain")?;
+        domain.tool.validate("domain.tool")?;
+        self.domain = Some(domain);
+        Ok(self)
     }
 
     /// The tool's outline placed by the tool pose `tool_pose`, in the root frame (a rigid tool:
@@ -616,6 +685,23 @@ impl CoupledModel {
         tool_pose: &[f64],
         q0: &[f64],
     ) -> Result<GraspOutcome, ToolUseError> {
+        self.grasp_observed(arm, tool_pose, q0, |_| {})
+    }
+
+    /// [`CoupledModel::grasp`], calling `observe` after every step of Eq. 7-8 and of the fine
+    /// IK stage with the states after it (for a controller that follows the trajectory). The
+    /// same numbers as [`CoupledModel::grasp`]; with a closure that does nothing it compiles
+    /// to the same loop.
+    ///
+    /// # Errors
+    /// As [`CoupledModel::grasp`].
+    pub fn grasp_observed(
+        &self,
+        arm: &ArmDescription,
+        tool_pose: &[f64],
+        q0: &[f64],
+        mut observe: impl FnMut(&GraspStep<'_>),
+    ) -> Result<GraspOutcome, ToolUseError> {
         finite_vec("tool pose", tool_pose, 6)?;
         arm.check_input("q0", q0)?;
         self.check_arm(arm)?;
@@ -655,6 +741,12 @@ impl CoupledModel {
             report.steps += 1;
             report.final_step_norm_first = de;
             report.final_step_norm_second = dq;
+            observe(&GraspStep {
+                stage: GraspStage::Coupled,
+                step: report.steps,
+                e: &e,
+                q: &q,
+            });
             if diverged(&mut cascade, &e, &q) {
                 report.diverged = true;
             } else if de < self.config.tolerance && dq < self.config.tolerance {
@@ -666,7 +758,18 @@ impl CoupledModel {
             .unwrap_or(Grasp::new(DVec3::splat(f64::NAN), DVec3::splat(f64::NAN)));
         let grasp_root = self.placement.grasp_to_root(&grasp_tool);
         let refinement = match &self.fine_ik {
-            Some(fine) if !report.diverged => Some(self.refine(fine, arm, &grasp_root, &mut q)?),
+            Some(fine) if !report.diverged => {
+                let mut k = 0;
+                Some(self.refine(fine, arm, &grasp_root, &mut q, |q| {
+                    k += 1;
+                    observe(&GraspStep {
+                        stage: GraspStage::Fine,
+                        step: k,
+                        e: &e,
+                        q,
+                    });
+                })?)
+            }
             _ => None,
         };
         Ok(GraspOutcome {
@@ -691,13 +794,15 @@ impl CoupledModel {
         arm: &ArmDescription,
         target: &Grasp,
         q: &mut [f64],
+        mut observe: impl FnMut(&[f64]),
     ) -> Result<RefineReport, ToolUseError> {
         let mut trial = fine.net.trial(&target.to_array());
         self.limit_trial(arm, &mut trial)?;
         let mut start = q.to_vec();
-        Ok(fine
-            .run
-            .refine_with(&mut trial, q, &mut start, |q| self.project_posture(arm, q)))
+        Ok(fine.run.refine_with(&mut trial, q, &mut start, |q| {
+            self.project_posture(arm, q);
+            observe(q);
+        }))
     }
 
     /// [`CoupledModel::grasp`] for a [`ToolConfig`].
@@ -714,7 +819,7 @@ impl CoupledModel {
     }
 
     /// The model as JSON (format name, version, the arm's name and joint count, placement,
-    /// config, both nets and the fine IK stage if there is one).
+    /// config, both nets, the fine IK stage and the domain if there are).
     ///
     /// # Errors
     /// [`ToolUseError::ModelFile`] if a net does not serialise (a non-finite weight).
@@ -731,7 +836,11 @@ impl CoupledModel {
         };
         let file = ModelFile {
             format: FORMAT.into(),
-            version: if self.fine_ik.is_some() { VERSION } else { 1 },
+            version: match (&self.domain, &self.fine_ik) {
+                (Some(_), _) => 3,
+                (None, Some(_)) => 2,
+                (None, None) => 1,
+            },
             arm: arm_name.into(),
             dof: self.ik_net.n_state(),
             placement: self.placement,
@@ -746,6 +855,7 @@ impl CoupledModel {
                 }),
                 None => None,
             },
+            domain: self.domain.clone(),
         };
         serde_json::to_string(&file).map_err(|e| fail(e.to_string()))
     }
@@ -791,6 +901,17 @@ impl CoupledModel {
                 file.version
             )));
         }
+        if (file.version >= 3) != file.domain.is_some() {
+            return Err(fail(format!(
+                "version {} {} a `domain` (version 3 on have one, older versions none)",
+                file.version,
+                if file.domain.is_some() {
+                    "has"
+                } else {
+                    "lacks"
+                }
+            )));
+        }
         if file.arm != arm.name() || file.dof != arm.dof() {
             return Err(fail(format!(
                 "made for arm `{}` ({} joints), not `{}` ({} joints)",
@@ -812,13 +933,17 @@ impl CoupledModel {
         )
         .map(|m| m.with_tool_outline(file.tool_outline))
         .map_err(|e| fail(e.to_string()))?;
-        match file.fine_ik {
+        let model = match file.fine_ik {
             Some(f) => model
                 .with_fine_ik(FineIk {
                     net: net(&f.net, "fine_ik.net")?,
                     run: f.run,
                 })
-                .map_err(|e| fail(e.to_string())),
+                .map_err(|e| fail(e.to_string()))?,
+            None => model,
+        };
+        match file.domain {
+            Some(d) => model.with_domain(d).map_err(|e| fail(e.to_string())),
             None => Ok(model),
         }
     }

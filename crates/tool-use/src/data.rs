@@ -88,9 +88,7 @@ impl GraspDataConfig {
                 "must be at least 1",
             ));
         }
-        self.tool_range
-            .validate()
-            .map_err(|e| ToolUseError::config(field("tool_range"), e.to_string()))?;
+        crate::trials::check_tool_range(&field("tool_range"), &self.tool_range)?;
         for (f, v) in [
             ("position_tolerance_m", self.position_tolerance_m),
             ("axis_tolerance_rad", self.axis_tolerance_rad),

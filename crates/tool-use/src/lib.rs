@@ -20,6 +20,8 @@
 //! - [`graspability::scan_line`]: where an arm can hold a placed stick, per thumb direction;
 //! - [`bimanual`]: both hands on one tool, a bimanual tool ELM (e in R^12) and one IK ELM per
 //!   arm ([`bimanual::BimanualModel::grasp`]), its data and its trials;
+//! - [`serve`]: a model file answering grasp requests (the `grasp` binary, `docs/grasp.md`),
+//!   every answer judged through FK against the tool the file records ([`ModelDomain`]);
 //! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick or a wheel)
 //!   end to end, the library side of `cargo xtask tool-use`; [`ApproachConfig`]: the approach
 //!   sequences from the rest posture that both nets train with; [`GraspAxisSequences`]: the
@@ -63,7 +65,9 @@
 //! ```
 //!
 //! # Features
-//! None. The crates whose types appear in the API are re-exported (`faer`, `glam`, `rand`,
+//! `cli` (default): the `grasp` binary (`cargo run --release -p tool-use --bin grasp -- --model
+//! FILE`), with its command-line dependencies clap and anyhow; a library user that needs no
+//! binary turns default features off and compiles neither. The crates whose types appear in the API are re-exported (`faer`, `glam`, `rand`,
 //! `rand_chacha`, `icub_kinematics`, `state_prediction`, `stick_tool`).
 
 pub mod along_axis;
@@ -72,6 +76,7 @@ pub mod arm;
 pub mod bimanual;
 pub mod coupled;
 pub mod data;
+pub mod domain;
 mod error;
 pub mod families;
 pub mod grasp_axis;
@@ -79,12 +84,16 @@ pub mod graspability;
 pub mod patch;
 pub mod pipeline;
 pub mod placement;
+pub mod serve;
 pub mod trials;
 
 pub use along_axis::AlongAxisSequences;
 pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
-pub use coupled::{CoupledConfig, CoupledModel, FineIk, FineIkConfig, GraspOutcome};
+pub use coupled::{
+    CoupledConfig, CoupledModel, FineIk, FineIkConfig, GraspOutcome, GraspStage, GraspStep,
+};
+pub use domain::ModelDomain;
 pub use error::ToolUseError;
 pub use families::ExtraFamily;
 pub use grasp_axis::GraspAxisSequences;

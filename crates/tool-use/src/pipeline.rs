@@ -172,17 +172,31 @@ pub struct ToolInputScales {
 }
 
 impl ToolInputScales {
-    /// Checks that every scale is finite and positive.
+    /// The largest scale [`ToolInputScales::validate`] takes: 100, several hundred times the
+    /// preset's; beyond it the hidden neurons saturate for the smallest move of the tool (a net
+    /// of steps, not an attractor). A scale of 1e300 ran to `null` success rates (issue 26).
+    pub const MAX_SCALE: f64 = 100.0;
+
+    /// Checks that every scale is finite, > 0 and at most [`ToolInputScales::MAX_SCALE`].
     ///
     /// # Errors
-    /// [`ToolUseError::Config`] for `tool_input_scales`.
+    /// [`ToolUseError::Config`] naming `tool_input_scales.<field>`.
     pub fn validate(&self) -> Result<(), ToolUseError> {
-        let scales = [self.translation, self.rotation, self.position, self.axis];
-        if scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(ToolUseError::config(
-                "tool_input_scales",
-                "every scale must be finite and > 0",
-            ));
+        for (f, s) in [
+            ("translation", self.translation),
+            ("rotation", self.rotation),
+            ("position", self.position),
+            ("axis", self.axis),
+        ] {
+            if !(s.is_finite() && s > 0.0 && s <= Self::MAX_SCALE) {
+                return Err(ToolUseError::config(
+                    format!("tool_input_scales.{f}"),
+                    format!(
+                        "must be finite, > 0 and at most {}, got {s}",
+                        Self::MAX_SCALE
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -635,7 +649,8 @@ pub fn arm(cfg: &PipelineConfig) -> Result<ArmDescription, ToolUseError> {
     }
 }
 
-/// Trains the coupled model of network seed `seed` on `samples`.
+/// Trains the coupled model of network seed `seed` on `samples`; the model records its domain:
+/// the tool, the data's tool-pose range and the trials' success rule.
 ///
 /// # Errors
 /// The training errors.
@@ -660,8 +675,17 @@ pub fn train(
     let postures = samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>();
     let ik_net =
         crate::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
+    #[allow(
+        clippy::clone_on_copy,
+        reason = "a tool given as a polyline will not be Copy"
+    )]
     let model = CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
-        .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL));
+        .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL))
+        .with_domain(crate::ModelDomain {
+            tool: cfg.tool.clone(),
+            tool_range: cfg.data.tool_range,
+            judge: cfg.trials.rule(),
+        })?;
     model.with_trained_fine_ik(cfg.ik_refinement.as_ref(), &hands, &postures, seed)
 }
 

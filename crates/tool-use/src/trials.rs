@@ -101,7 +101,19 @@ impl GraspTrialConfig {
         }
     }
 
-    /// Checks the values.
+    /// The rule that tells a success: [`GraspTrialConfig::success_position_m`] and
+    /// [`GraspTrialConfig::success_axis_rad`].
+    pub fn rule(&self) -> SuccessRule {
+        SuccessRule {
+            success_position_m: self.success_position_m,
+            success_axis_rad: self.success_axis_rad,
+        }
+    }
+
+    /// Checks the values: the success rule as [`SuccessRule::validate`], the oracle's
+    /// tolerances finite, > 0 and no looser than the success rule (an oracle that accepts
+    /// what the rule refuses would count unreachable grasps as reached), the tool range as
+    /// [`check_tool_range`].
     ///
     /// # Errors
     /// [`ToolUseError::Config`] naming the field.
@@ -113,17 +125,21 @@ impl GraspTrialConfig {
                 "must be at least 1",
             ));
         }
-        self.tool_range
-            .validate()
-            .map_err(|e| ToolUseError::config(field("tool_range"), e.to_string()))?;
-        for (f, v) in [
-            ("success_position_m", self.success_position_m),
-            ("success_axis_rad", self.success_axis_rad),
+        check_tool_range(&field("tool_range"), &self.tool_range)?;
+        self.rule().validate(prefix)?;
+        for (f, v, rule, name) in [
             (
                 "oracle.position_tolerance_m",
                 self.oracle.position_tolerance_m,
+                self.success_position_m,
+                "success_position_m",
             ),
-            ("oracle.axis_tolerance_rad", self.oracle.axis_tolerance_rad),
+            (
+                "oracle.axis_tolerance_rad",
+                self.oracle.axis_tolerance_rad,
+                self.success_axis_rad,
+                "success_axis_rad",
+            ),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(ToolUseError::config(
@@ -131,11 +147,114 @@ impl GraspTrialConfig {
                     format!("must be finite and > 0, got {v}"),
                 ));
             }
+            if v > rule {
+                return Err(ToolUseError::config(
+                    field(f),
+                    format!("must be no looser than the success rule ({name} = {rule}), got {v}"),
+                ));
+            }
         }
         self.oracle
             .solver
             .validate(dof)
             .map_err(|e| ToolUseError::config(field("oracle.solver"), e.to_string()))
+    }
+}
+
+/// The loosest position tolerance a success rule may have (m): 10 cm. A hand farther from the
+/// tool holds nothing.
+pub const MAX_SUCCESS_POSITION_M: f64 = 0.1;
+/// The loosest axis tolerance a success rule may have (rad): 45 degrees.
+pub const MAX_SUCCESS_AXIS_RAD: f64 = std::f64::consts::FRAC_PI_4;
+/// The widest tool-pose translation range a config may ask for (m, half-width): 1 m, ten times
+/// the paper's 0.1 m (Sect. 4.1).
+pub const MAX_TOOL_TRANSLATION_M: f64 = 1.0;
+
+/// Checks a tool-pose range given in a config: both half-widths finite and >= 0 (as
+/// [`ToolConfigRange::validate`]), the translation at most [`MAX_TOOL_TRANSLATION_M`], the
+/// angle at most pi.
+///
+/// # Errors
+/// [`ToolUseError::Config`] naming `field.max_translation_m` or `field.max_angle_rad`.
+pub fn check_tool_range(field: &str, range: &ToolConfigRange) -> Result<(), ToolUseError> {
+    range
+        .validate()
+        .map_err(|e| ToolUseError::config(field, e.to_string()))?;
+    if range.max_translation_m > MAX_TOOL_TRANSLATION_M {
+        return Err(ToolUseError::config(
+            format!("{field}.max_translation_m"),
+            format!(
+                "must be at most {MAX_TOOL_TRANSLATION_M} m, got {}",
+                range.max_translation_m
+            ),
+        ));
+    }
+    if range.max_angle_rad > std::f64::consts::PI {
+        return Err(ToolUseError::config(
+            format!("{field}.max_angle_rad"),
+            format!("must be at most pi, got {}", range.max_angle_rad),
+        ));
+    }
+    Ok(())
+}
+
+/// The rule by which a hand holds the tool, the same for grasp trials and for every answer of
+/// the `grasp` command: within `success_position_m` of the placed tool and within
+/// `success_axis_rad` of its axis there (through FK; the thumb's direction is reported apart,
+/// [`HandOnTool::thumb_allowed`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuccessRule {
+    /// The hand is this close to the tool (m); 1 cm.
+    pub success_position_m: f64,
+    /// ... and its grasp axis this close to the tool's axis (rad); 5 degrees.
+    pub success_axis_rad: f64,
+}
+
+impl SuccessRule {
+    /// 1 cm and 5 degrees, the trials' preset ([`GraspTrialConfig::standard`]).
+    pub fn standard() -> Self {
+        Self {
+            success_position_m: 0.01,
+            success_axis_rad: 5f64.to_radians(),
+        }
+    }
+
+    /// Checks that both tolerances are finite, > 0 and at most [`MAX_SUCCESS_POSITION_M`] and
+    /// [`MAX_SUCCESS_AXIS_RAD`] (a judge that accepts anything is no judge).
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] naming `prefix.success_position_m` or
+    /// `prefix.success_axis_rad`.
+    pub fn validate(&self, prefix: &str) -> Result<(), ToolUseError> {
+        for (f, v, max, unit) in [
+            (
+                "success_position_m",
+                self.success_position_m,
+                MAX_SUCCESS_POSITION_M,
+                "m",
+            ),
+            (
+                "success_axis_rad",
+                self.success_axis_rad,
+                MAX_SUCCESS_AXIS_RAD,
+                "rad",
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(ToolUseError::config(
+                    format!("{prefix}.{f}"),
+                    format!("must be finite, > 0 and at most {max} {unit}, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `hand` holds the tool by this rule.
+    pub fn accepts(&self, hand: &HandOnTool) -> bool {
+        hand.position_cm <= 100.0 * self.success_position_m
+            && hand.axis_deg <= self.success_axis_rad.to_degrees()
     }
 }
 
@@ -201,7 +320,14 @@ pub struct GraspTrial {
     pub oracle: OracleReach,
 }
 
-fn judge<T: Tool>(
+/// The hand at posture `q` judged through `arm`'s FK against `tool` placed by `p` and
+/// `placement`: its distance to the tool, the angle of its grasp axis to the tool's, whether
+/// the tool allows its thumb there, and its solution family. The one judge of every grasp
+/// trial and every `grasp` answer.
+///
+/// # Errors
+/// A kinematics error for a `q` of the wrong length or with non-finite entries.
+pub fn judge_posture<T: Tool + ?Sized>(
     arm: &ArmDescription,
     placement: &Placement,
     tool: &T,
@@ -290,7 +416,7 @@ pub(crate) fn judge_outcome<T: Tool>(
         .collect();
     let q_ok = out.q.iter().all(|v| v.is_finite());
     let hand = if q_ok {
-        judge(arm, placement, tool, p, &out.q)?
+        judge_posture(arm, placement, tool, p, &out.q)?
     } else {
         HandOnTool {
             position: [f64::NAN; 3],
@@ -321,17 +447,16 @@ pub(crate) fn judge_outcome<T: Tool>(
     let oracle = match oracle_q {
         Some((reached, q)) => OracleReach {
             reached,
-            hand: judge(arm, placement, tool, p, &q)?,
+            hand: judge_posture(arm, placement, tool, p, &q)?,
             q,
         },
         None => OracleReach {
             reached: false,
-            hand: judge(arm, placement, tool, p, &q0)?,
+            hand: judge_posture(arm, placement, tool, p, &q0)?,
             q: q0.clone(),
         },
     };
-    let success = hand.position_cm <= 100.0 * cfg.success_position_m
-        && hand.axis_deg <= cfg.success_axis_rad.to_degrees();
+    let success = cfg.rule().accepts(&hand);
     let mut target = [0.0; 6];
     target[..3].copy_from_slice(&target_pos.to_array());
     target[3..].copy_from_slice(&target_axis.to_array());

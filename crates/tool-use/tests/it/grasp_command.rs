@@ -1,5 +1,6 @@
-//! The `grasp` command-line example: JSON lines in and out, errors on stderr with a non-zero
-//! exit, never a panic. `cargo test` builds the examples next to this test binary.
+//! The `grasp` binary: JSON lines in and out, a refused line answered by an error line (and on
+//! stderr) and a non-zero exit at the end, never a panic. Cargo builds the binary for this test
+//! (`CARGO_BIN_EXE_grasp`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -8,24 +9,37 @@ use std::process::{Command, Stdio};
 use glam::DVec3;
 use state_prediction::SpConfig;
 use stick_tool::{GraspMorphology, Stick, ToolConfigRange};
-use tool_use::{ArmDescription, CoupledConfig, CoupledModel, Placement};
+use tool_use::pipeline::ToolSpec;
+use tool_use::trials::SuccessRule;
+use tool_use::{ArmDescription, CoupledConfig, CoupledModel, ModelDomain, Placement};
 
-fn example(name: &str) -> PathBuf {
-    // target/<profile>/deps/it-<hash> -> target/<profile>/examples/<name>
-    let exe = std::env::current_exe().unwrap();
-    let path = exe
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .join("examples")
-        .join(name);
-    assert!(path.exists(), "{} not built", path.display());
-    path
+fn binary() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_grasp"))
 }
 
-/// A small coupled model of the iCub left arm on a 10 cm stick (as the crate's doc example).
+/// A small coupled model of the iCub left arm on a 10 cm stick (as the crate's doc example),
+/// with its domain, saved to `path`.
 fn small_model(path: &Path) -> (ArmDescription, CoupledModel, Stick) {
+    let (arm, model, stick) = train_small(60, 60, CoupledConfig::standard());
+    model.save(&arm, path).unwrap();
+    (arm, model, stick)
+}
+
+/// The trained range of [`train_small`]'s models: +-1 cm, +-0.05 rad.
+pub(crate) fn small_range() -> ToolConfigRange {
+    ToolConfigRange {
+        max_translation_m: 0.01,
+        max_angle_rad: 0.05,
+    }
+}
+
+/// A coupled model of the iCub left arm on a 10 cm stick, nets of `n_hidden` neurons trained
+/// on `n_samples` grasps within [`small_range`], recording its domain (judge 1 cm, 5 deg).
+pub(crate) fn train_small(
+    n_samples: usize,
+    n_hidden: usize,
+    config: CoupledConfig,
+) -> (ArmDescription, CoupledModel, Stick) {
     let arm = ArmDescription::icub_left_v2().unwrap();
     let axis = DVec3::new(-0.13, 0.48, -0.87).normalize();
     let placement = Placement::through(DVec3::new(-0.191, -0.378, 0.065), axis, DVec3::X).unwrap();
@@ -36,15 +50,12 @@ fn small_model(path: &Path) -> (ArmDescription, CoupledModel, Stick) {
             ..GraspMorphology::paper()
         },
     };
-    let range = ToolConfigRange {
-        max_translation_m: 0.01,
-        max_angle_rad: 0.05,
-    };
+    let range = small_range();
     let mut cfg = tool_use::data::GraspDataConfig::standard(range, 1);
-    cfg.n_samples = 60;
+    cfg.n_samples = n_samples;
     let (samples, _) = tool_use::data::generate(&arm, &stick, &placement, &cfg).unwrap();
     let mut sp = SpConfig::paper().with_dt(1.0);
-    sp.elm = sp.elm.with_n_hidden(60);
+    sp.elm = sp.elm.with_n_hidden(n_hidden);
     let rows = |f: &dyn Fn(&tool_use::data::GraspSample) -> Vec<f64>| {
         samples.iter().map(f).collect::<Vec<_>>()
     };
@@ -64,19 +75,31 @@ fn small_model(path: &Path) -> (ArmDescription, CoupledModel, Stick) {
         1,
     )
     .unwrap();
-    let model = CoupledModel::new(tool, ik, placement, CoupledConfig::standard(), &arm)
+    let model = CoupledModel::new(tool, ik, placement, config, &arm)
         .unwrap()
         .with_tool_outline(stick_tool::Tool::outline(
             &stick,
             &stick_tool::ToolConfig::NOMINAL,
-        ));
-    model.save(&arm, path).unwrap();
+        ))
+        .with_domain(ModelDomain {
+            tool: ToolSpec::Stick(stick),
+            tool_range: range,
+            judge: SuccessRule::standard(),
+        })
+        .unwrap();
     (arm, model, stick)
 }
 
 pub(crate) fn run(model: &Path, input: &str) -> (bool, String, String) {
-    let mut child = Command::new(example("grasp"))
+    let (code, out, err) = run_with(model, &[], input);
+    (code == Some(0), out, err)
+}
+
+/// Runs the binary on `model` with `flags`, `input` on stdin: its exit code, stdout, stderr.
+pub(crate) fn run_with(model: &Path, flags: &[&str], input: &str) -> (Option<i32>, String, String) {
+    let mut child = Command::new(binary())
         .args(["--model", model.to_str().unwrap()])
+        .args(flags)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -90,7 +113,7 @@ pub(crate) fn run(model: &Path, input: &str) -> (bool, String, String) {
         .unwrap();
     let out = child.wait_with_output().unwrap();
     (
-        out.status.success(),
+        out.status.code(),
         String::from_utf8(out.stdout).unwrap(),
         String::from_utf8(out.stderr).unwrap(),
     )
@@ -142,18 +165,22 @@ fn grasp_answers_tool_poses_with_joints_and_rejects_bad_lines() {
         ("not json\n", "line 1"),
         ("{\"tool_pose\":[0,0,0,0,0,0],\"extra\":1}\n", "extra"),
     ] {
-        let (ok, _, stderr) = run(&path, bad);
-        assert!(!ok, "{bad}");
+        let (code, stdout, stderr) = run_with(&path, &[], bad);
+        assert_eq!(code, Some(1), "{bad}");
         assert!(
             stderr.contains(says) && !stderr.contains("panicked"),
             "{bad}: {stderr}"
         );
+        // The controller's view: one error line on stdout.
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+        assert_eq!(v["kind"], "error", "{stdout}");
+        assert_eq!(v["line"], 1, "{stdout}");
     }
     // A file that is not a model.
     std::fs::write(dir.join("bad.json"), "{\"arm\": \"icub-left\"}").unwrap();
-    let (ok, _, stderr) = run(&dir.join("bad.json"), "");
+    let (code, _, stderr) = run_with(&dir.join("bad.json"), &[], "");
     assert!(
-        !ok && stderr.contains("bad.json") && !stderr.contains("panicked"),
+        code == Some(2) && stderr.contains("bad.json") && !stderr.contains("panicked"),
         "{stderr}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

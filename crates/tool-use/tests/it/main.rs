@@ -4,6 +4,7 @@
 mod bimanual;
 mod families;
 mod grasp_command;
+mod grasp_verdict;
 mod panda;
 mod pipeline;
 mod tools;

@@ -314,3 +314,67 @@ fn every_committed_tool_use_config_patches_its_preset_and_validates() {
     }
     assert!(n >= 8, "{n} files");
 }
+
+#[test]
+fn config_values_that_make_a_judge_meaningless_are_refused_with_the_field_named() {
+    let preset = PipelineConfig::preset("panda", "stick").unwrap();
+    let arm = pipeline::arm(&preset).unwrap();
+    preset.validate(&arm).unwrap();
+    let check = |patch: serde_json::Value, field: &str| {
+        let cfg = preset.patched(patch.clone()).unwrap();
+        let e = cfg.validate(&arm).unwrap_err();
+        match &e {
+            tool_use::ToolUseError::Config { field: f, .. } => assert_eq!(f, field, "{patch}: {e}"),
+            other => panic!("{patch}: {other}"),
+        }
+    };
+    // The W_in scale of issue 26 (null success rates), and the tolerances.
+    check(
+        serde_json::json!({"tool_input_scales": {"rotation": 1e300}}),
+        "tool_input_scales.rotation",
+    );
+    check(
+        serde_json::json!({"trials": {"oracle": {"position_tolerance_m": 1e300}}}),
+        "trials.oracle.position_tolerance_m",
+    );
+    check(
+        serde_json::json!({"trials": {"oracle": {"position_tolerance_m": 0.02}}}),
+        "trials.oracle.position_tolerance_m",
+    );
+    check(
+        serde_json::json!({"trials": {"oracle": {"axis_tolerance_rad": 0.1}}}),
+        "trials.oracle.axis_tolerance_rad",
+    );
+    check(
+        serde_json::json!({"trials": {"success_position_m": 0.2}}),
+        "trials.success_position_m",
+    );
+    check(
+        serde_json::json!({"trials": {"success_axis_rad": 1.0}}),
+        "trials.success_axis_rad",
+    );
+    check(
+        serde_json::json!({"trials": {"success_axis_rad": -0.0}}),
+        "trials.success_axis_rad",
+    );
+    // Tool ranges: bounded translation, angles at most pi.
+    check(
+        serde_json::json!({"data": {"tool_range": {"max_translation_m": 5.0}}}),
+        "data.tool_range.max_translation_m",
+    );
+    check(
+        serde_json::json!({"trials": {"tool_range": {"max_angle_rad": 4.0}}}),
+        "trials.tool_range.max_angle_rad",
+    );
+    check(
+        serde_json::json!({"trials": {"tool_range": {"max_translation_m": 1e300}}}),
+        "trials.tool_range.max_translation_m",
+    );
+    // At the bounds: taken.
+    let edge = preset
+        .patched(serde_json::json!({"trials": {"success_position_m": 0.1, "success_axis_rad": std::f64::consts::FRAC_PI_4,
+            "tool_range": {"max_translation_m": 1.0, "max_angle_rad": std::f64::consts::PI}},
+            "tool_input_scales": {"rotation": 100.0}}))
+        .unwrap();
+    edge.validate(&arm).unwrap();
+}
