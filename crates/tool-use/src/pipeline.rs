@@ -192,7 +192,7 @@ impl ToolInputScales {
                 return Err(ToolUseError::config(
                     format!("tool_input_scales.{f}"),
                     format!(
-                        "must be finite, > 0 and at most {}, got {s}",
+                        "must be finite, > 0 and at most {}, got {s:?}",
                         Self::MAX_SCALE
                     ),
                 ));

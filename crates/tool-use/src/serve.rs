@@ -317,10 +317,16 @@ fn range_of(
 ) -> Result<RangeCheck, ToolUseError> {
     let check = check_tool_pose(pose, range)?;
     if strict && let Some(x) = check.outside.first() {
+        // Components 0-2 are the translation (m), 3-5 the angles (rad).
+        let unit = if x.field.as_str() < "tool_pose[3]" {
+            "m"
+        } else {
+            "rad"
+        };
         return Err(ToolUseError::input(
             x.field.clone(),
             format!(
-                "{} outside the trained range [-{}, {}] (refused under --strict)",
+                "{} {unit} outside the trained range [-{}, {}] (refused under --strict)",
                 x.value, x.limit, x.limit
             ),
         ));

@@ -244,7 +244,7 @@ impl SuccessRule {
             if !(v.is_finite() && v > 0.0 && v <= max) {
                 return Err(ToolUseError::config(
                     format!("{prefix}.{f}"),
-                    format!("must be finite, > 0 and at most {max} {unit}, got {v}"),
+                    format!("must be finite, > 0 and at most {max} {unit}, got {v:?}"),
                 ));
             }
         }

@@ -266,6 +266,13 @@ fn small_samples(arms: &BimanualArms) -> Vec<tool_use::bimanual::BimanualSample>
 #[test]
 fn the_grasp_command_reads_a_bimanual_model_and_prints_both_hands() {
     let (arms, _, model) = small_model();
+    let model = model
+        .with_domain(tool_use::ModelDomain {
+            tool: tool(),
+            tool_range: range(),
+            judge: tool_use::trials::SuccessRule::standard(),
+        })
+        .unwrap();
     let dir = std::env::temp_dir().join(format!("tool-use-bimanual-cmd-{}", std::process::id()));
     let path = dir.join("bimanual.json");
     model.save(&arms, &path).unwrap();
@@ -286,6 +293,28 @@ fn the_grasp_command_reads_a_bimanual_model_and_prints_both_hands() {
         }
         assert!(v["separation_m"].as_f64().unwrap().is_finite());
         assert_eq!(v["stick"].as_array().unwrap().len(), 2);
+        // The verdict: each hand's errors re-measured against the placed stick by hand, and
+        // the bimanual rule (both within 1 cm and 5 deg, thumbs allowed, 0.1 m apart).
+        let verdict = &v["verdict"];
+        let ends: Vec<[f64; 3]> = serde_json::from_value(v["stick"].clone()).unwrap();
+        let (a, b) = (DVec3::from(ends[0]), DVec3::from(ends[1]));
+        let mut hands_ok = true;
+        for hand in Hand::BOTH {
+            let (g, _) = arms.arm(hand).grasp_of(arms.part(hand, &q)).unwrap();
+            let t = ((g.position - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            let dist = g.position.distance(a + t * (b - a));
+            let h = &verdict[hand.name()];
+            let got = h["position_error_m"].as_f64().unwrap();
+            assert!((got - dist).abs() < 1e-9, "{got} vs {dist}");
+            let within = dist <= 0.01 && h["axis_error_rad"].as_f64().unwrap() <= 5f64.to_radians();
+            assert_eq!(h["within_tolerances"], within);
+            hands_ok &= within && h["thumb_allowed"] == true;
+        }
+        let separation = verdict["separation_m"].as_f64().unwrap();
+        assert!((separation - v["separation_m"].as_f64().unwrap()).abs() < 1e-9);
+        assert_eq!(verdict["separated"], separation >= 0.1);
+        assert_eq!(verdict["success"], hands_ok && separation >= 0.1, "{v}");
+        assert_eq!(v["success"], verdict["success"]);
     }
     // 7 angles for a bimanual model: an error naming the line.
     let (ok, _, stderr) = crate::grasp_command::run(
