@@ -316,6 +316,31 @@ fn the_grasp_command_reads_a_bimanual_model_and_prints_both_hands() {
         assert_eq!(verdict["success"], hands_ok && separation >= 0.1, "{v}");
         assert_eq!(v["success"], verdict["success"]);
     }
+    // --trajectory through the library the binary calls: one line per step of Eq. 7-8 with
+    // both arms' 14 angles and the 12 states, then the same answer as without.
+    let served = tool_use::serve::ServedModel::Bimanual {
+        arms: Box::new(arms.clone()),
+        model: Box::new(model.clone()),
+    };
+    let request = format!("{{\"tool_pose\":{pose:?}}}");
+    let mut lines = Vec::new();
+    let opts = tool_use::serve::ServeOptions {
+        strict: true,
+        trajectory: true,
+    };
+    served
+        .respond(1, &request, &opts, &mut |l| lines.push(l))
+        .unwrap();
+    let answer: serde_json::Value = serde_json::from_str(lines.last().unwrap()).unwrap();
+    let first: serde_json::Value = serde_json::from_str(stdout.lines().next().unwrap()).unwrap();
+    assert_eq!(
+        answer, first,
+        "the same answer with and without the trajectory"
+    );
+    assert_eq!(lines.len() as u64 - 1, answer["steps"].as_u64().unwrap());
+    let last: serde_json::Value = serde_json::from_str(&lines[lines.len() - 2]).unwrap();
+    assert_eq!(last["q"], answer["q"]);
+    assert_eq!(last["grasp_tool"].as_array().unwrap().len(), 12);
     // 7 angles for a bimanual model: an error naming the line.
     let (ok, _, stderr) = crate::grasp_command::run(
         &path,
