@@ -26,6 +26,13 @@
 //!   train with; [`GraspAxisSequences`]: the sequences that teach a tool ELM the tool's thumb
 //!   morphology, for any tool; [`ExtraFamily`]: an extra sequence family as a config names it
 //!   (Gaussian or grasp-axis).
+//! - [`serve`]: a model file answering grasp requests (the `grasp` binary, `docs/grasp.md`),
+//!   every answer judged through FK against the tool the file records ([`ModelDomain`]);
+//! - [`pipeline`]: one arm preset and one tool ([`pipeline::ToolSpec`]: a stick or a wheel)
+//!   end to end, the library side of `cargo xtask tool-use`; [`ApproachConfig`]: the approach
+//!   sequences from the rest posture that both nets train with; [`GraspAxisSequences`]: the
+//!   sequences that teach a tool ELM the tool's thumb morphology, for any tool;
+//!   [`ExtraFamily`]: an extra sequence family as a config names it (Gaussian or grasp-axis).
 //!
 //! Deliberately ignored: the paper's protocols (they live in `hysteresis-experiments`),
 //! dynamics and contact (a grasp is a hand pose), plotting.
@@ -64,7 +71,9 @@
 //! ```
 //!
 //! # Features
-//! None. The crates whose types appear in the API are re-exported (`faer`, `glam`, `rand`,
+//! `cli` (default): the `grasp` binary (`cargo run --release -p tool-use --bin grasp -- --model
+//! FILE`), with its command-line dependencies clap and anyhow; a library user that needs no
+//! binary turns default features off and compiles neither. The crates whose types appear in the API are re-exported (`faer`, `glam`, `rand`,
 //! `rand_chacha`, `icub_kinematics`, `state_prediction`, `stick_tool`).
 
 pub mod along_axis;
@@ -75,6 +84,7 @@ pub mod bimanual;
 pub mod choose;
 pub mod coupled;
 pub mod data;
+pub mod domain;
 mod error;
 pub mod families;
 pub mod grasp_axis;
@@ -82,13 +92,17 @@ pub mod graspability;
 pub mod patch;
 pub mod pipeline;
 pub mod placement;
+pub mod serve;
 pub mod trials;
 
 pub use along_axis::AlongAxisSequences;
 pub use approach::ApproachConfig;
 pub use arm::{ArmDescription, BodyFrame, FamilyClassifier, HandAxes};
 pub use arm_file::{ArmSource, ArmSpec, FamiliesSpec};
-pub use coupled::{CoupledConfig, CoupledModel, FineIk, FineIkConfig, GraspOutcome};
+pub use coupled::{
+    CoupledConfig, CoupledModel, FineIk, FineIkConfig, GraspOutcome, GraspStage, GraspStep,
+};
+pub use domain::ModelDomain;
 pub use error::ToolUseError;
 pub use families::ExtraFamily;
 pub use grasp_axis::GraspAxisSequences;

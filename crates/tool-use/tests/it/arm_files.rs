@@ -414,3 +414,61 @@ fn setup_of_an_arm_file_chooses_what_it_leaves_open_and_records_it() {
     assert_eq!(src.spec.name, "ur5");
     assert_eq!(src.spec.turn_centres_rad.as_ref(), Some(centres));
 }
+
+#[test]
+fn a_model_of_an_arm_file_is_served_from_the_model_file_alone() {
+    let ur5 = fixtures().join("arms/ur5.json");
+    let patch = serde_json::json!({
+        "placement": {
+            "stick_centre_m": [0.45, -0.2, 0.4],
+            "tool_x_in_root": [0.0, -1.0, 0.0],
+            "tool_z_in_root": [0.0, 0.0, 1.0]
+        },
+        "seeds": [1],
+        "data": {"n_samples": 120},
+        "tool_net": {"elm": {"n_hidden": 60}},
+        "ik_net": {"elm": {"n_hidden": 60}},
+        "ik_refinement": null
+    });
+    let s = tool_use::pipeline::setup(ur5.to_str().unwrap(), "stick", Some(patch)).unwrap();
+    let (samples, _) = tool_use::pipeline::generate_data(&s.cfg, &s.arm).unwrap();
+    let model = tool_use::pipeline::train(&s.cfg, &s.arm, &samples, 1).unwrap();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("arm_files_served");
+    let path = dir.join("ur5_model.json");
+    model.save(&s.arm, &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["version"], 4);
+    assert_eq!(v["arm"], "ur5");
+    // The file holds the arm file's contents with the chosen rest posture and windows, and the
+    // URDF's text: nothing on disk is needed to serve it.
+    let described: ArmSource = serde_json::from_value(v["arm_description"].clone()).unwrap();
+    assert_eq!(described, *s.arm.source().unwrap());
+    assert!(described.urdf_text.contains("shoulder_pan_joint"));
+    let served = tool_use::serve::ServedModel::from_json(&text).unwrap();
+    let tool_use::serve::ServedModel::OneArm { arm, .. } = &served else {
+        panic!("a one-arm model")
+    };
+    assert_eq!(arm.limits(), s.arm.limits());
+    assert_eq!(arm.rest_posture(), s.arm.rest_posture());
+    let mut lines = Vec::new();
+    served
+        .respond(
+            1,
+            r#"{"tool_pose": [0.01, 0, 0, 0, 0, 0.05]}"#,
+            &tool_use::serve::ServeOptions::default(),
+            &mut |l| lines.push(l),
+        )
+        .unwrap();
+    let answer: serde_json::Value = serde_json::from_str(&lines[0]).unwrap();
+    // The verdict is there, and it is the FK's: recompute the hand from q.
+    assert!(answer["success"].is_boolean());
+    let q: Vec<f64> = serde_json::from_value(answer["q"].clone()).unwrap();
+    let (hand, _) = s.arm.grasp_of(&q).unwrap();
+    let pos: [f64; 3] = serde_json::from_value(answer["position"].clone()).unwrap();
+    assert!((hand.position - glam::DVec3::from_array(pos)).length() < 1e-12);
+    // A description that names another arm than the file's `arm` is refused.
+    let mut bad = v.clone();
+    bad["arm"] = serde_json::json!("panda");
+    assert!(tool_use::serve::ServedModel::from_json(&bad.to_string()).is_err());
+}

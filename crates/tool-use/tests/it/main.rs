@@ -5,6 +5,7 @@ mod arm_files;
 mod bimanual;
 mod families;
 mod grasp_command;
+mod grasp_verdict;
 mod panda;
 mod pipeline;
 mod tools;
