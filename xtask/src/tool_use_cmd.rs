@@ -438,6 +438,30 @@ fn report(
             100.0 * m.converged_rate,
         );
     }
+    if runs.iter().any(|r| r.corners.is_some()) {
+        let _ = writeln!(
+            s,
+            "\nAt the 64 corners of the tool-pose range (s and theta each at +- their bound), \
+             from rest, judged the same way:\n\n| seed | oracle reaches | success (of those) | \
+             success (all) | median / mean (cm) | mean axis (deg) |\n|---|---:|---:|---:|---:|---:|"
+        );
+        for r in runs {
+            if let Some(c) = &r.corners {
+                let m = &c.summary;
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.0}% | {:.1}% | {:.1}% | {:.2} / {:.2} | {:.2} |",
+                    r.seed,
+                    100.0 * m.oracle_reach_rate,
+                    100.0 * m.success_rate,
+                    100.0 * m.success_rate_all,
+                    m.median_position_cm,
+                    m.mean_position_cm,
+                    m.mean_axis_deg,
+                );
+            }
+        }
+    }
     let rates = |runs: &[pipeline::AttractorRun], f: fn(&pipeline::AttractorRun) -> f64| {
         runs.iter()
             .map(|a| format!("{:.0}%", 100.0 * f(a)))

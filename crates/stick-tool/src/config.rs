@@ -124,6 +124,29 @@ impl ToolConfigRange {
         ToolConfig { s, theta }
     }
 
+    /// The number of corners of the box: 2^6 = 64.
+    pub const N_CORNERS: usize = 64;
+
+    /// Corner `index` of the box (0..[`ToolConfigRange::N_CORNERS`], taken modulo it): bit k
+    /// of `index` gives component k (s1, s2, s3, θ1, θ2, θ3) its sign, 0 the lower bound, 1 the
+    /// upper.
+    ///
+    /// ```
+    /// let r = stick_tool::ToolConfigRange { max_translation_m: 0.03, max_angle_rad: 0.2 };
+    /// assert_eq!(r.corner(0).to_array(), [-0.03, -0.03, -0.03, -0.2, -0.2, -0.2]);
+    /// assert_eq!(r.corner(0b100001).to_array(), [0.03, -0.03, -0.03, -0.2, -0.2, 0.2]);
+    /// assert!((0..64).all(|i| r.contains(&r.corner(i))));
+    /// ```
+    pub fn corner(&self, index: usize) -> ToolConfig {
+        let i = index % Self::N_CORNERS;
+        let v = |k: usize, h: f64| if (i >> k) & 1 == 1 { h } else { -h };
+        let (t, a) = (self.max_translation_m, self.max_angle_rad);
+        ToolConfig {
+            s: DVec3::new(v(0, t), v(1, t), v(2, t)),
+            theta: DVec3::new(v(3, a), v(4, a), v(5, a)),
+        }
+    }
+
     /// Whether `config` lies in the box (with a tolerance of 1e-12).
     pub fn contains(&self, config: &ToolConfig) -> bool {
         let tol = 1e-12;

@@ -31,7 +31,7 @@ use crate::domain::ModelDomain;
 use crate::error::finite_vec;
 use crate::trials::{
     GraspTrial, GraspTrialConfig, GraspTrialSummary, HandOnTool, StartPostures, SuccessRule,
-    judge_outcome, oracle_solver,
+    TrialPoses, judge_outcome, oracle_solver,
 };
 use crate::{ArmDescription, CoupledConfig, GraspOutcome, Placement, ToolUseError};
 
@@ -774,6 +774,32 @@ pub fn run_trials(
     cfg: &GraspTrialConfig,
     starts: &StartPostures,
 ) -> Result<Vec<BimanualTrial>, ToolUseError> {
+    run_trials_at(model, arms, tool, cfg, starts, TrialPoses::Drawn)
+}
+
+/// Bimanual trials at the 64 corners of `cfg.tool_range`, as
+/// [`crate::trials::run_corner_trials`] for one arm.
+///
+/// # Errors
+/// As [`run_trials`].
+pub fn run_corner_trials(
+    model: &BimanualModel,
+    arms: &BimanualArms,
+    tool: &BimanualStick,
+    cfg: &GraspTrialConfig,
+    starts: &StartPostures,
+) -> Result<Vec<BimanualTrial>, ToolUseError> {
+    run_trials_at(model, arms, tool, cfg, starts, TrialPoses::Corners)
+}
+
+fn run_trials_at(
+    model: &BimanualModel,
+    arms: &BimanualArms,
+    tool: &BimanualStick,
+    cfg: &GraspTrialConfig,
+    starts: &StartPostures,
+    poses: TrialPoses,
+) -> Result<Vec<BimanualTrial>, ToolUseError> {
     for hand in Hand::BOTH {
         cfg.validate("bimanual_trials", arms.arm(hand).dof())?;
     }
@@ -783,12 +809,10 @@ pub fn run_trials(
         oracle_solver(&arms.right, cfg),
     ];
     let views = [tool.hand(Hand::Left), tool.hand(Hand::Right)];
-    (0..cfg.n_trials)
+    (0..poses.count(cfg))
         .into_par_iter()
         .map(|i| {
-            let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-            rng.set_stream(i as u64);
-            let p = cfg.tool_range.sample(&mut rng);
+            let (mut rng, p) = poses.pose(cfg, i);
             let q0 = match starts {
                 StartPostures::Rest => arms.rest_posture(),
                 StartPostures::OneOf(qs) => qs[rng.random_range(0..qs.len())].clone(),

@@ -580,11 +580,36 @@ pub fn attractor_runs(
 /// 1000): 0.6 m, between the presets' sticks (0.4-0.5 m) and the wheel's rim (1.13 m).
 pub const LARGE_TOOL_M: f64 = 0.6;
 
-/// The tool pose range of the presets: +-3 cm, +-10 deg.
+/// The tool pose range the presets serve and test: +-3 cm, +-10 deg.
 fn preset_range() -> ToolConfigRange {
     ToolConfigRange {
         max_translation_m: 0.03,
         max_angle_rad: 10f64.to_radians(),
+    }
+}
+
+/// How much wider than the served range the presets' training data reach: 1.5 times each
+/// half-width. With data on the served range itself the range's corners (every component at
+/// its bound) lay at the data's edge: on the Panda's stick 45-62% of the 64 corner trials
+/// succeeded against 100% of the uniform ones; with the data 1.3 times wider 89-91%, 1.5 times
+/// 97-100% (`docs/arms.md`).
+pub const DATA_RANGE_FACTOR: f64 = 1.5;
+
+/// The tool-pose range a model of `cfg` serves, recorded in its file's domain: the trials'
+/// range within the data's (each half-width the smaller of the two), so that a pose called
+/// inside it lies inside what the model was trained on and tested over.
+pub fn served_range(cfg: &PipelineConfig) -> ToolConfigRange {
+    ToolConfigRange {
+        max_translation_m: cfg
+            .trials
+            .tool_range
+            .max_translation_m
+            .min(cfg.data.tool_range.max_translation_m),
+        max_angle_rad: cfg
+            .trials
+            .tool_range
+            .max_angle_rad
+            .min(cfg.data.tool_range.max_angle_rad),
     }
 }
 
@@ -612,7 +637,10 @@ impl PipelineConfig {
     ///   on the Panda), tool y (12 o'clock) up, its axis toward the robot. A polyline is placed
     ///   as the stick: its tool frame is the stick's (on an iCub tool x along the robot's right,
     ///   z up).
-    /// - Tool poses within +-3 cm and +-10 deg; 1000 samples for a stick, 1500 for the wheel
+    /// - Tool poses served and tested within +-3 cm and +-10 deg (the trials, the model file's
+    ///   domain), the data drawn from [`DATA_RANGE_FACTOR`] (1.5) times that range, +-4.5 cm
+    ///   and +-15 deg, so that the served range's corners lie inside the data; the trials also
+    ///   at the range's 64 corners; 1000 samples for a stick, 1500 for the wheel
     ///   (seed 11).
     /// - The tool ELM: the preset of [`crate::coupled::tool_net_preset`] with R = 700 for a
     ///   stick and 1000 for the wheel (a rim of 1.13 m against a stick of 0.4-0.5 m), W_in
@@ -681,6 +709,10 @@ impl PipelineConfig {
     /// attractor runs), which hold for every arm.
     pub fn defaults(tool: ToolSpec) -> Self {
         let range = preset_range();
+        let data_range = ToolConfigRange {
+            max_translation_m: DATA_RANGE_FACTOR * range.max_translation_m,
+            max_angle_rad: DATA_RANGE_FACTOR * range.max_angle_rad,
+        };
         let mut tool_net = crate::coupled::tool_net_preset();
         let wheel = matches!(tool, ToolSpec::Wheel(_));
         let large = match &tool {
@@ -699,7 +731,7 @@ impl PipelineConfig {
             placement: Placement::paper(),
             data: GraspDataConfig {
                 n_samples: if large { 1500 } else { 1000 },
-                ..GraspDataConfig::standard(range, 11)
+                ..GraspDataConfig::standard(data_range, 11)
             },
             tool_net,
             tool_input_scales: Some(ToolInputScales::standard()),
@@ -846,15 +878,11 @@ pub fn train(
     let postures = samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>();
     let ik_net =
         crate::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
-    #[allow(
-        clippy::clone_on_copy,
-        reason = "a tool given as a polyline will not be Copy"
-    )]
     let model = CoupledModel::new(tool_net, ik_net, cfg.placement, cfg.coupled, arm)?
         .with_tool_outline(cfg.tool.outline(&ToolConfig::NOMINAL))
         .with_domain(crate::ModelDomain {
             tool: cfg.tool.clone(),
-            tool_range: cfg.data.tool_range,
+            tool_range: served_range(cfg),
             judge: cfg.trials.rule(),
         })?;
     model.with_trained_fine_ik(cfg.ik_refinement.as_ref(), &hands, &postures, seed)
@@ -928,6 +956,20 @@ pub struct SeedRun {
     pub summary: GraspTrialSummary,
     /// Every trial, with the hand's FK position and axis in the root frame.
     pub trials: Vec<GraspTrial>,
+    /// The trials at the 64 corners of the trained range ([`crate::trials::run_corner_trials`],
+    /// from rest), if `trials.corners`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corners: Option<CornerRun>,
+}
+
+/// The corner trials of one network seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CornerRun {
+    /// Their summary.
+    #[serde(flatten)]
+    pub summary: GraspTrialSummary,
+    /// Every trial.
+    pub trials: Vec<GraspTrial>,
 }
 
 /// The grasp data of a run.
@@ -943,7 +985,7 @@ pub fn generate_data(
 }
 
 /// The grasp trials of one trained model from the rest posture (trial seed `trials.seed +
-/// seed`).
+/// seed`), and at the range's corners if `trials.corners`.
 ///
 /// # Errors
 /// The trials' errors.
@@ -959,9 +1001,25 @@ pub fn run_trials(
     };
     let trials =
         crate::trials::run_grasp_trials(model, arm, &cfg.tool, &trials_cfg, &StartPostures::Rest)?;
+    let corners = if cfg.trials.corners {
+        let trials = crate::trials::run_corner_trials(
+            model,
+            arm,
+            &cfg.tool,
+            &trials_cfg,
+            &StartPostures::Rest,
+        )?;
+        Some(CornerRun {
+            summary: GraspTrialSummary::of(&trials),
+            trials,
+        })
+    } else {
+        None
+    };
     Ok(SeedRun {
         seed,
         summary: GraspTrialSummary::of(&trials),
         trials,
+        corners,
     })
 }

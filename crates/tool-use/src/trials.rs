@@ -86,10 +86,16 @@ pub struct GraspTrialConfig {
     pub success_axis_rad: f64,
     /// The oracle.
     pub oracle: OracleConfig,
+    /// Also run one trial at each of the 64 corners of `tool_range` ([`run_corner_trials`],
+    /// reported apart from the uniform draws); true in the presets, false where a config file
+    /// written before the field omits it.
+    #[serde(default)]
+    pub corners: bool,
 }
 
 impl GraspTrialConfig {
-    /// 100 trials over `tool_range`, success within 1 cm and 5 degrees, the standard oracle.
+    /// 100 trials over `tool_range`, success within 1 cm and 5 degrees, the standard oracle, and
+    /// the 64 corner trials.
     pub fn standard(tool_range: ToolConfigRange, seed: u64) -> Self {
         Self {
             n_trials: 100,
@@ -98,6 +104,7 @@ impl GraspTrialConfig {
             success_position_m: 0.01,
             success_axis_rad: 5f64.to_radians(),
             oracle: OracleConfig::standard(),
+            corners: true,
         }
     }
 
@@ -359,15 +366,80 @@ pub fn run_grasp_trials<T: Tool + Sync>(
     cfg: &GraspTrialConfig,
     starts: &StartPostures,
 ) -> Result<Vec<GraspTrial>, ToolUseError> {
+    run_at(model, arm, tool, cfg, starts, TrialPoses::Drawn)
+}
+
+/// Trials at the 64 corners of `cfg.tool_range` (corner i as [`ToolConfigRange::corner`]),
+/// the hardest poses of the trained range, each from a start drawn on stream
+/// [`CORNER_STREAM`] + i (the rest posture for [`StartPostures::Rest`]); judged as
+/// [`run_grasp_trials`]'s. `cfg.n_trials` and `cfg.corners` are not read.
+///
+/// # Errors
+/// As [`run_grasp_trials`].
+pub fn run_corner_trials<T: Tool + Sync>(
+    model: &CoupledModel,
+    arm: &ArmDescription,
+    tool: &T,
+    cfg: &GraspTrialConfig,
+    starts: &StartPostures,
+) -> Result<Vec<GraspTrial>, ToolUseError> {
+    run_at(model, arm, tool, cfg, starts, TrialPoses::Corners)
+}
+
+/// The ChaCha8 streams of the corner trials start here (the drawn trials use 0..n).
+pub const CORNER_STREAM: u64 = 1 << 32;
+
+/// Where a set of trials takes its tool poses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum TrialPoses {
+    /// `n_trials` draws, uniform in the range, trial i on stream i.
+    Drawn,
+    /// The range's 64 corners, corner i on stream [`CORNER_STREAM`] + i.
+    Corners,
+}
+
+impl TrialPoses {
+    /// The number of trials.
+    pub(crate) fn count(self, cfg: &GraspTrialConfig) -> usize {
+        match self {
+            Self::Drawn => cfg.n_trials,
+            Self::Corners => ToolConfigRange::N_CORNERS,
+        }
+    }
+
+    /// Trial `i`'s generator (seeded, on its stream) and tool pose (drawn from it first for
+    /// [`TrialPoses::Drawn`], so the start posture is drawn after it).
+    pub(crate) fn pose(self, cfg: &GraspTrialConfig, i: usize) -> (ChaCha8Rng, ToolConfig) {
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        match self {
+            Self::Drawn => {
+                rng.set_stream(i as u64);
+                let p = cfg.tool_range.sample(&mut rng);
+                (rng, p)
+            }
+            Self::Corners => {
+                rng.set_stream(CORNER_STREAM + i as u64);
+                (rng, cfg.tool_range.corner(i))
+            }
+        }
+    }
+}
+
+fn run_at<T: Tool + Sync>(
+    model: &CoupledModel,
+    arm: &ArmDescription,
+    tool: &T,
+    cfg: &GraspTrialConfig,
+    starts: &StartPostures,
+    poses: TrialPoses,
+) -> Result<Vec<GraspTrial>, ToolUseError> {
     cfg.validate("grasp_trials", arm.dof())?;
     starts.check(|what, q| arm.check_input(what, q))?;
     let oracle_solver = oracle_solver(arm, cfg);
-    (0..cfg.n_trials)
+    (0..poses.count(cfg))
         .into_par_iter()
         .map(|i| {
-            let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-            rng.set_stream(i as u64);
-            let p = cfg.tool_range.sample(&mut rng);
+            let (mut rng, p) = poses.pose(cfg, i);
             let q0 = match starts {
                 StartPostures::Rest => arm.rest_posture().to_vec(),
                 StartPostures::OneOf(qs) => qs[rng.random_range(0..qs.len())].clone(),

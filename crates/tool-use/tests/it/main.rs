@@ -3,6 +3,7 @@
 
 mod arm_files;
 mod bimanual;
+mod corners;
 mod families;
 mod grasp_command;
 mod grasp_verdict;
