@@ -472,3 +472,58 @@ fn a_model_of_an_arm_file_is_served_from_the_model_file_alone() {
     bad["arm"] = serde_json::json!("panda");
     assert!(tool_use::serve::ServedModel::from_json(&bad.to_string()).is_err());
 }
+
+#[test]
+fn mutated_arm_files_and_urdfs_are_errors_not_panics() {
+    use std::panic::{AssertUnwindSafe, catch_unwind};
+    let source = ArmSource::load(&fixtures().join("arms/ur5.json")).unwrap();
+    let spec = serde_json::to_value(&source.spec).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(26);
+    let tokens = ["NaN", "-", "1e999", "<", "\"", "0", "inf", ""];
+    let (mut built, mut panics) = (0, 0);
+    let n = 2000;
+    for i in 0..n {
+        let mut s = source.clone();
+        if i % 2 == 0 {
+            // The URDF's text: a token at a random place, or cut short.
+            let text = &mut s.urdf_text;
+            let at = rng.random_range(0..text.len());
+            let at = (0..=at).rev().find(|k| text.is_char_boundary(*k)).unwrap();
+            if rng.random_range(0..4) == 0 {
+                text.truncate(at);
+            } else {
+                text.insert_str(at, tokens[rng.random_range(0..tokens.len())]);
+            }
+        } else {
+            // A key of the arm file replaced by another JSON value.
+            let mut v = spec.clone();
+            let keys: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+            let key = &keys[rng.random_range(0..keys.len())];
+            v[key.as_str()] = [
+                serde_json::json!(null),
+                serde_json::json!(1e308),
+                serde_json::json!("x"),
+                serde_json::json!([f64::MAX, 0, 0]),
+                serde_json::json!({"kind": "single", "name": ""}),
+                serde_json::json!([
+                    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [1e6, 1e6, 1e6, 1e6, 1e6, 1e6]
+                ]),
+            ][rng.random_range(0..6)]
+            .clone();
+            match serde_json::from_value::<ArmSpec>(v) {
+                Ok(spec) => s.spec = spec,
+                Err(_) => continue,
+            }
+        }
+        match catch_unwind(AssertUnwindSafe(|| s.build().map(|a| a.dof()))) {
+            Ok(Ok(_)) => built += 1,
+            Ok(Err(e)) => assert!(!e.to_string().is_empty()),
+            Err(_) => panics += 1,
+        }
+    }
+    assert_eq!(panics, 0, "{panics} of {n} mutated arms panicked");
+    // Not vacuous: some mutations leave a valid arm (a comment's digit, an ignored key), most
+    // do not.
+    assert!(built > 0 && built < n, "{built} built");
+}

@@ -443,8 +443,12 @@ fn mutated_model_files_and_requests_never_panic() {
         ..CoupledConfig::standard()
     };
     let (arm, model, _) = train_small(12, 6, config);
-    let text = model.to_json(arm.name(), std::path::Path::new("")).unwrap();
+    // The file as `save` writes it: with the arm's description (its arm file and URDF).
+    let text = model
+        .to_json_with_arm(&arm, std::path::Path::new(""))
+        .unwrap();
     let base: Value = serde_json::from_str(&text).unwrap();
+    assert!(base.get("arm_description").is_some());
     let served_ok = ServedModel::from_json(&text).unwrap();
     let request: Value = serde_json::from_str(&format!(
         r#"{{"tool_pose":[0.005,0,0,0,0.02,0],"q0":{:?}}}"#,
