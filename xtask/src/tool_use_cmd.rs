@@ -196,7 +196,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         &format!(
             "The {} ELM of the coupled model (seed {first}, its D1 the grasps the arm reaches): runs \
              from random starts and its flow, the tool frame from above (x-y) and the side (x-z)",
-            cfg.tool.name()
+            tool_stem(tool_name)
         ),
         &out.join("figures/attractor.svg"),
     )?;
@@ -206,12 +206,12 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         &format!(
             "A {} ELM on the whole tool's D1 (seed {first}, no arm): runs from random starts and \
              its flow, the tool frame from above (x-y) and the side (x-z)",
-            cfg.tool.name()
+            tool_stem(tool_name)
         ),
         &out.join("figures/whole_tool_attractor.svg"),
     )?;
     let figure = "figures/arm_on_tool.svg";
-    draw(&arm, &cfg, &runs[0], &out.join(figure))?;
+    draw(&arm, &tool_stem(tool_name), &runs[0], &out.join(figure))?;
     let results = Results {
         arm: arm.name(),
         base_link: arm.chain().base_link(),
@@ -244,7 +244,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
 
 /// The arm on the tool: the rest posture and the first successful trials of the first seed,
 /// each with its tool placed.
-fn draw(arm: &ArmDescription, cfg: &PipelineConfig, run: &SeedRun, path: &Path) -> Result<()> {
+fn draw(arm: &ArmDescription, tool: &str, run: &SeedRun, path: &Path) -> Result<()> {
     let colors = [(31, 119, 180), (44, 160, 44), (214, 39, 40)];
     let mut poses = vec![ArmPose {
         arm: 0,
@@ -270,7 +270,7 @@ fn draw(arm: &ArmDescription, cfg: &PipelineConfig, run: &SeedRun, path: &Path) 
         title: format!(
             "{} holding the {} (network seed {}, FK)",
             arm.name(),
-            cfg.tool.name(),
+            tool,
             run.seed
         ),
         poses,

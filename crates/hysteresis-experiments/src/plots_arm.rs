@@ -138,8 +138,8 @@ impl View {
 
     fn caption(self) -> &'static str {
         match self {
-            Self::Front => "view along +x (from the -x side; the iCub's front)",
-            Self::Side => "view along +y (from the -y side; the iCub's left)",
+            Self::Front => "view along +x (from the root frame's -x side: on the iCub, its front)",
+            Self::Side => "view along +y (from the root frame's -y side: on the iCub, its left)",
         }
     }
 
