@@ -89,14 +89,14 @@ pub fn bimanual_tool_net() -> SpConfig {
     sp
 }
 
-/// Each arm's IK ELM: the embodied IK ELM ([`crate::embodied::embodied_ik_net`]: the paper's 7
+/// Each arm's IK ELM: the embodied IK ELM ([`tool_use::pipeline::embodied_ik_net`]: the paper's 7
 /// local sequences, dt = 1, alpha = 1e-6) with R = 300. The 7-joint arm on a 15 cm zone needs
 /// less than the 10-joint arm on the embodied stick: R = 300 reaches the grasps as R = 500 and
 /// 800 do (5 seeds: success 98.9-100% of the oracle-reachable trials, medians 0.05-0.07 cm
 /// against 0.04-0.06 cm at R = 500) for half the training (`docs/REPRODUCTION.md`, "Both
 /// arms").
 pub fn bimanual_ik_net() -> SpConfig {
-    let mut sp = crate::embodied::embodied_ik_net();
+    let mut sp = tool_use::pipeline::embodied_ik_net();
     sp.elm = sp.elm.with_n_hidden(300);
     sp
 }
@@ -118,7 +118,7 @@ impl BimanualConfig {
             data: GraspDataConfig::standard(tool_range, 31),
             tool_net: bimanual_tool_net(),
             ik_net: bimanual_ik_net(),
-            ik_wide_family: Some(crate::embodied::ik_wide_family()),
+            ik_wide_family: Some(tool_use::pipeline::ik_wide_family()),
             approach: ApproachConfig::standard(),
             coupled: CoupledConfig::standard(),
             trials: GraspTrialConfig::standard(tool_range, 41),

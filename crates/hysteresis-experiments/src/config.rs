@@ -5,12 +5,12 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use state_prediction::SpConfig;
 use tool_use::ArmDescription;
+use tool_use::pipeline::PipelineConfig;
 use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 
 use crate::ExperimentError;
 use crate::bimanual::BimanualConfig;
 use crate::dataset::ToolDataConfig;
-use crate::embodied::EmbodiedConfig;
 use crate::fig5::Fig5Config;
 use crate::fig6::Fig6Config;
 use crate::fig7::Fig7Config;
@@ -99,9 +99,14 @@ pub struct ExperimentConfig {
     pub table1: Table1Config,
     /// Fig. 9 left: the tool-ELM training variants compared, how one is chosen, the protocol.
     pub hysteresis: HysteresisConfig,
-    /// Tool use on the arm: the embodied stick, the coupled model's data and nets, the grasp
-    /// trials and Fig. 9 left on the arm (not in the paper's protocols; `docs/REPRODUCTION.md`).
-    pub tool_use: EmbodiedConfig,
+    /// Tool use on the arm: the tool-use pipeline's config ([`PipelineConfig`], preset
+    /// [`PipelineConfig::embodied_icub`]: the embodied stick, the coupled model's data and nets,
+    /// the grasp trials and Fig. 9 left on the arm; not in the paper's protocols,
+    /// `docs/REPRODUCTION.md`). Its `seeds` are the network seeds (a file that sets only
+    /// `network_seeds` gets them here too); its `attractor` runs are not part of the
+    /// reproduction. A file's `tool_use.tool_range` sets `data.tool_range` and
+    /// `trials.tool_range` ([`tool_use::pipeline::expand_tool_range`]).
+    pub tool_use: PipelineConfig,
     /// Both arms on one stick: the bimanual stick, its data and nets, the bimanual grasp trials
     /// (not in the paper's protocols; `docs/REPRODUCTION.md`, "Both arms").
     pub bimanual: BimanualConfig,
@@ -192,14 +197,14 @@ impl ExperimentConfig {
             fig9_right: Fig9RightConfig::paper(),
             table1: Table1Config::paper(),
             hysteresis: HysteresisConfig::paper(),
-            tool_use: EmbodiedConfig::preset(),
+            tool_use: PipelineConfig::embodied_icub(),
             bimanual: BimanualConfig::preset(),
         }
     }
 
     /// The arm of the paper's pipeline (D2, Table 1, Fig. 9 right, Fig. 9 left through
     /// Eq. 7-8): the iCub left arm v2, torso blocked ([`ArmDescription::icub_left_v2`]). The
-    /// tool-use experiment picks its own ([`EmbodiedConfig::arm`]).
+    /// tool-use experiment names its own (`tool_use.arm`).
     ///
     /// # Errors
     /// The preset's loader errors (none in practice).
@@ -264,9 +269,41 @@ impl ExperimentConfig {
         self.fig8.validate("fig8")?;
         self.fig9_right.validate_for("fig9_right", arm)?;
         self.hysteresis.validate("hysteresis")?;
-        self.tool_use.validate("tool_use")?;
+        self.validate_tool_use()?;
         self.bimanual.validate("bimanual")?;
         self.table1.validate_for("table1", arm)
+    }
+
+    /// Checks `tool_use` against its own arm, as the pipeline does, each refused field named
+    /// under `tool_use.`; and what the reproduction needs of it: a stick, the trials from D2,
+    /// Fig. 9 left on the arm, the network seeds.
+    fn validate_tool_use(&self) -> Result<(), ExperimentError> {
+        let t = &self.tool_use;
+        let arm = tool_use::pipeline::arm(t).map_err(|e| prefixed("tool_use", e))?;
+        t.validate(&arm).map_err(|e| prefixed("tool_use", e))?;
+        crate::embodied::stick_of(t)?;
+        if !t.trials_from_d2 {
+            return Err(ExperimentError::config(
+                "tool_use.trials_from_d2",
+                "the report holds the trials from D2's postures: must be true",
+            ));
+        }
+        if t.sweep.is_none() {
+            return Err(ExperimentError::config(
+                "tool_use.sweep",
+                "the report holds Fig. 9 left on the arm: must be set",
+            ));
+        }
+        if t.seeds != self.network_seeds {
+            return Err(ExperimentError::config(
+                "tool_use.seeds",
+                format!(
+                    "the tool use runs on the network seeds {:?}, got {:?} (set network_seeds)",
+                    self.network_seeds, t.seeds
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Reads and validates a config file: JSON whose fields replace the paper preset's at
@@ -285,10 +322,46 @@ impl ExperimentConfig {
                 path: path.to_path_buf(),
                 source,
             })?;
+        let mut patch = patch;
+        if let Some(t) = patch.get_mut("tool_use") {
+            tool_use::pipeline::expand_tool_range(t, "tool_use.")
+                .map_err(|e| prefixed_in(e, path))?;
+        }
+        // The tool use runs on the network seeds unless the file says otherwise (and then
+        // `validate` holds it to them).
+        let seeds = patch.get("network_seeds").cloned();
+        if let (Some(seeds), Some(object)) = (seeds, patch.as_object_mut()) {
+            let tool_use = object
+                .entry("tool_use")
+                .or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
+            if let Some(t) = tool_use.as_object_mut() {
+                t.entry("seeds").or_insert(seeds);
+            }
+        }
         let cfg = tool_use::patch::patched(&Self::paper(), patch).map_err(|e| {
             ExperimentError::config(e.field, format!("{} (in {})", e.reason, path.display()))
         })?;
         cfg.validate()?;
         Ok(cfg)
+    }
+}
+
+/// A tool-use config error with its field under `prefix` (`tool_use.data.n_samples`).
+fn prefixed(prefix: &str, e: tool_use::ToolUseError) -> ExperimentError {
+    match e {
+        tool_use::ToolUseError::Config { field, reason } => {
+            ExperimentError::config(format!("{prefix}.{field}"), reason)
+        }
+        other => other.into(),
+    }
+}
+
+/// A config error of a file's patch, naming the file.
+fn prefixed_in(e: tool_use::ToolUseError, path: &Path) -> ExperimentError {
+    match e {
+        tool_use::ToolUseError::Config { field, reason } => {
+            ExperimentError::config(field, format!("{reason} (in {})", path.display()))
+        }
+        other => other.into(),
     }
 }

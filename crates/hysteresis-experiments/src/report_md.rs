@@ -525,7 +525,14 @@ fn tool_use_report(md: &mut String, results: &Results) {
     let t = &results.tool_use;
     let c = &results.config.tool_use;
     let p = &c.placement;
-    let m = &c.stick.morphology;
+    let Ok(stick) = crate::embodied::stick_of(c) else {
+        let _ = writeln!(
+            md,
+            "\n## Tool use on the arm\n\n(not on a stick: not reported)"
+        );
+        return;
+    };
+    let m = &stick.morphology;
     let _ = writeln!(
         md,
         "\n## Tool use on the arm (Eq. 6-8, judged through FK)\n\nThe coupled model on the \
@@ -542,7 +549,7 @@ fn tool_use_report(md: &mut String, results: &Results) {
         t.arm.joints.len(),
         t.arm.base_link,
         t.arm.tip_link,
-        c.stick.length_m,
+        stick.length_m,
         p.stick_centre_m.x,
         p.stick_centre_m.y,
         p.stick_centre_m.z,
@@ -555,14 +562,14 @@ fn tool_use_report(md: &mut String, results: &Results) {
             stick_tool::EndThumbs::Outward => "away from the middle",
         },
         m.end_thumbs,
-        c.tool_range.max_translation_m,
-        c.tool_range.max_angle_rad.to_degrees(),
+        c.data.tool_range.max_translation_m,
+        c.data.tool_range.max_angle_rad.to_degrees(),
         t.data.kept_by_family.iter().sum::<usize>(),
         t.data.draws,
         t.data.other_family,
         t.data.kept_by_family,
         t.arm.families.join(" / "),
-        c.d2_margin_m,
+        c.d2_margin_m.unwrap_or(0.0),
         t.d2_data.kept_by_family.iter().sum::<usize>(),
         t.d2_data.draws,
         t.d2_data.other_family,
@@ -627,12 +634,16 @@ fn tool_use_report(md: &mut String, results: &Results) {
             );
         }
     }
+    let sweep = c
+        .sweep
+        .clone()
+        .unwrap_or_else(tool_use::arm_sweep::ArmSweepConfig::standard);
     let _ = writeln!(
         md,
         "\n### Fig. 9 left on the arm\n\nThe tool ELM's e_1 imposed and ramped over the embodied \
          stick and back ({} points, {} steps each, {} sweeps) while both nets run; the arm's grasp \
          axis through FK. A loop of the paper's kind flips beyond +-{:.4} m both ways.\n",
-        c.sweep.ramp_points, c.sweep.steps_per_point, c.sweep.repeats, m.indifference_half_width_m
+        sweep.ramp_points, sweep.steps_per_point, sweep.repeats, m.indifference_half_width_m
     );
     let _ = writeln!(
         md,

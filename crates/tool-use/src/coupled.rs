@@ -407,6 +407,29 @@ pub fn tool_to_root_map(placement: Placement) -> impl Fn(&[f64], &mut [f64]) {
     }
 }
 
+/// Boxes `trial` (of an IK ELM of `arm`) in the arm's joint limits.
+///
+/// # Errors
+/// A state-prediction error for a trial of another state size than the arm's joints.
+pub(crate) fn box_trial(
+    arm: &ArmDescription,
+    trial: &mut state_prediction::Trial<'_>,
+) -> Result<(), ToolUseError> {
+    let (lo, hi) = arm.joint_box();
+    trial.set_state_box(&lo, &hi)?;
+    Ok(())
+}
+
+/// Projects a finite posture onto the arm's linear constraints (within the joint limits), if
+/// the arm has any.
+pub(crate) fn project_onto_constraints(arm: &ArmDescription, q: &mut [f64]) {
+    if let Some(c) = arm.constraints()
+        && q.iter().all(|v| v.is_finite())
+    {
+        c.project(q, arm.limits());
+    }
+}
+
 /// Reads a model file and parses it with `parse`; every error becomes a
 /// [`ToolUseError::ModelFile`] naming `path`.
 pub(crate) fn read_model<T>(
@@ -580,8 +603,7 @@ impl CoupledModel {
         trial: &mut state_prediction::Trial<'_>,
     ) -> Result<(), ToolUseError> {
         if self.config.clamp_to_limits {
-            let (lo, hi) = arm.joint_box();
-            trial.set_state_box(&lo, &hi)?;
+            box_trial(arm, trial)?;
         }
         Ok(())
     }
@@ -655,11 +677,8 @@ impl CoupledModel {
     /// limits) when [`CoupledConfig::clamp_to_limits`] is set; the step of every run of
     /// [`CoupledModel::grasp`].
     pub fn project_posture(&self, arm: &ArmDescription, q: &mut [f64]) {
-        if self.config.clamp_to_limits
-            && let Some(c) = arm.constraints()
-            && q.iter().all(|v| v.is_finite())
-        {
-            c.project(q, arm.limits());
+        if self.config.clamp_to_limits {
+            project_onto_constraints(arm, q);
         }
     }
 

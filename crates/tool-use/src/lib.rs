@@ -80,6 +80,7 @@ pub mod along_axis;
 pub mod approach;
 pub mod arm;
 pub mod arm_file;
+pub mod arm_sweep;
 pub mod bimanual;
 pub mod choose;
 pub mod coupled;

@@ -8,12 +8,15 @@ use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance};
 use stick_tool::{GraspMorphology, Polyline, Stick, Tool, ToolConfig, ToolConfigRange, Wheel};
 
+mod embodied;
 mod setup;
+pub use embodied::{embodied_ik_net, embodied_placement, embodied_tool_net, ik_wide_family};
 pub use setup::{
     Choices, FILE_ARM_REST_GAIN, PILOT_CANDIDATES, PILOT_SEED, PILOT_TRIALS, PilotRun, Setup,
     TURN_CENTRE_DRAWS, setup,
 };
 
+use crate::arm_sweep::{ArmSweepConfig, ArmSweepResult};
 use crate::data::{GraspDataConfig, GraspDataStats, GraspSample, generate};
 use crate::trials::{GraspTrial, GraspTrialConfig, GraspTrialSummary, StartPostures};
 use crate::{
@@ -286,6 +289,24 @@ pub struct PipelineConfig {
     pub seeds: Vec<u64>,
     /// The tool ELM's runs onto the tool (Fig. 5- and 6-style) of the first seed's model.
     pub attractor: AttractorConfig,
+    /// D2 (the IK ELM's and the fine IK stage's data) drawn apart from D1, from the stick with
+    /// its zone of indifference this much wider on each side (m; at most the whole stick): the
+    /// tool ELM, converging from the hand's grasp, ends at and just beyond the zone's edges,
+    /// and an IK ELM fitted on data that stop at an edge misses there by 1-2 cm
+    /// (`docs/REPRODUCTION.md`). A stick only (another tool has no one zone to widen: a typed
+    /// error). None or 0 (the presets but [`PipelineConfig::embodied_icub`]'s 0.08): one set
+    /// of grasp data for both nets.
+    #[serde(default)]
+    pub d2_margin_m: Option<f64>,
+    /// Also run the trials from postures of D2 drawn uniformly, besides those from rest
+    /// ([`run_seed`]); false in the presets but [`PipelineConfig::embodied_icub`].
+    #[serde(default)]
+    pub trials_from_d2: bool,
+    /// Fig. 9 left in the arm after the trials ([`crate::arm_sweep::run_model_sweep`]: the
+    /// tool ELM's e_1 ramped over the stick and back at p = 0); a stick only. None (the
+    /// presets but [`PipelineConfig::embodied_icub`]): no sweep.
+    #[serde(default)]
+    pub sweep: Option<ArmSweepConfig>,
 }
 
 fn fine_ik_preset() -> Option<FineIkConfig> {
@@ -726,6 +747,9 @@ impl PipelineConfig {
             } else {
                 AttractorConfig::standard()
             },
+            d2_margin_m: None,
+            trials_from_d2: false,
+            sweep: None,
         }
     }
 
@@ -736,7 +760,8 @@ impl PipelineConfig {
     /// # Errors
     /// [`ToolUseError::Config`] if the merged config does not deserialise (the message names
     /// the field).
-    pub fn patched(&self, patch: serde_json::Value) -> Result<Self, ToolUseError> {
+    pub fn patched(&self, mut patch: serde_json::Value) -> Result<Self, ToolUseError> {
+        expand_tool_range(&mut patch, "")?;
         crate::patch::patched(self, patch).map_err(|e| ToolUseError::config(e.field, e.reason))
     }
 
@@ -760,6 +785,23 @@ impl PipelineConfig {
         self.coupled.validate("coupled")?;
         if let Some(r) = &self.ik_refinement {
             r.validate("ik_refinement")?;
+        }
+        if let Some(w) = &self.ik_wide_family {
+            w.validate(6, arm.dof())
+                .map_err(|e| ToolUseError::config("ik_wide_family", e.to_string()))?;
+        }
+        self.d2_tool()?;
+        if let Some(s) = &self.sweep {
+            s.validate("sweep")?;
+            if !matches!(self.tool, ToolSpec::Stick(_)) {
+                return Err(ToolUseError::config(
+                    "sweep",
+                    format!(
+                        "Fig. 9 left ramps e_1 along a stick; the tool is a {} (set null)",
+                        self.tool.name()
+                    ),
+                ));
+            }
         }
         self.trials.validate("trials", arm.dof())?;
         for (name, sp) in [("tool_net", &self.tool_net), ("ik_net", &self.ik_net)] {
@@ -831,6 +873,32 @@ pub fn train(
     samples: &[GraspSample],
     seed: u64,
 ) -> Result<CoupledModel, ToolUseError> {
+    train_split(cfg, arm, samples, samples, seed)
+}
+
+/// Trains the coupled model of network seed `seed` on a run's data: the tool ELM on D1, the IK
+/// ELM and the fine IK stage on D2 ([`RunData::ik_samples`]).
+///
+/// # Errors
+/// The training errors.
+pub fn train_on(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    data: &RunData,
+    seed: u64,
+) -> Result<CoupledModel, ToolUseError> {
+    train_split(cfg, arm, &data.d1, data.ik_samples(), seed)
+}
+
+/// [`train`] with the tool ELM on `tool_samples` (p, e) and the IK ELMs on `ik_samples` (e, q).
+fn train_split(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    tool_samples: &[GraspSample],
+    ik_samples: &[GraspSample],
+    seed: u64,
+) -> Result<CoupledModel, ToolUseError> {
+    let samples = tool_samples;
     let families = crate::coupled::CoupledFamilies::new(
         &cfg.approach,
         arm,
@@ -842,8 +910,11 @@ pub fn train(
     let p: Vec<Vec<f64>> = samples.iter().map(GraspSample::p).collect();
     let e: Vec<Vec<f64>> = samples.iter().map(GraspSample::e_tool).collect();
     let tool_net = train_tool(cfg, &families.tool(), &p, &e, seed)?;
-    let hands = samples.iter().map(GraspSample::e_root).collect::<Vec<_>>();
-    let postures = samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>();
+    let hands = ik_samples
+        .iter()
+        .map(GraspSample::e_root)
+        .collect::<Vec<_>>();
+    let postures = ik_samples.iter().map(|s| s.q.clone()).collect::<Vec<_>>();
     let ik_net =
         crate::coupled::train_ik_net(&cfg.ik_net, &families.ik(), &hands, &postures, seed)?;
     #[allow(
@@ -963,5 +1034,227 @@ pub fn run_trials(
         seed,
         summary: GraspTrialSummary::of(&trials),
         trials,
+    })
+}
+
+/// The grasp data of a run: D1 for the tool ELM and, where [`PipelineConfig::d2_margin_m`]
+/// widens the stick's zone, a D2 of its own for the IK ELMs.
+#[derive(Clone, Debug)]
+pub struct RunData {
+    /// D1: the tool ELM's pairs (p, e), grasps the tool allows and the arm makes.
+    pub d1: Vec<GraspSample>,
+    /// How D1's draws went.
+    pub d1_stats: GraspDataStats,
+    /// D2 and how its draws went, when drawn apart from D1; `None`: D2 is D1.
+    pub d2: Option<(Vec<GraspSample>, GraspDataStats)>,
+}
+
+impl RunData {
+    /// The IK ELMs' samples: D2, or D1 where none was drawn apart.
+    pub fn ik_samples(&self) -> &[GraspSample] {
+        self.d2.as_ref().map_or(&self.d1, |(d, _)| d)
+    }
+
+    /// How the IK ELMs' samples were drawn.
+    pub fn ik_stats(&self) -> &GraspDataStats {
+        self.d2.as_ref().map_or(&self.d1_stats, |(_, s)| s)
+    }
+}
+
+impl PipelineConfig {
+    /// The tool D2 is drawn from when [`PipelineConfig::d2_margin_m`] is above 0: the stick with
+    /// its zone of indifference that much wider on each side (at most the whole stick).
+    ///
+    /// # Errors
+    /// [`ToolUseError::Config`] for `d2_margin_m` not finite or negative, or set above 0 for a
+    /// tool other than a stick.
+    pub fn d2_tool(&self) -> Result<Option<ToolSpec>, ToolUseError> {
+        let Some(margin) = self.d2_margin_m else {
+            return Ok(None);
+        };
+        if !(margin.is_finite() && margin >= 0.0) {
+            return Err(ToolUseError::config(
+                "d2_margin_m",
+                format!("must be finite and >= 0, got {margin}"),
+            ));
+        }
+        if margin == 0.0 {
+            return Ok(None);
+        }
+        match &self.tool {
+            ToolSpec::Stick(stick) => {
+                let mut s = *stick;
+                let m = &mut s.morphology;
+                m.indifference_half_width_m =
+                    (m.indifference_half_width_m + margin).min(0.5 * s.length_m);
+                Ok(Some(ToolSpec::Stick(s)))
+            }
+            other => Err(ToolUseError::config(
+                "d2_margin_m",
+                format!(
+                    "widens a stick's zone of indifference; a {} has no one zone to widen (set \
+                     null)",
+                    other.name()
+                ),
+            )),
+        }
+    }
+}
+
+/// Moves a config patch's `tool_range` (the tool-pose range of both the data and the trials)
+/// into `data.tool_range` and `trials.tool_range`, the fields the pipeline reads, so that one
+/// key sets both and neither can drift from it; `prefix` names the patch's place in a larger
+/// config (`"tool_use."`) for the error.
+///
+/// # Errors
+/// [`ToolUseError::Config`] for `tool_range` next to a `data.tool_range` or
+/// `trials.tool_range` that differs from it.
+pub fn expand_tool_range(patch: &mut serde_json::Value, prefix: &str) -> Result<(), ToolUseError> {
+    let Some(object) = patch.as_object_mut() else {
+        return Ok(());
+    };
+    let Some(range) = object.remove("tool_range") else {
+        return Ok(());
+    };
+    for part in ["data", "trials"] {
+        let entry = object
+            .entry(part)
+            .or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
+        let Some(inner) = entry.as_object_mut() else {
+            continue;
+        };
+        match inner.get("tool_range") {
+            Some(v) if *v != range => {
+                return Err(ToolUseError::config(
+                    format!("{prefix}tool_range"),
+                    format!(
+                        "sets the range of the data and the trials; `{prefix}{part}.tool_range` \
+                         says otherwise ({v})"
+                    ),
+                ));
+            }
+            _ => {
+                inner.insert("tool_range".to_owned(), range.clone());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The grasp data of a run: D1 and, where [`PipelineConfig::d2_margin_m`] asks, D2 from the
+/// widened stick, both with the same draws config (D2's solved after D1's).
+///
+/// # Errors
+/// [`ToolUseError::Generation`] if the arm reaches no grasp of the tool, the config errors.
+pub fn generate_run_data(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+) -> Result<RunData, ToolUseError> {
+    let (d1, d1_stats) = generate_data(cfg, arm)?;
+    let d2 = match cfg.d2_tool()? {
+        Some(tool) => Some(generate(arm, &tool, &cfg.placement, &cfg.data)?),
+        None => None,
+    };
+    Ok(RunData { d1, d1_stats, d2 })
+}
+
+/// A set of grasp trials: where they started, the numbers and every trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraspTrials {
+    /// Where the robot started.
+    pub start: String,
+    /// The summary (success rate, errors, the oracle).
+    #[serde(flatten)]
+    pub summary: GraspTrialSummary,
+    /// Every trial.
+    pub trials: Vec<GraspTrial>,
+}
+
+/// The grasp trials of one trained model from `starts` (trial seed `trials.seed + seed`),
+/// named `start`.
+///
+/// # Errors
+/// The trials' errors.
+pub fn run_trials_from(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    model: &CoupledModel,
+    seed: u64,
+    start: &str,
+    starts: &StartPostures,
+) -> Result<GraspTrials, ToolUseError> {
+    let trials_cfg = GraspTrialConfig {
+        seed: cfg.trials.seed.wrapping_add(seed),
+        ..cfg.trials.clone()
+    };
+    let trials = crate::trials::run_grasp_trials(model, arm, &cfg.tool, &trials_cfg, starts)?;
+    Ok(GraspTrials {
+        start: start.to_owned(),
+        summary: GraspTrialSummary::of(&trials),
+        trials,
+    })
+}
+
+/// What [`run_seed`] runs for one trained model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedTrials {
+    /// Grasp trials from the rest posture.
+    pub grasp_trials: GraspTrials,
+    /// Grasp trials from postures of D2 (drawn uniformly), if [`PipelineConfig::trials_from_d2`].
+    pub grasp_trials_from_d2: Option<GraspTrials>,
+    /// Fig. 9 left in the arm, if [`PipelineConfig::sweep`].
+    pub fig9_left_arm: Option<ArmSweepResult>,
+}
+
+/// The start names of [`run_seed`]'s trials: from rest, from D2.
+pub const TRIAL_STARTS: [&str; 2] = ["rest posture", "random postures of D2"];
+
+/// Everything a run asks of one trained model, in this order: the grasp trials from rest, from
+/// D2's postures ([`PipelineConfig::trials_from_d2`]), Fig. 9 left in the arm
+/// ([`PipelineConfig::sweep`], on the stick at p = 0).
+///
+/// # Errors
+/// The errors of the trials and the sweep.
+pub fn run_seed(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    data: &RunData,
+    model: &CoupledModel,
+    seed: u64,
+) -> Result<SeedTrials, ToolUseError> {
+    let grasp_trials =
+        run_trials_from(cfg, arm, model, seed, TRIAL_STARTS[0], &StartPostures::Rest)?;
+    let grasp_trials_from_d2 = if cfg.trials_from_d2 {
+        let d2 = StartPostures::OneOf(data.ik_samples().iter().map(|s| s.q.clone()).collect());
+        Some(run_trials_from(
+            cfg,
+            arm,
+            model,
+            seed,
+            TRIAL_STARTS[1],
+            &d2,
+        )?)
+    } else {
+        None
+    };
+    let fig9_left_arm = match (&cfg.sweep, &cfg.tool) {
+        (Some(sweep), ToolSpec::Stick(stick)) => {
+            Some(crate::arm_sweep::run_model_sweep(sweep, model, arm, stick)?)
+        }
+        (Some(_), other) => {
+            return Err(ToolUseError::config(
+                "sweep",
+                format!(
+                    "Fig. 9 left ramps e_1 along a stick; the tool is a {}",
+                    other.name()
+                ),
+            ));
+        }
+        (None, _) => None,
+    };
+    Ok(SeedTrials {
+        grasp_trials,
+        grasp_trials_from_d2,
+        fig9_left_arm,
     })
 }

@@ -1,11 +1,12 @@
 //! Fig. 9 left through the whole model (Eq. 7-8): the tool ELM swept as in the protocol, the IK
-//! ELM following it, the arm read back through the ground-truth FK.
+//! ELM following it, the arm read back through the ground-truth FK; the sweep is
+//! [`tool_use::arm_sweep::run_arm_sweep`], this module the paper-side record of it.
 
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use state_prediction::{Cascade, Dynamics, ParamMap};
+use state_prediction::Dynamics;
+use tool_use::arm_sweep::{ArmSweepConfig, ArmSweepSetup, run_arm_sweep};
 
-use super::{Driven, Fig9LeftConfig, first_crossing, range_of};
+use super::{Fig9LeftConfig, range_of};
 use crate::ExperimentError;
 use crate::placement::Placement;
 
@@ -43,7 +44,8 @@ pub struct Fig9CoupledResult {
 }
 
 /// Runs Fig. 9 left through Eq. 7-8: the tool ELM at p = 0 with e_1 imposed as in [`run`](super::run), the
-/// IK ELM of `arm` from `start_q` following it, one sweep right and back; the arm (its FK and
+/// IK ELM of `arm` from `start_q` following it, one sweep right and back (`forward` is going
+/// right: the keys of [`Fig9LeftResult`](super::Fig9LeftResult)); the arm (its FK and
 /// grasp axis) counts as following where its hand is within `follow_tolerance_m` of the tool
 /// ELM's grasp position.
 ///
@@ -87,76 +89,43 @@ pub fn run_coupled(
             ),
         });
     }
-    let [lo, hi] = cfg.e1_range_m;
-    let map = crate::model::tool_to_root_map(*placement);
-    let mut driven = CoupledLoop {
-        cascade: Cascade::new(tool_net, ik_net, &[0.0; 6], map)?,
-        e: [lo, 0.0, 0.0, 1.0, 0.0, 0.0],
-        q: start_q.to_vec(),
-        placement,
-        arm,
+    // The one sweep in the arm, once right and back, unclamped as the paper's Eq. 7-8, on the
+    // paper's stick (whose inward end thumbs start the tool ELM with d = +x at the left end).
+    let stick = stick_tool::Stick::paper();
+    let sweep = ArmSweepConfig {
+        settle_steps: cfg.settle_steps,
+        ramp_points: cfg.ramp_points,
+        steps_per_point: cfg.steps_per_point,
+        repeats: 1,
+        persistence_tolerance_m: cfg.persistence_tolerance_m,
     };
-    let schedule = cfg.schedule();
-    schedule.settle(lo, &mut driven);
-    let n = cfg.ramp_points;
-    let (e1f, tool_f, arm_f, err_f) = columns(schedule.sweep(lo, hi, &mut driven)?);
-    let (e1b, tool_b, arm_b, err_b) = columns(schedule.sweep(hi, lo, &mut driven)?);
+    let setup = ArmSweepSetup {
+        placement: *placement,
+        stick: &stick,
+        e1_range_m: cfg.e1_range_m,
+        start_q,
+        clamp_to_limits: false,
+    };
+    let r = run_arm_sweep(&sweep, tool_net, ik_net, arm, &setup)?;
+    let n = r.e1_right_m.len();
+    let (err_f, err_b) = (&r.follow_error_right_m, &r.follow_error_left_m);
     // Ramp point i going right and point n-1-i going left are the same e_1.
     let follow_range_m = range_of((0..n).map(|i| {
-        (err_f[i] <= follow_tolerance_m && err_b[n - 1 - i] <= follow_tolerance_m).then_some(e1f[i])
+        (err_f[i] <= follow_tolerance_m && err_b[n - 1 - i] <= follow_tolerance_m)
+            .then_some(r.e1_right_m[i])
     }));
     Ok(Fig9CoupledResult {
-        arm_switch_forward_m: first_crossing(&e1f, &arm_f, true),
-        arm_switch_backward_m: first_crossing(&e1b, &arm_b, false),
-        e1_forward_m: e1f,
-        tool_d1_forward: tool_f,
-        arm_d1_forward: arm_f,
-        arm_error_forward_m: err_f,
-        e1_backward_m: e1b,
-        tool_d1_backward: tool_b,
-        arm_d1_backward: arm_b,
-        arm_error_backward_m: err_b,
+        arm_switch_forward_m: r.switch_right_m,
+        arm_switch_backward_m: r.switch_left_m,
+        e1_forward_m: r.e1_right_m,
+        tool_d1_forward: r.tool_d1_right,
+        arm_d1_forward: r.arm_d1_right,
+        arm_error_forward_m: r.follow_error_right_m,
+        e1_backward_m: r.e1_left_m,
+        tool_d1_backward: r.tool_d1_left,
+        arm_d1_backward: r.arm_d1_left,
+        arm_error_backward_m: r.follow_error_left_m,
         follow_tolerance_m,
         follow_range_m,
     })
-}
-
-/// The tool ELM and the IK ELM in cascade, read as (e_1, the tool ELM's d_1, the arm's d_1 in
-/// the nominal tool frame, the hand's distance from the tool ELM's grasp position).
-struct CoupledLoop<'a, 'b, M: ParamMap> {
-    cascade: Cascade<'a, M>,
-    e: [f64; 6],
-    q: Vec<f64>,
-    placement: &'b Placement,
-    arm: &'b tool_use::ArmDescription,
-}
-
-impl<M: ParamMap> Driven for CoupledLoop<'_, '_, M> {
-    type Reading = [f64; 4];
-    fn impose_e1(&mut self, e1: f64) {
-        self.cascade.first_mut().impose(0, e1);
-    }
-    fn step(&mut self) {
-        self.cascade.step(&mut self.e, &mut self.q);
-    }
-    fn read(&mut self, _: usize, e1: f64) -> Result<[f64; 4], ExperimentError> {
-        let pose = self.arm.chain().forward(&self.q)?;
-        let grasp = self.placement.grasp_to_tool(&stick_tool::Grasp::new(
-            pose.translation,
-            pose.matrix3 * self.arm.hand().grasp_axis,
-        ));
-        let e = &self.e;
-        Ok([
-            e1,
-            e[3],
-            grasp.axis.x,
-            grasp.position.distance(DVec3::new(e[0], e[1], e[2])),
-        ])
-    }
-}
-
-/// The readings of one sweep as four columns.
-fn columns(readings: Vec<[f64; 4]>) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-    let column = |j: usize| readings.iter().map(|r| r[j]).collect();
-    (column(0), column(1), column(2), column(3))
 }

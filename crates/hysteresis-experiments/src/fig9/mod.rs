@@ -15,8 +15,9 @@
 //! This module holds the protocol and its result ([`run`]); `variants` the training schemes
 //! compared, how one is chosen and their summaries ([`HysteresisConfig`], [`select_variant`]);
 //! `coupled` the run through Eq. 7-8, the arm following the tool ELM and read back by FK
-//! ([`run_coupled`]). These two and the sweep on the arm (`embodied::run_sweep`) drive their
-//! closed loops through one settle-and-ramp schedule.
+//! ([`run_coupled`], a call of the one sweep in the arm, [`tool_use::arm_sweep`]). The tool ELM's
+//! own sweep and the sweep in the arm drive their closed loops through one settle-and-ramp
+//! schedule ([`tool_use::arm_sweep::Schedule`]).
 
 mod coupled;
 mod variants;
@@ -27,6 +28,8 @@ use state_prediction::{Dynamics, Trial};
 use crate::ExperimentError;
 
 pub use coupled::{Fig9CoupledResult, run_coupled};
+use tool_use::arm_sweep::{Driven, Schedule, first_crossing};
+pub use tool_use::arm_sweep::{Switches, max_drift};
 pub(crate) use variants::pooled;
 pub use variants::{
     FIG7_NET, HysteresisConfig, ToolNetVariant, VariantChoice, VariantRun, VariantSummary,
@@ -54,7 +57,7 @@ pub struct Fig9LeftConfig {
 
 impl Fig9LeftConfig {
     /// Its settle-and-ramp schedule.
-    pub(crate) fn schedule(&self) -> Schedule {
+    pub fn schedule(&self) -> Schedule {
         Schedule {
             settle_steps: self.settle_steps,
             ramp_points: self.ramp_points,
@@ -115,29 +118,6 @@ impl Fig9LeftConfig {
     }
 }
 
-/// Where one sweep there and back switched.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Switches {
-    /// e_1 where d_1 first turns negative going right (m) (linear interpolation); `None`: no
-    /// flip.
-    pub forward_m: Option<f64>,
-    /// e_1 where d_1 first turns positive going left (m); `None`: no flip.
-    pub backward_m: Option<f64>,
-}
-
-impl Switches {
-    /// `forward - backward` when both flips happen (m).
-    pub fn loop_width_m(&self) -> Option<f64> {
-        self.forward_m.zip(self.backward_m).map(|(f, b)| f - b)
-    }
-
-    /// Whether the loop is open beyond the range of indifference: a flip each way, going right
-    /// beyond `+half_width`, going left beyond `-half_width`.
-    pub fn open_beyond(&self, half_width: f64) -> bool {
-        matches!((self.forward_m, self.backward_m), (Some(f), Some(b)) if f > half_width && b < -half_width)
-    }
-}
-
 /// The numbers of Fig. 9 left.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fig9LeftResult {
@@ -172,50 +152,6 @@ impl Fig9LeftResult {
             backward_m: self.switch_backward_m,
         }
     }
-}
-
-/// The `n` imposed values of e_1 of one ramp of Fig. 9 left, with their index: evenly spaced
-/// from `from` to `to`, both ends included (`n >= 2`, checked by the configs' `validate`).
-pub(crate) fn ramp(from: f64, to: f64, n: usize) -> impl Iterator<Item = (usize, f64)> {
-    (0..n).map(move |i| (i, from + (to - from) * i as f64 / (n - 1) as f64))
-}
-
-pub(crate) fn first_crossing(e1: &[f64], d1: &[f64], from_positive: bool) -> Option<f64> {
-    let sign_ok = |v: f64| if from_positive { v > 0.0 } else { v < 0.0 };
-    (1..d1.len()).find_map(|i| {
-        (sign_ok(d1[i - 1]) && !sign_ok(d1[i])).then(|| {
-            let (a, b) = (d1[i - 1], d1[i]);
-            let f = if a != b { a / (a - b) } else { 0.0 };
-            e1[i - 1] + f * (e1[i] - e1[i - 1])
-        })
-    })
-}
-
-/// The largest change of a switch from the first sweep's to any later one's (m), `None` if a
-/// later sweep gains or loses a flip; `Some(0.0)` for no sweeps or one.
-///
-/// ```
-/// use hysteresis_experiments::fig9::{Switches, max_drift};
-/// let s = |f, b| Switches { forward_m: f, backward_m: b };
-/// let d = max_drift(&[s(Some(0.4), Some(-0.4)), s(Some(0.41), Some(-0.38))]).unwrap();
-/// assert!((d - 0.02).abs() < 1e-12);
-/// assert_eq!(max_drift(&[s(Some(0.4), None), s(Some(0.4), Some(-0.4))]), None);
-/// ```
-pub fn max_drift(repeats: &[Switches]) -> Option<f64> {
-    if repeats.is_empty() {
-        return Some(0.0);
-    }
-    let first = repeats.first()?;
-    let change = |a: Option<f64>, b: Option<f64>| match (a, b) {
-        (Some(a), Some(b)) => Some((a - b).abs()),
-        (None, None) => Some(0.0),
-        _ => None,
-    };
-    repeats.iter().try_fold(0.0_f64, |acc, r| {
-        let f = change(first.forward_m, r.forward_m)?;
-        let b = change(first.backward_m, r.backward_m)?;
-        Some(acc.max(f).max(b))
-    })
 }
 
 /// Runs Fig. 9 left on a tool ELM at p = 0: settle at the left end with d = +x, then
@@ -270,65 +206,6 @@ pub fn run(cfg: &Fig9LeftConfig, net: &impl Dynamics) -> Result<Fig9LeftResult, 
     })
 }
 
-/// The settle-and-ramp schedule every Fig. 9 left sweep follows (on the tool ELM, through
-/// Eq. 7-8, on the arm): settle with e_1 held at one end, then ramps of evenly spaced points.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Schedule {
-    /// Steps with e_1 held at the start before the first ramp.
-    pub(crate) settle_steps: usize,
-    /// Ramp points each way (at least 2, checked by the configs).
-    pub(crate) ramp_points: usize,
-    /// Closed-loop steps per ramp point.
-    pub(crate) steps_per_point: usize,
-}
-
-/// A closed loop the schedule drives: e_1 imposed, stepped, and read after each ramp point.
-pub(crate) trait Driven {
-    /// What is recorded at each ramp point.
-    type Reading;
-    /// Imposes e_1 (m) until the next call.
-    fn impose_e1(&mut self, e1: f64);
-    /// One closed-loop step.
-    fn step(&mut self);
-    /// The reading after the steps at ramp point `i`, value `e1`.
-    ///
-    /// # Errors
-    /// Whatever reading the loop's state fails with (e.g. FK of a non-finite posture).
-    fn read(&mut self, i: usize, e1: f64) -> Result<Self::Reading, ExperimentError>;
-}
-
-impl Schedule {
-    /// Holds e_1 at `at` for `settle_steps` steps.
-    pub(crate) fn settle(&self, at: f64, driven: &mut impl Driven) {
-        driven.impose_e1(at);
-        for _ in 0..self.settle_steps {
-            driven.step();
-        }
-    }
-
-    /// One ramp from `from` to `to`: at each of the `ramp_points` values e_1 is imposed, the
-    /// loop runs `steps_per_point` steps and is read.
-    ///
-    /// # Errors
-    /// The first failed reading.
-    pub(crate) fn sweep<D: Driven>(
-        &self,
-        from: f64,
-        to: f64,
-        driven: &mut D,
-    ) -> Result<Vec<D::Reading>, ExperimentError> {
-        ramp(from, to, self.ramp_points)
-            .map(|(i, e1)| {
-                driven.impose_e1(e1);
-                for _ in 0..self.steps_per_point {
-                    driven.step();
-                }
-                driven.read(i, e1)
-            })
-            .collect()
-    }
-}
-
 /// The tool ELM alone at p = 0, read as (e_1, d_1).
 struct ToolLoop<'a> {
     trial: Trial<'a>,
@@ -343,7 +220,7 @@ impl Driven for ToolLoop<'_> {
     fn step(&mut self) {
         self.trial.step(&mut self.x);
     }
-    fn read(&mut self, _: usize, e1: f64) -> Result<(f64, f64), ExperimentError> {
+    fn read(&mut self, _: usize, e1: f64) -> Result<(f64, f64), tool_use::ToolUseError> {
         Ok((e1, self.x[3]))
     }
 }

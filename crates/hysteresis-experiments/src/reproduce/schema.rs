@@ -265,8 +265,8 @@ pub(super) fn comparison(per_seed: &[SeedResult]) -> Vec<Row> {
 pub(super) fn tool_use_run(data: &embodied::EmbodiedData, models: Vec<String>) -> ToolUseRun {
     ToolUseRun {
         arm: ArmInfo::of(&data.arm),
-        data: data.d1_stats.clone(),
-        d2_data: data.d2_stats.clone(),
+        data: data.data.d1_stats.clone(),
+        d2_data: data.data.ik_stats().clone(),
         models,
     }
 }

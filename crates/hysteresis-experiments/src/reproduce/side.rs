@@ -16,6 +16,7 @@ use crate::ExperimentError;
 use crate::bimanual::{self as bimanual_exp, BimanualTrials};
 use crate::config::ExperimentConfig;
 use crate::embodied::{self, EmbodiedSeed};
+use tool_use::pipeline::{self, PipelineConfig};
 
 /// The two side pipelines, running.
 pub(super) struct SideRuns {
@@ -128,11 +129,11 @@ fn bimanual_seeds(
     })
 }
 
-/// Tool use on the arm for every network seed: generates the grasp data, trains the coupled
-/// model, saves it as `models/coupled_seed<N>.json` under `out_dir`, runs the grasp trials and
-/// Fig. 9 left on the arm.
+/// Tool use on the arm for every network seed: the tool-use pipeline's grasp data, then per
+/// seed its coupled model (saved as `models/coupled_seed<N>.json` under `out_dir`), grasp
+/// trials and Fig. 9 left on the arm ([`tool_use::pipeline::run_seed`]).
 fn tool_use_seeds(
-    cfg: &embodied::EmbodiedConfig,
+    cfg: &PipelineConfig,
     seeds: &[u64],
     out_dir: &Path,
 ) -> Result<SideRun<embodied::EmbodiedData, embodied::EmbodiedSeed>, ExperimentError> {
@@ -141,7 +142,11 @@ fn tool_use_seeds(
     let mut out = Vec::new();
     let mut models = Vec::new();
     let t = Instant::now();
-    let data = embodied::generate_data(cfg)?;
+    let arm = pipeline::arm(cfg)?;
+    let data = embodied::EmbodiedData {
+        data: pipeline::generate_run_data(cfg, &arm)?,
+        arm,
+    };
     timed(
         format!(
             "tool use: grasp data on the embodied stick ({} samples)",
@@ -149,17 +154,16 @@ fn tool_use_seeds(
         ),
         t,
     );
-    let data_ref = &data;
     for &seed in seeds {
-        let data = data_ref;
         let t = Instant::now();
-        let coupled = embodied::train(cfg, data, seed)?;
+        let coupled = pipeline::train_on(cfg, &data.arm, &data.data, seed)?;
         timed(format!("seed {seed}: tool use: train the coupled model"), t);
         let model_name = format!("models/coupled_seed{seed}.json");
         coupled.save(&data.arm, &out_dir.join(&model_name))?;
         models.push(model_name);
         let t = Instant::now();
-        out.push(embodied::run_seed(cfg, data, &coupled, seed)?);
+        let run = pipeline::run_seed(cfg, &data.arm, &data.data, &coupled, seed)?;
+        out.push(embodied::EmbodiedSeed::of(run)?);
         timed(
             format!(
                 "seed {seed}: tool use: grasp trials (2 x {}) and Fig. 9 left on the arm",

@@ -1,53 +1,90 @@
-//! The embodied experiment's config: D2's widened stick and the checks that name their field.
+//! The tool-use configs of the reproduction: the pipeline's config under `tool_use`, its
+//! refusals named under `tool_use.`, and a file's `tool_use.tool_range` reaching the experiment.
 
-use hysteresis_experiments::embodied::{EmbodiedConfig, d2_stick};
+use hysteresis_experiments::config::ExperimentConfig;
 
-#[test]
-fn d2_is_drawn_on_the_stick_with_the_zone_widened_by_the_margin() {
-    let mut cfg = EmbodiedConfig::preset();
-    let w = cfg.stick.morphology.indifference_half_width_m;
-    let wide = d2_stick(&cfg);
-    assert_eq!(
-        wide.morphology.indifference_half_width_m,
-        w + cfg.d2_margin_m
-    );
-    // Only the zone changes: length and end thumbs stay.
-    assert_eq!(wide.length_m, cfg.stick.length_m);
-    assert_eq!(wide.morphology.end_thumbs, cfg.stick.morphology.end_thumbs);
-    // The zone never grows past the stick's ends.
-    cfg.d2_margin_m = 10.0;
-    assert_eq!(
-        d2_stick(&cfg).morphology.indifference_half_width_m,
-        0.5 * cfg.stick.length_m
-    );
-    // No margin: D2's stick is D1's.
-    cfg.d2_margin_m = 0.0;
-    assert_eq!(d2_stick(&cfg), cfg.stick);
+fn err(f: &dyn Fn(&mut ExperimentConfig)) -> String {
+    let mut cfg = ExperimentConfig::paper();
+    f(&mut cfg);
+    cfg.validate().unwrap_err().to_string()
 }
 
 #[test]
-fn bad_embodied_values_are_errors_that_name_the_field() {
-    let err = |f: &dyn Fn(&mut EmbodiedConfig)| {
-        let mut cfg = EmbodiedConfig::preset();
-        f(&mut cfg);
-        cfg.validate("tool_use").unwrap_err().to_string()
-    };
-    EmbodiedConfig::preset().validate("tool_use").unwrap();
+fn bad_tool_use_values_are_errors_that_name_the_field() {
+    ExperimentConfig::paper().validate().unwrap();
     for bad in [-0.01, f64::NAN, f64::INFINITY] {
-        assert!(err(&|c| c.d2_margin_m = bad).contains("tool_use.d2_margin_m"));
+        let e = err(&|c| c.tool_use.d2_margin_m = Some(bad));
+        assert!(e.contains("`tool_use.d2_margin_m`"), "{e}");
     }
+    let e = err(&|c| {
+        if let Some(w) = &mut c.tool_use.ik_wide_family {
+            w.variance = state_prediction::Variance::Isotropic(-1.0);
+        }
+    });
+    assert!(e.contains("`tool_use.ik_wide_family`"), "{e}");
+    let e = err(&|c| c.tool_use.trials.n_trials = 0);
+    assert!(e.contains("`tool_use.trials.n_trials`"), "{e}");
+    // The joint count comes from the arm the config names (no 7 or 10 written down): the
+    // 7-joint arm validates, and an unknown arm is refused, named.
+    let mut cfg = ExperimentConfig::paper();
+    cfg.tool_use.arm = "icub-left".into();
+    cfg.validate().unwrap();
+    let e = err(&|c| c.tool_use.arm = "nao".into());
+    assert!(e.contains("nao"), "{e}");
+    // What the report needs of the pipeline.
+    let e = err(&|c| c.tool_use.sweep = None);
+    assert!(e.contains("`tool_use.sweep`"), "{e}");
+    let e = err(&|c| c.tool_use.trials_from_d2 = false);
+    assert!(e.contains("`tool_use.trials_from_d2`"), "{e}");
+    let e = err(&|c| c.tool_use.seeds = vec![9]);
+    assert!(e.contains("`tool_use.seeds`"), "{e}");
+    let e = err(&|c| {
+        c.tool_use.tool = tool_use::pipeline::ToolSpec::named("wheel", "icub-left").unwrap()
+    });
     assert!(
-        err(&|c| {
-            if let Some(w) = &mut c.ik_wide_family {
-                w.variance = state_prediction::Variance::Isotropic(-1.0);
-            }
-        })
-        .contains("tool_use.ik_wide_family")
+        e.contains("`tool_use.tool`") || e.contains("tool_use."),
+        "{e}"
     );
-    // A partial config takes the preset's values for what it leaves out.
-    let cfg: EmbodiedConfig = serde_json::from_str(r#"{"d2_margin_m": 0.05}"#).unwrap();
-    assert_eq!(cfg.d2_margin_m, 0.05);
-    assert_eq!(cfg.ik_wide_family, EmbodiedConfig::preset().ik_wide_family);
+}
+
+#[test]
+fn the_reproductions_tool_use_is_the_pipelines_embodied_preset() {
+    let cfg = ExperimentConfig::paper();
+    let mut preset = tool_use::pipeline::PipelineConfig::embodied_icub();
+    preset.seeds = cfg.network_seeds.clone();
+    assert_eq!(cfg.tool_use, preset);
+}
+
+#[test]
+fn a_config_files_tool_range_changes_the_experiment_not_only_the_report() {
+    let dir = std::env::temp_dir().join(format!("tool-range-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("range.json");
+    std::fs::write(
+        &path,
+        r#"{"network_seeds": [1], "tool_use": {"tool_range": {"max_translation_m": 0.01, "max_angle_rad": 0.05}}}"#,
+    )
+    .unwrap();
+    let cfg = ExperimentConfig::from_file(&path).unwrap();
+    // The range the data are drawn in and the trials' tool poses are drawn in: what runs.
+    for r in [cfg.tool_use.data.tool_range, cfg.tool_use.trials.tool_range] {
+        assert_eq!((r.max_translation_m, r.max_angle_rad), (0.01, 0.05));
+    }
+    // The network seeds reach the tool use.
+    assert_eq!(cfg.tool_use.seeds, vec![1]);
+    // A range that says otherwise than the data's is refused, named, with the file.
+    std::fs::write(
+        &path,
+        r#"{"tool_use": {"tool_range": {"max_translation_m": 0.01, "max_angle_rad": 0.05},
+            "data": {"tool_range": {"max_translation_m": 0.02, "max_angle_rad": 0.05}}}}"#,
+    )
+    .unwrap();
+    let e = ExperimentConfig::from_file(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("`tool_use.tool_range`") && e.contains("range.json"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -549,3 +549,152 @@ fn config_values_that_make_a_judge_meaningless_are_refused_with_the_field_named(
         .unwrap();
     edge.validate(&arm).unwrap();
 }
+
+#[test]
+fn the_embodied_fields_default_off_so_every_existing_config_reads_as_before() {
+    for arm in ArmDescription::PRESETS {
+        for tool in ToolSpec::NAMES {
+            let cfg = PipelineConfig::preset(arm, tool).unwrap();
+            assert_eq!(
+                (cfg.d2_margin_m, cfg.trials_from_d2, cfg.sweep.is_none()),
+                (None, false, true)
+            );
+            // A config written before the fields existed reads back to the same preset.
+            let mut json = serde_json::to_value(&cfg).unwrap();
+            for key in ["d2_margin_m", "trials_from_d2", "sweep"] {
+                json.as_object_mut().unwrap().remove(key);
+            }
+            let back: PipelineConfig = serde_json::from_value(json).unwrap();
+            assert_eq!(back, cfg, "{arm} {tool}");
+        }
+    }
+}
+
+#[test]
+fn d2_is_the_stick_with_its_zone_widened_and_other_tools_refuse_a_margin() {
+    let mut cfg = PipelineConfig::embodied_icub();
+    let ToolSpec::Stick(stick) = cfg.tool else {
+        panic!("the embodied preset holds a stick")
+    };
+    let Some(ToolSpec::Stick(wide)) = cfg.d2_tool().unwrap() else {
+        panic!("a margin of 0.08 m widens the stick")
+    };
+    let w = stick.morphology.indifference_half_width_m;
+    assert_eq!(wide.morphology.indifference_half_width_m, w + 0.08);
+    // Only the zone changes: length and end thumbs stay.
+    assert_eq!(wide.length_m, stick.length_m);
+    assert_eq!(wide.morphology.end_thumbs, stick.morphology.end_thumbs);
+    // The zone never grows past the stick's ends.
+    cfg.d2_margin_m = Some(10.0);
+    let Some(ToolSpec::Stick(whole)) = cfg.d2_tool().unwrap() else {
+        panic!("a stick")
+    };
+    assert_eq!(
+        whole.morphology.indifference_half_width_m,
+        0.5 * stick.length_m
+    );
+    // No margin, or 0: D2 is D1.
+    for m in [None, Some(0.0)] {
+        cfg.d2_margin_m = m;
+        assert_eq!(cfg.d2_tool().unwrap(), None);
+    }
+    let arm = pipeline::arm(&cfg).unwrap();
+    for bad in [-0.01, f64::NAN, f64::INFINITY] {
+        cfg.d2_margin_m = Some(bad);
+        let e = cfg.validate(&arm).unwrap_err().to_string();
+        assert!(e.contains("`d2_margin_m`"), "{e}");
+    }
+    // The wheel has two indifference sectors, not one zone to widen: refused, named.
+    let mut wheel = PipelineConfig::preset("icub-left", "wheel").unwrap();
+    wheel.d2_margin_m = Some(0.05);
+    let e = wheel
+        .validate(&ArmDescription::preset("icub-left").unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`d2_margin_m`") && e.contains("wheel"), "{e}");
+    // So is a sweep along a tool that is not a stick, and a sweep of one ramp point.
+    wheel.d2_margin_m = None;
+    wheel.sweep = Some(tool_use::arm_sweep::ArmSweepConfig::standard());
+    let e = wheel
+        .validate(&ArmDescription::preset("icub-left").unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`sweep`") && e.contains("wheel"), "{e}");
+    let mut one_point = PipelineConfig::embodied_icub();
+    one_point.sweep.as_mut().unwrap().ramp_points = 1;
+    let e = one_point.validate(&arm).unwrap_err().to_string();
+    assert!(e.contains("`sweep.ramp_points`"), "{e}");
+}
+
+#[test]
+fn tool_range_in_a_patch_sets_the_data_and_the_trials_and_conflicts_are_named() {
+    let preset = PipelineConfig::embodied_icub();
+    let range = serde_json::json!({"max_translation_m": 0.01, "max_angle_rad": 0.1});
+    let cfg = preset
+        .patched(serde_json::json!({"tool_range": range}))
+        .unwrap();
+    for r in [cfg.data.tool_range, cfg.trials.tool_range] {
+        assert_eq!((r.max_translation_m, r.max_angle_rad), (0.01, 0.1));
+    }
+    // The same value twice is fine; another one is a conflict naming the key.
+    preset
+        .patched(serde_json::json!({"tool_range": range, "data": {"tool_range": range}}))
+        .unwrap();
+    let e = preset
+        .patched(serde_json::json!({
+            "tool_range": range,
+            "trials": {"tool_range": {"max_translation_m": 0.02, "max_angle_rad": 0.1}}
+        }))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`tool_range`") && e.contains("trials.tool_range"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_arm_sweep_refuses_nets_of_the_wrong_shape_and_a_wrong_start_posture() {
+    use tool_use::arm_sweep::{ArmSweepConfig, ArmSweepSetup, run_arm_sweep};
+    let arm = ArmDescription::icub_left_v2().unwrap();
+    let mut sp = tool_use::state_prediction::SpConfig::paper().with_dt(1.0);
+    sp.elm = sp.elm.with_n_hidden(10);
+    let rows = |n: usize, k: usize| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|i| (0..k).map(|j| 0.01 * (i * k + j) as f64).collect())
+            .collect()
+    };
+    let tool = tool_use::coupled::train_tool_net(&sp, &[], &rows(20, 6), &rows(20, 6), 1).unwrap();
+    let ik = tool_use::coupled::train_ik_net(&sp, &[], &rows(20, 6), &rows(20, 7), 1).unwrap();
+    let stick = tool_use::stick_tool::Stick::paper();
+    let rest = arm.rest_posture().to_vec();
+    let setup = ArmSweepSetup::on_stick(tool_use::Placement::paper(), &stick, &rest);
+    let cfg = ArmSweepConfig {
+        settle_steps: 2,
+        ramp_points: 5,
+        steps_per_point: 2,
+        repeats: 2,
+        ..ArmSweepConfig::standard()
+    };
+    let r = run_arm_sweep(&cfg, &tool, &ik, &arm, &setup).unwrap();
+    assert_eq!(r.e1_right_m.first(), Some(&-0.5));
+    assert_eq!(r.e1_left_m.first(), Some(&0.5));
+    assert_eq!(r.repeats.len(), 2);
+    for d in r.arm_d1_right.iter().chain(&r.arm_d1_left) {
+        assert!(d.abs() <= 1.0 + 1e-12);
+    }
+    assert!(run_arm_sweep(&cfg, &ik, &tool, &arm, &setup).is_err());
+    let short = ArmSweepSetup {
+        start_q: &rest[..6],
+        ..setup
+    };
+    assert!(run_arm_sweep(&cfg, &tool, &ik, &arm, &short).is_err());
+    let reversed = ArmSweepSetup {
+        e1_range_m: [0.5, -0.5],
+        ..setup
+    };
+    let e = run_arm_sweep(&cfg, &tool, &ik, &arm, &reversed)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sweep.e1_range_m"), "{e}");
+}
