@@ -8,16 +8,16 @@
 //! so the shares are lower bounds. The preset takes the largest candidate at which at least 95%
 //! of the poses leave both hands a grasp (`docs/REPRODUCTION.md`, "Both arms").
 
-use hysteresis_experiments::bimanual::BimanualConfig;
 use rand::SeedableRng;
 use rayon::prelude::*;
 use stick_tool::{Hand, ToolConfig, ToolConfigRange};
 use tool_use::bimanual::BimanualArms;
 use tool_use::graspability::{GraspabilityConfig, reach};
+use tool_use::pipeline::BimanualPipelineConfig;
 
 /// Whether `hand` reaches some point of its zone on the stick placed by `p`.
 fn hand_reaches(
-    cfg: &BimanualConfig,
+    cfg: &BimanualPipelineConfig,
     arms: &BimanualArms,
     solver: &GraspabilityConfig,
     hand: Hand,
@@ -41,7 +41,7 @@ fn hand_reaches(
 }
 
 fn main() -> Result<(), String> {
-    let cfg = BimanualConfig::preset();
+    let cfg = BimanualPipelineConfig::icub_v2();
     let arms = BimanualArms::icub_v2().map_err(|e| e.to_string())?;
     let mut solver = GraspabilityConfig::standard();
     solver.solver.max_restarts = 20;

@@ -5,11 +5,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use state_prediction::SpConfig;
 use tool_use::ArmDescription;
-use tool_use::pipeline::PipelineConfig;
+use tool_use::pipeline::{BimanualPipelineConfig, PipelineConfig};
 use tool_use::{AlongAxisSequences, ExtraFamily, GraspAxisSequences};
 
 use crate::ExperimentError;
-use crate::bimanual::BimanualConfig;
 use crate::dataset::ToolDataConfig;
 use crate::fig5::Fig5Config;
 use crate::fig6::Fig6Config;
@@ -107,9 +106,12 @@ pub struct ExperimentConfig {
     /// reproduction. A file's `tool_use.tool_range` sets `data.tool_range` and
     /// `trials.tool_range` ([`tool_use::pipeline::expand_tool_range`]).
     pub tool_use: PipelineConfig,
-    /// Both arms on one stick: the bimanual stick, its data and nets, the bimanual grasp trials
-    /// (not in the paper's protocols; `docs/REPRODUCTION.md`, "Both arms").
-    pub bimanual: BimanualConfig,
+    /// Both arms on one stick: the tool-use pipeline's bimanual config
+    /// ([`BimanualPipelineConfig`], preset [`BimanualPipelineConfig::icub_v2`]: the bimanual
+    /// stick, its data and nets, the bimanual grasp trials; not in the paper's protocols,
+    /// `docs/REPRODUCTION.md`, "Both arms"). Its `seeds` are the network seeds, and a file's
+    /// `bimanual.tool_range` sets `data.tool_range` and `trials.tool_range`, as for `tool_use`.
+    pub bimanual: BimanualPipelineConfig,
 }
 
 /// Each tool ELM of the committee of Fig. 5-7 and Fig. 9 left (one committee for all of them,
@@ -198,7 +200,7 @@ impl ExperimentConfig {
             table1: Table1Config::paper(),
             hysteresis: HysteresisConfig::paper(),
             tool_use: PipelineConfig::embodied_icub(),
-            bimanual: BimanualConfig::preset(),
+            bimanual: BimanualPipelineConfig::icub_v2(),
         }
     }
 
@@ -270,7 +272,19 @@ impl ExperimentConfig {
         self.fig9_right.validate_for("fig9_right", arm)?;
         self.hysteresis.validate("hysteresis")?;
         self.validate_tool_use()?;
-        self.bimanual.validate("bimanual")?;
+        let arms = tool_use::bimanual::BimanualArms::icub_v2()?;
+        self.bimanual
+            .validate(&arms)
+            .map_err(|e| prefixed("bimanual", e))?;
+        if self.bimanual.seeds != self.network_seeds {
+            return Err(ExperimentError::config(
+                "bimanual.seeds",
+                format!(
+                    "both arms run on the network seeds {:?}, got {:?} (set network_seeds)",
+                    self.network_seeds, self.bimanual.seeds
+                ),
+            ));
+        }
         self.table1.validate_for("table1", arm)
     }
 
@@ -323,9 +337,11 @@ impl ExperimentConfig {
                 source,
             })?;
         let mut patch = patch;
-        if let Some(t) = patch.get_mut("tool_use") {
-            tool_use::pipeline::expand_tool_range(t, "tool_use.")
-                .map_err(|e| prefixed_in(e, path))?;
+        for part in ["tool_use", "bimanual"] {
+            if let Some(t) = patch.get_mut(part) {
+                tool_use::pipeline::expand_tool_range(t, &format!("{part}."))
+                    .map_err(|e| prefixed_in(e, path))?;
+            }
         }
         // The tool use runs on the network seeds unless the file says otherwise (and then
         // `validate` holds it to them).
@@ -335,7 +351,13 @@ impl ExperimentConfig {
                 .entry("tool_use")
                 .or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
             if let Some(t) = tool_use.as_object_mut() {
-                t.entry("seeds").or_insert(seeds);
+                t.entry("seeds").or_insert(seeds.clone());
+            }
+            let bimanual = object
+                .entry("bimanual")
+                .or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
+            if let Some(b) = bimanual.as_object_mut() {
+                b.entry("seeds").or_insert(seeds);
             }
         }
         let cfg = tool_use::patch::patched(&Self::paper(), patch).map_err(|e| {

@@ -8,8 +8,13 @@ use serde::{Deserialize, Serialize};
 use state_prediction::{GaussianFamily, SequenceFamily, SpConfig, Variance};
 use stick_tool::{GraspMorphology, Polyline, Stick, Tool, ToolConfig, ToolConfigRange, Wheel};
 
+mod bimanual;
 mod embodied;
 mod setup;
+pub use bimanual::{
+    BimanualPipelineConfig, BimanualTrials, bimanual_ik_net, bimanual_placement, bimanual_tool,
+    bimanual_tool_net, generate_bimanual, run_bimanual_trials, train_bimanual,
+};
 pub use embodied::{embodied_ik_net, embodied_placement, embodied_tool_net, ik_wide_family};
 pub use setup::{
     Choices, FILE_ARM_REST_GAIN, PILOT_CANDIDATES, PILOT_SEED, PILOT_TRIALS, PilotRun, Setup,

@@ -79,11 +79,11 @@ pub(super) struct SideRun<D, S> {
     timing: Vec<(String, f64)>,
 }
 
-/// Both arms on one stick for every network seed: generates the bimanual data, trains the
-/// bimanual model, saves it as `models/bimanual_seed<N>.json` under `out_dir`, runs the
+/// Both arms on one stick for every network seed, each step a call of the tool-use pipeline:
+/// generates the bimanual data, trains the bimanual model, saves it as `models/bimanual_seed<N>.json` under `out_dir`, runs the
 /// bimanual grasp trials.
 fn bimanual_seeds(
-    cfg: &bimanual_exp::BimanualConfig,
+    cfg: &pipeline::BimanualPipelineConfig,
     seeds: &[u64],
     out_dir: &Path,
 ) -> Result<SideRun<bimanual_exp::BimanualData, BimanualTrials>, ExperimentError> {
@@ -91,7 +91,13 @@ fn bimanual_seeds(
     let mut out = Vec::new();
     let mut models = Vec::new();
     let t = Instant::now();
-    let data = bimanual_exp::generate_data(cfg)?;
+    let arms = tool_use::bimanual::BimanualArms::icub_v2()?;
+    let (samples, stats) = pipeline::generate_bimanual(cfg, &arms)?;
+    let data = bimanual_exp::BimanualData {
+        arms,
+        samples,
+        stats,
+    };
     timing.push((
         format!(
             "bimanual: grasp data for both arms ({} samples)",
@@ -103,7 +109,7 @@ fn bimanual_seeds(
     for &seed in seeds {
         let data = data_ref;
         let t = Instant::now();
-        let model = bimanual_exp::train(cfg, data, seed)?;
+        let model = pipeline::train_bimanual(cfg, &data.arms, &data.samples, seed)?;
         timing.push((
             format!("seed {seed}: bimanual: train the tool ELM and both IK ELMs"),
             t.elapsed().as_secs_f64(),
@@ -112,7 +118,9 @@ fn bimanual_seeds(
         model.save(&data.arms, &out_dir.join(&model_name))?;
         models.push(model_name);
         let t = Instant::now();
-        out.push(bimanual_exp::run_seed(cfg, data, &model, seed)?);
+        out.push(pipeline::run_bimanual_trials(
+            cfg, &data.arms, &model, seed,
+        )?);
         timing.push((
             format!(
                 "seed {seed}: bimanual: grasp trials ({})",

@@ -116,26 +116,34 @@ fn a_set_of_grasp_trials_round_trips_through_json_with_one_key_per_field() {
 
 #[test]
 fn bad_bimanual_values_are_errors_that_name_the_field() {
-    use hysteresis_experiments::bimanual::BimanualConfig;
-    let err = |f: &dyn Fn(&mut BimanualConfig)| {
-        let mut cfg = BimanualConfig::preset();
-        f(&mut cfg);
-        cfg.validate("bimanual").unwrap_err().to_string()
-    };
-    BimanualConfig::preset().validate("bimanual").unwrap();
-    assert!(err(&|c| c.tool.min_separation_m = 0.2).contains("bimanual.tool"));
-    assert!(err(&|c| c.tool.left_zone_m = [-0.3, -0.1]).contains("bimanual.tool"));
-    assert!(err(&|c| c.approach.n_steps = 1).contains("bimanual.approach"));
-    assert!(err(&|c| c.trials.n_trials = 0).contains("bimanual.trials.n_trials"));
-    assert!(
-        err(&|c| c.placement.tool_x_in_root = glam::DVec3::ZERO).contains("bimanual.placement")
+    ExperimentConfig::paper().validate().unwrap();
+    let e = err(&|c| c.bimanual.tool.min_separation_m = 0.2);
+    assert!(e.contains("`bimanual.tool`"), "{e}");
+    let e = err(&|c| c.bimanual.tool.left_zone_m = [-0.3, -0.1]);
+    assert!(e.contains("`bimanual.tool`"), "{e}");
+    let e = err(&|c| c.bimanual.approach.n_steps = 1);
+    assert!(e.contains("`bimanual.approach"), "{e}");
+    let e = err(&|c| c.bimanual.trials.n_trials = 0);
+    assert!(e.contains("`bimanual.trials.n_trials`"), "{e}");
+    let e = err(&|c| c.bimanual.placement.tool_x_in_root = glam::DVec3::ZERO);
+    assert!(e.contains("`bimanual.placement"), "{e}");
+    let e = err(&|c| c.bimanual.seeds = vec![7]);
+    assert!(e.contains("`bimanual.seeds`"), "{e}");
+    // The reproduction's bimanual config is the pipeline's preset.
+    assert_eq!(
+        ExperimentConfig::paper().bimanual,
+        tool_use::pipeline::BimanualPipelineConfig::icub_v2()
     );
-    // A partial config takes the preset's values for what it leaves out.
-    let cfg: BimanualConfig = serde_json::from_str(
-        r#"{"tool": {"length_m": 0.5, "left_zone_m": [-0.2, -0.1],
-            "right_zone_m": [0.1, 0.2], "min_separation_m": 0.1}}"#,
-    )
-    .unwrap();
+    // A partial patch takes the preset's values for what it leaves out, and its tool_range
+    // reaches the data and the trials.
+    let cfg = tool_use::pipeline::BimanualPipelineConfig::icub_v2()
+        .patched(serde_json::json!({
+            "tool": {"left_zone_m": [-0.2, -0.1]},
+            "tool_range": {"max_translation_m": 0.01, "max_angle_rad": 0.05}
+        }))
+        .unwrap();
     assert_eq!(cfg.tool.left_zone_m, [-0.2, -0.1]);
-    assert_eq!(cfg.tool_range, BimanualConfig::preset().tool_range);
+    assert_eq!(cfg.tool.right_zone_m, [0.075, 0.225]);
+    assert_eq!(cfg.data.tool_range, cfg.trials.tool_range);
+    assert_eq!(cfg.data.tool_range.max_translation_m, 0.01);
 }
