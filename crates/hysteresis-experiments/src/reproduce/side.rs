@@ -16,6 +16,7 @@ use crate::ExperimentError;
 use crate::bimanual::{self as bimanual_exp, BimanualTrials};
 use crate::config::ExperimentConfig;
 use crate::embodied::{self, EmbodiedSeed};
+use tool_use::pipeline::{self, PipelineConfig};
 
 /// The two side pipelines, running.
 pub(super) struct SideRuns {
@@ -78,11 +79,11 @@ pub(super) struct SideRun<D, S> {
     timing: Vec<(String, f64)>,
 }
 
-/// Both arms on one stick for every network seed: generates the bimanual data, trains the
-/// bimanual model, saves it as `models/bimanual_seed<N>.json` under `out_dir`, runs the
+/// Both arms on one stick for every network seed, each step a call of the tool-use pipeline:
+/// generates the bimanual data, trains the bimanual model, saves it as `models/bimanual_seed<N>.json` under `out_dir`, runs the
 /// bimanual grasp trials.
 fn bimanual_seeds(
-    cfg: &bimanual_exp::BimanualConfig,
+    cfg: &pipeline::BimanualPipelineConfig,
     seeds: &[u64],
     out_dir: &Path,
 ) -> Result<SideRun<bimanual_exp::BimanualData, BimanualTrials>, ExperimentError> {
@@ -90,7 +91,13 @@ fn bimanual_seeds(
     let mut out = Vec::new();
     let mut models = Vec::new();
     let t = Instant::now();
-    let data = bimanual_exp::generate_data(cfg)?;
+    let arms = tool_use::bimanual::BimanualArms::icub_v2()?;
+    let (samples, stats) = pipeline::generate_bimanual(cfg, &arms)?;
+    let data = bimanual_exp::BimanualData {
+        arms,
+        samples,
+        stats,
+    };
     timing.push((
         format!(
             "bimanual: grasp data for both arms ({} samples)",
@@ -102,7 +109,7 @@ fn bimanual_seeds(
     for &seed in seeds {
         let data = data_ref;
         let t = Instant::now();
-        let model = bimanual_exp::train(cfg, data, seed)?;
+        let model = pipeline::train_bimanual(cfg, &data.arms, &data.samples, seed)?;
         timing.push((
             format!("seed {seed}: bimanual: train the tool ELM and both IK ELMs"),
             t.elapsed().as_secs_f64(),
@@ -111,7 +118,9 @@ fn bimanual_seeds(
         model.save(&data.arms, &out_dir.join(&model_name))?;
         models.push(model_name);
         let t = Instant::now();
-        out.push(bimanual_exp::run_seed(cfg, data, &model, seed)?);
+        out.push(pipeline::run_bimanual_trials(
+            cfg, &data.arms, &model, seed,
+        )?);
         timing.push((
             format!(
                 "seed {seed}: bimanual: grasp trials ({})",
@@ -128,11 +137,11 @@ fn bimanual_seeds(
     })
 }
 
-/// Tool use on the arm for every network seed: generates the grasp data, trains the coupled
-/// model, saves it as `models/coupled_seed<N>.json` under `out_dir`, runs the grasp trials and
-/// Fig. 9 left on the arm.
+/// Tool use on the arm for every network seed: the tool-use pipeline's grasp data, then per
+/// seed its coupled model (saved as `models/coupled_seed<N>.json` under `out_dir`), grasp
+/// trials and Fig. 9 left on the arm ([`tool_use::pipeline::run_seed`]).
 fn tool_use_seeds(
-    cfg: &embodied::EmbodiedConfig,
+    cfg: &PipelineConfig,
     seeds: &[u64],
     out_dir: &Path,
 ) -> Result<SideRun<embodied::EmbodiedData, embodied::EmbodiedSeed>, ExperimentError> {
@@ -141,7 +150,11 @@ fn tool_use_seeds(
     let mut out = Vec::new();
     let mut models = Vec::new();
     let t = Instant::now();
-    let data = embodied::generate_data(cfg)?;
+    let arm = pipeline::arm(cfg)?;
+    let data = embodied::EmbodiedData {
+        data: pipeline::generate_run_data(cfg, &arm)?,
+        arm,
+    };
     timed(
         format!(
             "tool use: grasp data on the embodied stick ({} samples)",
@@ -149,17 +162,16 @@ fn tool_use_seeds(
         ),
         t,
     );
-    let data_ref = &data;
     for &seed in seeds {
-        let data = data_ref;
         let t = Instant::now();
-        let coupled = embodied::train(cfg, data, seed)?;
+        let coupled = pipeline::train_on(cfg, &data.arm, &data.data, seed)?;
         timed(format!("seed {seed}: tool use: train the coupled model"), t);
         let model_name = format!("models/coupled_seed{seed}.json");
         coupled.save(&data.arm, &out_dir.join(&model_name))?;
         models.push(model_name);
         let t = Instant::now();
-        out.push(embodied::run_seed(cfg, data, &coupled, seed)?);
+        let run = pipeline::run_seed(cfg, &data.arm, &data.data, &coupled, seed)?;
+        out.push(embodied::EmbodiedSeed::of(run)?);
         timed(
             format!(
                 "seed {seed}: tool use: grasp trials (2 x {}) and Fig. 9 left on the arm",
