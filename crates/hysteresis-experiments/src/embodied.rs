@@ -34,6 +34,10 @@ pub struct EmbodiedSeed {
     pub grasp_trials_from_d2: GraspTrials,
     /// Fig. 9 left on the arm.
     pub fig9_left_arm: ArmSweepResult,
+    /// Grasp trials from the rest posture at the 64 corners of the tool-pose range (absent
+    /// where `tool_use.trials.corners` is off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp_trials_corners: Option<GraspTrials>,
 }
 
 impl EmbodiedSeed {
@@ -51,6 +55,7 @@ impl EmbodiedSeed {
             fig9_left_arm: run.fig9_left_arm.ok_or_else(|| {
                 ExperimentError::config("tool_use.sweep", "the report needs Fig. 9 left on the arm")
             })?,
+            grasp_trials_corners: run.grasp_trials_corners,
         })
     }
 }

@@ -436,8 +436,9 @@ fn bimanual_report(md: &mut String, results: &Results) {
          arm) on arms `{}` and `{}` ({} + {} joints, `{}` to `{}` and `{}`): a {:.2} m stick \
          centred at ({:.3}, {:.3}, {:.3}) m along ({:.2}, {:.2}, {:.2}) (root frame), the left \
          hand on [{:.3}, {:.3}] m, the right on [{:.3}, {:.3}] m, each thumb pointing away from \
-         the other hand, the hands at least {:.2} m apart; tool poses within +-{:.3} m and \
-         +-{:.0} deg. Data: {} samples kept of {} draws (left hand reached in {}, both in {}). \
+         the other hand, the hands at least {:.2} m apart; tool poses tested within +-{:.3} m and \
+         +-{:.0} deg (the data drawn within +-{:.3} m and +-{:.1} deg, so that the range's corners \
+         lie inside them). Data: {} samples kept of {} draws (left hand reached in {}, both in {}). \
          Success: both hands within {:.0} cm and {:.0} deg of the stick (FK), thumbs as the \
          morphology says and the hands apart; the oracle is each arm's cartesian solver asked \
          for its hand's final grasp from the same start.\n",
@@ -460,6 +461,8 @@ fn bimanual_report(md: &mut String, results: &Results) {
         c.tool.right_zone_m[0],
         c.tool.right_zone_m[1],
         c.tool.min_separation_m,
+        c.trials.tool_range.max_translation_m,
+        c.trials.tool_range.max_angle_rad.to_degrees(),
         c.data.tool_range.max_translation_m,
         c.data.tool_range.max_angle_rad.to_degrees(),
         b.data.kept_by_hand[1],
@@ -502,6 +505,32 @@ fn bimanual_report(md: &mut String, results: &Results) {
             v.left.median_steps,
         );
     }
+    let corners: Vec<_> = results
+        .per_seed
+        .iter()
+        .filter_map(|s| {
+            s.bimanual_trials
+                .corners
+                .as_ref()
+                .map(|c| (s.seed, &c.summary))
+        })
+        .collect();
+    if !corners.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nAt the 64 corners of the tool-pose range (every component at its bound), from both \
+             rest postures: {}.",
+            corners
+                .iter()
+                .map(|(seed, v)| format!(
+                    "seed {seed} {:.1}% of the {} the oracle reaches for both hands",
+                    100.0 * v.success_rate,
+                    v.oracle_reached_both
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let _ = writeln!(
         md,
         "\n![Fig. 3: both arms on the stick, network seed {}](figures/bimanual_fig3.svg)",
@@ -538,8 +567,9 @@ fn tool_use_report(md: &mut String, results: &Results) {
         "\n## Tool use on the arm (Eq. 6-8, judged through FK)\n\nThe coupled model on the \
          embodied stick: arm `{}` ({} joints, `{}` to `{}`), a {:.3} m stick centred at ({:.3}, \
          {:.3}, {:.3}) m along ({:.3}, {:.3}, {:.3}) (root frame), both thumb directions within \
-         +-{:.4} m of its centre and, beyond, the thumb pointing {} (`{:?}`); tool poses within \
-         +-{:.3} m and +-{:.0} deg. Grasp data: D1 {} samples kept of {} draws ({} reached in \
+         +-{:.4} m of its centre and, beyond, the thumb pointing {} (`{:?}`); tool poses tested \
+         within +-{:.3} m and +-{:.0} deg (the data drawn within +-{:.3} m and +-{:.1} deg, so that \
+         the range's corners lie inside them). Grasp data: D1 {} samples kept of {} draws ({} reached in \
          another family than drawn), by family {:?} ({}); D2 (the zone of indifference widened by \
          {:.3} m each side) {} of {} draws ({} in another family), by family {:?}. Every number below comes from the ground-truth FK \
          of the joint angles the coupled model returns. Success: within {:.0} cm and {:.0} deg of \
@@ -562,6 +592,8 @@ fn tool_use_report(md: &mut String, results: &Results) {
             stick_tool::EndThumbs::Outward => "away from the middle",
         },
         m.end_thumbs,
+        c.trials.tool_range.max_translation_m,
+        c.trials.tool_range.max_angle_rad.to_degrees(),
         c.data.tool_range.max_translation_m,
         c.data.tool_range.max_angle_rad.to_degrees(),
         t.data.kept_by_family.iter().sum::<usize>(),
@@ -612,7 +644,12 @@ fn tool_use_report(md: &mut String, results: &Results) {
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for s in &results.per_seed {
-        for g in [&s.tool_use.grasp_trials, &s.tool_use.grasp_trials_from_d2] {
+        let sets = [
+            Some(&s.tool_use.grasp_trials),
+            Some(&s.tool_use.grasp_trials_from_d2),
+            s.tool_use.grasp_trials_corners.as_ref(),
+        ];
+        for g in sets.into_iter().flatten() {
             let v = &g.summary;
             let _ = writeln!(
                 md,

@@ -1164,14 +1164,16 @@ impl PipelineConfig {
     }
 }
 
-/// Moves a config patch's `tool_range` (the tool-pose range of both the data and the trials)
-/// into `data.tool_range` and `trials.tool_range`, the fields the pipeline reads, so that one
-/// key sets both and neither can drift from it; `prefix` names the patch's place in a larger
-/// config (`"tool_use."`) for the error.
+/// Moves a config patch's `tool_range` (the tool-pose range a model serves) into the fields the
+/// pipeline reads: `trials.tool_range` gets it, `data.tool_range` it widened by
+/// [`DATA_RANGE_FACTOR`] (each half-width times 1.5, so that the served range's corners lie
+/// inside the data, as in the presets), so that one key sets both and neither can drift from
+/// it; `prefix` names the patch's place in a larger config (`"tool_use."`) for the error.
 ///
 /// # Errors
-/// [`ToolUseError::Config`] for `tool_range` next to a `data.tool_range` or
-/// `trials.tool_range` that differs from it.
+/// [`ToolUseError::Config`] for a `tool_range` that is not a range (`max_translation_m`,
+/// `max_angle_rad`), or next to a `data.tool_range` or `trials.tool_range` that differs from
+/// what it sets there.
 pub fn expand_tool_range(patch: &mut serde_json::Value, prefix: &str) -> Result<(), ToolUseError> {
     let Some(object) = patch.as_object_mut() else {
         return Ok(());
@@ -1179,7 +1181,18 @@ pub fn expand_tool_range(patch: &mut serde_json::Value, prefix: &str) -> Result<
     let Some(range) = object.remove("tool_range") else {
         return Ok(());
     };
-    for part in ["data", "trials"] {
+    let served: ToolConfigRange = serde_json::from_value(range.clone()).map_err(|e| {
+        ToolUseError::config(
+            format!("{prefix}tool_range"),
+            format!("not a range (`max_translation_m`, `max_angle_rad`): {e}"),
+        )
+    })?;
+    let widened = serde_json::to_value(ToolConfigRange {
+        max_translation_m: DATA_RANGE_FACTOR * served.max_translation_m,
+        max_angle_rad: DATA_RANGE_FACTOR * served.max_angle_rad,
+    })
+    .map_err(|e| ToolUseError::config(format!("{prefix}tool_range"), e.to_string()))?;
+    for (part, value) in [("data", widened), ("trials", range)] {
         let entry = object
             .entry(part)
             .or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
@@ -1187,17 +1200,17 @@ pub fn expand_tool_range(patch: &mut serde_json::Value, prefix: &str) -> Result<
             continue;
         };
         match inner.get("tool_range") {
-            Some(v) if *v != range => {
+            Some(v) if *v != value => {
                 return Err(ToolUseError::config(
                     format!("{prefix}tool_range"),
                     format!(
-                        "sets the range of the data and the trials; `{prefix}{part}.tool_range` \
-                         says otherwise ({v})"
+                        "sets `{prefix}{part}.tool_range` to {value}; the file says otherwise \
+                         ({v})"
                     ),
                 ));
             }
             _ => {
-                inner.insert("tool_range".to_owned(), range.clone());
+                inner.insert("tool_range".to_owned(), value);
             }
         }
     }
@@ -1267,14 +1280,23 @@ pub struct SeedTrials {
     pub grasp_trials_from_d2: Option<GraspTrials>,
     /// Fig. 9 left in the arm, if [`PipelineConfig::sweep`].
     pub fig9_left_arm: Option<ArmSweepResult>,
+    /// Grasp trials from the rest posture at the 64 corners of the trials' range
+    /// ([`crate::trials::run_corner_trials`]), if `trials.corners`.
+    pub grasp_trials_corners: Option<GraspTrials>,
 }
 
-/// The start names of [`run_seed`]'s trials: from rest, from D2.
-pub const TRIAL_STARTS: [&str; 2] = ["rest posture", "random postures of D2"];
+/// The start names of [`run_seed`]'s trials: from rest, from D2, from rest at the range's
+/// corners.
+pub const TRIAL_STARTS: [&str; 3] = [
+    "rest posture",
+    "random postures of D2",
+    "rest posture, the 64 corners of the tool-pose range",
+];
 
 /// Everything a run asks of one trained model, in this order: the grasp trials from rest, from
 /// D2's postures ([`PipelineConfig::trials_from_d2`]), Fig. 9 left in the arm
-/// ([`PipelineConfig::sweep`], on the stick at p = 0).
+/// ([`PipelineConfig::sweep`], on the stick at p = 0), the trials at the range's corners
+/// (`trials.corners`).
 ///
 /// # Errors
 /// The errors of the trials and the sweep.
@@ -1315,9 +1337,30 @@ pub fn run_seed(
         }
         (None, _) => None,
     };
+    let grasp_trials_corners = if cfg.trials.corners {
+        let trials_cfg = GraspTrialConfig {
+            seed: cfg.trials.seed.wrapping_add(seed),
+            ..cfg.trials.clone()
+        };
+        let trials = crate::trials::run_corner_trials(
+            model,
+            arm,
+            &cfg.tool,
+            &trials_cfg,
+            &StartPostures::Rest,
+        )?;
+        Some(GraspTrials {
+            start: TRIAL_STARTS[2].to_owned(),
+            summary: GraspTrialSummary::of(&trials),
+            trials,
+        })
+    } else {
+        None
+    };
     Ok(SeedTrials {
         grasp_trials,
         grasp_trials_from_d2,
         fig9_left_arm,
+        grasp_trials_corners,
     })
 }

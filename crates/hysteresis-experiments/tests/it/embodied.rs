@@ -66,10 +66,15 @@ fn a_config_files_tool_range_changes_the_experiment_not_only_the_report() {
     )
     .unwrap();
     let cfg = ExperimentConfig::from_file(&path).unwrap();
-    // The range the data are drawn in and the trials' tool poses are drawn in: what runs.
-    for r in [cfg.tool_use.data.tool_range, cfg.tool_use.trials.tool_range] {
-        assert_eq!((r.max_translation_m, r.max_angle_rad), (0.01, 0.05));
-    }
+    // The range the trials' tool poses are drawn in, and the data's, 1.5 times as wide: what
+    // runs.
+    let r = cfg.tool_use.trials.tool_range;
+    assert_eq!((r.max_translation_m, r.max_angle_rad), (0.01, 0.05));
+    let r = cfg.tool_use.data.tool_range;
+    assert_eq!(
+        (r.max_translation_m, r.max_angle_rad),
+        (1.5 * 0.01, 1.5 * 0.05)
+    );
     // The network seeds reach the tool use.
     assert_eq!(cfg.tool_use.seeds, vec![1]);
     // A range that says otherwise than the data's is refused, named, with the file.
@@ -135,7 +140,7 @@ fn bad_bimanual_values_are_errors_that_name_the_field() {
         tool_use::pipeline::BimanualPipelineConfig::icub_v2()
     );
     // A partial patch takes the preset's values for what it leaves out, and its tool_range
-    // reaches the data and the trials.
+    // reaches the trials and, 1.5 times as wide, the data.
     let cfg = tool_use::pipeline::BimanualPipelineConfig::icub_v2()
         .patched(serde_json::json!({
             "tool": {"left_zone_m": [-0.2, -0.1]},
@@ -144,6 +149,6 @@ fn bad_bimanual_values_are_errors_that_name_the_field() {
         .unwrap();
     assert_eq!(cfg.tool.left_zone_m, [-0.2, -0.1]);
     assert_eq!(cfg.tool.right_zone_m, [0.075, 0.225]);
-    assert_eq!(cfg.data.tool_range, cfg.trials.tool_range);
-    assert_eq!(cfg.data.tool_range.max_translation_m, 0.01);
+    assert_eq!(cfg.trials.tool_range.max_translation_m, 0.01);
+    assert_eq!(cfg.data.tool_range.max_translation_m, 1.5 * 0.01);
 }

@@ -108,7 +108,8 @@ impl BimanualPipelineConfig {
     /// use tool_use::pipeline::BimanualPipelineConfig;
     /// let c = BimanualPipelineConfig::icub_v2();
     /// c.validate(&BimanualArms::icub_v2()?)?;
-    /// assert_eq!(c.data.tool_range, c.trials.tool_range);
+    /// // The data reach 1.5 times as far as the trials test (and the model serves).
+    /// assert_eq!(c.data.tool_range.max_translation_m, 1.5 * c.trials.tool_range.max_translation_m);
     /// # Ok::<(), tool_use::ToolUseError>(())
     /// ```
     pub fn icub_v2() -> Self {
@@ -116,10 +117,14 @@ impl BimanualPipelineConfig {
             max_translation_m: 0.02,
             max_angle_rad: 5f64.to_radians(),
         };
+        let data_range = ToolConfigRange {
+            max_translation_m: super::DATA_RANGE_FACTOR * tool_range.max_translation_m,
+            max_angle_rad: super::DATA_RANGE_FACTOR * tool_range.max_angle_rad,
+        };
         Self {
             placement: bimanual_placement(),
             tool: bimanual_tool(),
-            data: GraspDataConfig::standard(tool_range, 31),
+            data: GraspDataConfig::standard(data_range, 31),
             tool_net: bimanual_tool_net(),
             ik_net: bimanual_ik_net(),
             ik_wide_family: Some(super::ik_wide_family()),
@@ -237,10 +242,24 @@ pub struct BimanualTrials {
     pub summary: BimanualSummary,
     /// Every trial.
     pub trials: Vec<BimanualTrial>,
+    /// The same from both rest postures at the 64 corners of the trials' range
+    /// ([`crate::bimanual::run_corner_trials`]), if `trials.corners`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corners: Option<BimanualCorners>,
+}
+
+/// Bimanual trials at the corners of the tool-pose range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BimanualCorners {
+    /// Their summary.
+    #[serde(flatten)]
+    pub summary: BimanualSummary,
+    /// Every trial.
+    pub trials: Vec<BimanualTrial>,
 }
 
 /// The bimanual trials of one trained model from both rest postures (trial seed
-/// `trials.seed + seed`).
+/// `trials.seed + seed`), and at the range's corners if `trials.corners`.
 ///
 /// # Errors
 /// The trials' errors.
@@ -256,9 +275,25 @@ pub fn run_bimanual_trials(
     };
     let trials =
         crate::bimanual::run_trials(model, arms, &cfg.tool, &trials_cfg, &StartPostures::Rest)?;
+    let corners = if cfg.trials.corners {
+        let trials = crate::bimanual::run_corner_trials(
+            model,
+            arms,
+            &cfg.tool,
+            &trials_cfg,
+            &StartPostures::Rest,
+        )?;
+        Some(BimanualCorners {
+            summary: BimanualSummary::of(&trials),
+            trials,
+        })
+    } else {
+        None
+    };
     Ok(BimanualTrials {
         start: "rest postures".to_owned(),
         summary: BimanualSummary::of(&trials),
         trials,
+        corners,
     })
 }

@@ -116,13 +116,19 @@ impl PipelineConfig {
             max_translation_m: 0.025,
             max_angle_rad: 10f64.to_radians(),
         };
+        // The data reach 1.5 times as far as the trials test, so that the range's corners lie
+        // inside them (DATA_RANGE_FACTOR).
+        let data_range = ToolConfigRange {
+            max_translation_m: super::DATA_RANGE_FACTOR * tool_range.max_translation_m,
+            max_angle_rad: super::DATA_RANGE_FACTOR * tool_range.max_angle_rad,
+        };
         Self {
             arm: "icub-left-torso".to_owned(),
             rest_posture: None,
             turn_centres_rad: None,
             tool: ToolSpec::Stick(stick),
             placement: embodied_placement(),
-            data: GraspDataConfig::standard(tool_range, 11),
+            data: GraspDataConfig::standard(data_range, 11),
             tool_net: embodied_tool_net(),
             tool_input_scales: None,
             ik_net: embodied_ik_net(),

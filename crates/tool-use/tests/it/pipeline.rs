@@ -633,12 +633,17 @@ fn tool_range_in_a_patch_sets_the_data_and_the_trials_and_conflicts_are_named() 
     let cfg = preset
         .patched(serde_json::json!({"tool_range": range}))
         .unwrap();
-    for r in [cfg.data.tool_range, cfg.trials.tool_range] {
-        assert_eq!((r.max_translation_m, r.max_angle_rad), (0.01, 0.1));
-    }
+    // The trials serve the range, the data reach 1.5 times as far.
+    let r = cfg.trials.tool_range;
+    assert_eq!((r.max_translation_m, r.max_angle_rad), (0.01, 0.1));
+    let r = cfg.data.tool_range;
+    assert_eq!(
+        (r.max_translation_m, r.max_angle_rad),
+        (1.5 * 0.01, 1.5 * 0.1)
+    );
     // The same value twice is fine; another one is a conflict naming the key.
     preset
-        .patched(serde_json::json!({"tool_range": range, "data": {"tool_range": range}}))
+        .patched(serde_json::json!({"tool_range": range, "trials": {"tool_range": range}}))
         .unwrap();
     let e = preset
         .patched(serde_json::json!({
