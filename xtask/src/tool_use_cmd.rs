@@ -38,6 +38,13 @@ struct Results<'a> {
     data: &'a GraspDataStats,
     /// Per network seed: the summary (`success_rate`, ...) and every trial.
     grasp_trials: &'a [SeedRun],
+    /// Per network seed, where the config asks for them: the trials from D2's postures
+    /// (`trials_from_d2`) and Fig. 9 left in the arm (`sweep`); empty otherwise.
+    #[serde(skip_serializing_if = "<[SeedExtra]>::is_empty")]
+    extra: &'a [SeedExtra],
+    /// How D2 was drawn, where it was drawn apart from D1 (`d2_margin_m`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    data_d2: Option<&'a GraspDataStats>,
     /// The first seed's tool ELM run alone from random starts, per tool pose: the share of
     /// runs that end on the tool and the flow field (`figures/attractor.svg` draws them).
     attractor: Vec<AttractorSummary<'a>>,
@@ -64,6 +71,16 @@ fn summary(runs: &[pipeline::AttractorRun]) -> Vec<AttractorSummary<'_>> {
             flow: &a.flow,
         })
         .collect()
+}
+
+/// What a run's config adds to a seed's trials from rest.
+#[derive(Serialize)]
+struct SeedExtra {
+    seed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    grasp_trials_from_d2: Option<pipeline::GraspTrials>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fig9_left_arm: Option<tool_use::arm_sweep::ArmSweepResult>,
 }
 
 /// One tool pose of the attractor runs, without the trajectories.
@@ -157,21 +174,41 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         cfg.data.n_samples,
         cfg.seeds
     );
-    let (samples, stats) = pipeline::generate_data(&cfg, &arm)?;
-    phase(format!("grasp data ({} samples)", samples.len()), t);
+    // The whole run of the config: D1 and (where `d2_margin_m` asks) D2, the trials from rest,
+    // from D2 (`trials_from_d2`), at the corners, and Fig. 9 left in the arm (`sweep`).
+    let data = pipeline::generate_run_data(&cfg, &arm)?;
+    let stats = data.d1_stats.clone();
+    phase(format!("grasp data ({} samples)", data.d1.len()), t);
     let mut runs = Vec::new();
+    let mut extra = Vec::new();
     let mut attractor = Vec::new();
     for &seed in &cfg.seeds {
         let t = Instant::now();
-        let model = pipeline::train(&cfg, &arm, &samples, seed)?;
+        let model = pipeline::train_on(&cfg, &arm, &data, seed)?;
         model.save(&arm, &out.join(model_file(seed)))?;
         phase(format!("seed {seed}: train the tool and IK ELMs"), t);
         let t = Instant::now();
-        let run = pipeline::run_trials(&cfg, &arm, &model, seed)?;
+        let st = pipeline::run_seed(&cfg, &arm, &data, &model, seed)?;
         phase(
             format!("seed {seed}: grasp trials ({})", cfg.trials.n_trials),
             t,
         );
+        let run = SeedRun {
+            seed,
+            summary: st.grasp_trials.summary,
+            trials: st.grasp_trials.trials,
+            corners: st.grasp_trials_corners.map(|g| pipeline::CornerRun {
+                summary: g.summary,
+                trials: g.trials,
+            }),
+        };
+        if st.grasp_trials_from_d2.is_some() || st.fig9_left_arm.is_some() {
+            extra.push(SeedExtra {
+                seed,
+                grasp_trials_from_d2: st.grasp_trials_from_d2,
+                fig9_left_arm: st.fig9_left_arm,
+            });
+        }
         runs.push(run);
         if attractor.is_empty() {
             let t = Instant::now();
@@ -222,6 +259,8 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
         choices: &choices,
         data: &stats,
         grasp_trials: &runs,
+        extra: &extra,
+        data_d2: data.d2.as_ref().map(|(_, s)| s),
         attractor: summary(&attractor),
         whole_tool_attractor: summary(&whole),
         timing_s: &timing,
