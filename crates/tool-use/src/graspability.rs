@@ -12,6 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::{ArmDescription, ToolUseError};
 
+pub mod stick;
+
 /// How a line is scanned.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default = "GraspabilityConfig::standard", deny_unknown_fields)]
