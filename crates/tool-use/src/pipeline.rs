@@ -887,7 +887,8 @@ impl PipelineConfig {
 ///
 /// # Errors
 /// [`ToolUseError::Arm`] for an unknown preset or a rest posture the arm refuses,
-/// [`ToolUseError::ArmFile`] for a bad arm file.
+/// [`ToolUseError::ArmFile`] naming the file and the field for a bad arm file (its URDF's
+/// refusals under `urdf`).
 pub fn arm(cfg: &PipelineConfig) -> Result<ArmDescription, ToolUseError> {
     let mut source = crate::ArmSource::resolve(&cfg.arm)?;
     if let Some(c) = &cfg.turn_centres_rad {
@@ -896,7 +897,24 @@ pub fn arm(cfg: &PipelineConfig) -> Result<ArmDescription, ToolUseError> {
     if let Some(q) = &cfg.rest_posture {
         source = source.with_rest_posture_rad(q.clone());
     }
-    source.build()
+    // An arm file's refusals name the file: its fields, and the URDF it names.
+    let file = !ArmDescription::PRESETS.contains(&cfg.arm.as_str());
+    source.build().map_err(|e| match e {
+        ToolUseError::Arm { field, reason } if file => ToolUseError::ArmFile {
+            path: cfg.arm.clone().into(),
+            field,
+            reason,
+        },
+        ToolUseError::Kinematics(k) if file => ToolUseError::ArmFile {
+            path: cfg.arm.clone().into(),
+            field: "urdf".into(),
+            reason: format!(
+                "{} (with `root_link` and `tip_link`): {k}",
+                source.spec.urdf
+            ),
+        },
+        other => other,
+    })
 }
 
 /// Trains the coupled model of network seed `seed` on `samples`; the model records its domain:

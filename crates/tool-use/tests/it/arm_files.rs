@@ -527,3 +527,38 @@ fn mutated_arm_files_and_urdfs_are_errors_not_panics() {
     // do not.
     assert!(built > 0 && built < n, "{built} built");
 }
+
+#[test]
+fn the_pipeline_names_the_arm_file_in_what_the_arm_refuses() {
+    for (tag, edit, field) in [
+        (
+            "setup_axes",
+            serde_json::json!({"point_axis": [1.0, 0.0, 1.0]}),
+            "hand.point_axis",
+        ),
+        ("setup_link", serde_json::json!({"tip": "gripper"}), "urdf"),
+    ] {
+        let path = edited_ur5(
+            |v| {
+                if let Some(a) = edit.get("point_axis") {
+                    v["hand"]["point_axis"] = a.clone();
+                }
+                if let Some(t) = edit.get("tip") {
+                    v["tip_link"] = t.clone();
+                }
+            },
+            tag,
+        );
+        match tool_use::pipeline::setup(path.to_str().unwrap(), "stick", None) {
+            Err(ToolUseError::ArmFile {
+                path: p,
+                field: f,
+                reason,
+            }) => {
+                assert_eq!(p, path);
+                assert_eq!(f, field, "{reason}");
+            }
+            other => panic!("{tag}: expected an arm file error, got {other:?}"),
+        }
+    }
+}
