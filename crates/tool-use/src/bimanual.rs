@@ -627,9 +627,17 @@ impl BimanualModel {
                 .map_err(|e| fail(format!("a net does not serialise: {e}")))?;
             serde_json::from_str(&json).map_err(|e| fail(format!("a net does not serialise: {e}")))
         };
+        let descriptions = match (arms.left.source(), arms.right.source()) {
+            (Some(l), Some(r)) if self.domain.is_some() => Some([l.clone(), r.clone()]),
+            _ => None,
+        };
         let file = ModelFile {
             format: FORMAT.into(),
-            version: if self.domain.is_some() { VERSION } else { 1 },
+            version: match (&descriptions, &self.domain) {
+                (Some(_), _) => 3,
+                (None, Some(_)) => 2,
+                (None, None) => 1,
+            },
             arms: [arms.left.name().into(), arms.right.name().into()],
             dof: [arms.left.dof(), arms.right.dof()],
             placement: self.placement,
@@ -638,6 +646,7 @@ impl BimanualModel {
             tool_net: value(&self.tool_net)?,
             ik_nets: [value(&self.ik_nets[0])?, value(&self.ik_nets[1])?],
             domain: self.domain.clone(),
+            arm_descriptions: descriptions,
         };
         serde_json::to_string(&file).map_err(|e| fail(e.to_string()))
     }
@@ -675,6 +684,17 @@ impl BimanualModel {
             return Err(fail(format!(
                 "format `{}` version {}, expected `{FORMAT}` version 1 to {VERSION}",
                 file.format, file.version
+            )));
+        }
+        if (file.version >= 3) != file.arm_descriptions.is_some() {
+            return Err(fail(format!(
+                "version {} {} `arm_descriptions` (version 3 on have them, older versions none)",
+                file.version,
+                if file.arm_descriptions.is_some() {
+                    "has"
+                } else {
+                    "lacks"
+                }
             )));
         }
         if (file.version >= 2) != file.domain.is_some() {
@@ -729,18 +749,21 @@ struct ModelFile {
     tool_outline: Vec<DVec3>,
     tool_net: serde_json::Value,
     ik_nets: [serde_json::Value; 2],
-    /// The model's domain (version 2 on; absent in version 1). The arms are named by `arms`
-    /// (preset names); their own descriptions, when they are saved, go beside them as
-    /// `arm_descriptions` in a later version, read in preference to the names.
+    /// The model's domain (version 2 on; absent in version 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     domain: Option<ModelDomain<BimanualStick>>,
+    /// Both arms' own descriptions, left first (version 3 on, where both arms have one):
+    /// their arm files and URDF texts ([`crate::ArmSource`]), read in preference to `arms`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    arm_descriptions: Option<[crate::ArmSource; 2]>,
 }
 
 /// The format name of a bimanual model file.
 pub const FORMAT: &str = "tool-use bimanual model";
-/// The newest format version: 2 holds the model's domain, 1 does not (still written for a
-/// model without one); both are read.
-pub const VERSION: u32 = 2;
+/// The newest format version: 3 holds both arms' descriptions (`arm_descriptions`), 2 the
+/// model's domain, 1 neither (each still written for a model without what the next adds);
+/// all are read.
+pub const VERSION: u32 = 3;
 
 /// One bimanual trial.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -364,16 +364,35 @@ impl ServedModel {
             arm: Option<String>,
             arms: Option<[String; 2]>,
             arm_description: Option<crate::ArmSource>,
+            arm_descriptions: Option<[crate::ArmSource; 2]>,
         }
         let head: Head =
             serde_json::from_str(text).map_err(|e| fail(format!("not a model file: {e}")))?;
         let preset = |name: &str| ArmDescription::preset(name).map_err(|e| fail(e.to_string()));
         let arm_description = head.arm_description;
+        let arm_descriptions = head.arm_descriptions;
+        // An arm from the file's description, which must be the arm it names.
+        let described = |source: crate::ArmSource, name: &str, key: &str| {
+            let built = source.build().map_err(|e| fail(format!("{key}: {e}")))?;
+            if built.name() != name {
+                return Err(fail(format!(
+                    "{key} describes `{}`, the file's arm is `{name}`",
+                    built.name()
+                )));
+            }
+            Ok(built)
+        };
         match (head.format.as_deref(), head.arm, head.arms) {
             (Some(crate::bimanual::FORMAT), _, Some([left, right])) => {
-                let arms = BimanualArms {
-                    left: preset(&left)?,
-                    right: preset(&right)?,
+                let arms = match arm_descriptions {
+                    Some([l, r]) => BimanualArms {
+                        left: described(l, &left, "arm_descriptions[0]")?,
+                        right: described(r, &right, "arm_descriptions[1]")?,
+                    },
+                    None => BimanualArms {
+                        left: preset(&left)?,
+                        right: preset(&right)?,
+                    },
                 };
                 let model = BimanualModel::from_json(&arms, text)?;
                 Ok(Self::Bimanual {
@@ -385,18 +404,7 @@ impl ServedModel {
                 // The arm's own description where the file holds one (an arm file's), else the
                 // preset of that name.
                 let arm = match arm_description {
-                    Some(source) => {
-                        let built = source
-                            .build()
-                            .map_err(|e| fail(format!("arm_description: {e}")))?;
-                        if built.name() != arm {
-                            return Err(fail(format!(
-                                "arm_description describes `{}`, the file's arm is `{arm}`",
-                                built.name()
-                            )));
-                        }
-                        built
-                    }
+                    Some(source) => described(source, &arm, "arm_description")?,
                     None => preset(&arm)?,
                 };
                 let model = CoupledModel::from_json(&arm, text)?;

@@ -276,6 +276,15 @@ fn the_grasp_command_reads_a_bimanual_model_and_prints_both_hands() {
     let dir = std::env::temp_dir().join(format!("tool-use-bimanual-cmd-{}", std::process::id()));
     let path = dir.join("bimanual.json");
     model.save(&arms, &path).unwrap();
+    // The file holds both arms' descriptions (their arm files and URDFs), version 3.
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(v["version"], 3);
+    for (k, arm) in [&arms.left, &arms.right].into_iter().enumerate() {
+        let d: tool_use::ArmSource =
+            serde_json::from_value(v["arm_descriptions"][k].clone()).unwrap();
+        assert_eq!(Some(&d), arm.source());
+    }
     let q0 = arms.rest_posture();
     let pose = [0.005, 0.0, 0.0, 0.0, 0.02, 0.0];
     let input = format!("{{\"tool_pose\":{pose:?},\"q0\":{q0:?}}}\n{{\"tool_pose\":{pose:?}}}\n");
