@@ -317,12 +317,28 @@ impl ArmSpec {
             arm = arm.with_constraints(c.clone())?;
         }
         if let Some(f) = &self.families {
+            // Into the wide joints' windows, as the rest posture.
             let postures = f
                 .postures_deg
                 .iter()
-                .map(|q| q.iter().map(|x| x.to_radians()).collect())
+                .map(|q| {
+                    let rad: Vec<f64> = q.iter().map(|x| x.to_radians()).collect();
+                    if rad.len() == arm.dof() {
+                        wrap_into(&rad, arm.limits(), arm.chain().joint_kinds())
+                    } else {
+                        rad
+                    }
+                })
                 .collect();
-            arm = arm.with_families(f.classifier.clone(), postures)?;
+            arm = arm
+                .with_families(f.classifier.clone(), postures)
+                .map_err(|e| match e {
+                    ToolUseError::Arm { field, reason } => ToolUseError::Arm {
+                        field: field.replace("family_postures", "families.postures_deg"),
+                        reason,
+                    },
+                    other => other,
+                })?;
         }
         Ok(arm)
     }

@@ -477,21 +477,22 @@ pub fn choose_turn_centres<T: Tool + Sync>(
             }
             let centre = boundary + PI;
             let near_rest = centre + ((rest[j] - centre) / TAU).round() * TAU;
-            // The representatives whose window fits the URDF's limits, nearest the rest first.
+            // The representatives whose window fits the URDF's limits, the one nearest the
+            // rest posture (closed form: a continuous joint's infinite limits fit any).
             let l = urdf_limits[j];
             let (lo, hi) = (l.lower + PI, l.upper - PI);
-            if lo <= hi {
-                let first = centre + ((lo - centre) / TAU).ceil() * TAU;
-                let mut best = f64::NAN;
-                let mut c = first;
-                while c <= hi + 1e-12 {
-                    if best.is_nan() || (c - rest[j]).abs() < (best - rest[j]).abs() {
-                        best = c;
-                    }
-                    c += TAU;
+            if lo.is_finite() && hi.is_finite() && lo <= hi {
+                if (lo..=hi).contains(&near_rest) {
+                    return near_rest;
                 }
-                if best.is_finite() {
-                    return best;
+                let first = centre + ((lo - centre) / TAU).ceil() * TAU;
+                let last = centre + ((hi - centre) / TAU).floor() * TAU;
+                if first <= hi {
+                    return if (first - rest[j]).abs() <= (last - rest[j]).abs() {
+                        first
+                    } else {
+                        last
+                    };
                 }
             }
             near_rest

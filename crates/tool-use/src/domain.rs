@@ -1,5 +1,5 @@
 //! What a model file records about the world it was trained for ([`ModelDomain`]: the tool,
-//! the tool-pose range of its data, the rule that judges a grasp), and the checks of a tool
+//! the tool-pose range it serves, the rule that judges a grasp), and the checks of a tool
 //! pose against that range ([`check_tool_pose`]).
 
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,8 @@ use crate::trials::{MAX_TOOL_TRANSLATION_M, SuccessRule, check_tool_range};
 pub struct ModelDomain<T> {
     /// The tool, its geometry and thumb morphology, in the nominal tool frame.
     pub tool: T,
-    /// The tool-pose range of the training data (the grasp data's `tool_range`).
+    /// The tool-pose range the model serves: its trials' range within its data's (the
+    /// pipeline's presets draw the data over 1.5 times it, `pipeline::DATA_RANGE_FACTOR`).
     pub tool_range: ToolConfigRange,
     /// The judge's tolerances (the trials' `success_position_m` and `success_axis_rad`).
     pub judge: SuccessRule,

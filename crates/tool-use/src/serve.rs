@@ -476,11 +476,15 @@ pub fn one_arm(
 ) -> Result<Answer, ToolUseError> {
     let domain = model.domain.as_ref();
     let range = range_of(&req.tool_pose, domain.map(|d| &d.tool_range), opts.strict)?;
+    // A wide joint's angle is the same posture a turn away: taken into its one-turn window
+    // (`arm_file::one_turn_limits`) before the limits are checked.
+    let wrapped;
     let q0 = match &req.q0 {
         Some(q) => {
             check_length("q0", q, arm.dof())?;
-            check_posture_input(arm, "q0", q, 0)?;
-            q.as_slice()
+            wrapped = crate::arm_file::wrap_into(q, arm.limits(), arm.chain().joint_kinds());
+            check_posture_input(arm, "q0", &wrapped, 0)?;
+            wrapped.as_slice()
         }
         None => arm.rest_posture(),
     };

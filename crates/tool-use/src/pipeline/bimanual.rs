@@ -227,7 +227,19 @@ pub fn train_bimanual(
         .with_tool_outline(outline)
         .with_domain(crate::ModelDomain {
             tool: cfg.tool,
-            tool_range: cfg.data.tool_range,
+            // The served range: the trials' within the data's (as the one-arm model's).
+            tool_range: stick_tool::ToolConfigRange {
+                max_translation_m: cfg
+                    .trials
+                    .tool_range
+                    .max_translation_m
+                    .min(cfg.data.tool_range.max_translation_m),
+                max_angle_rad: cfg
+                    .trials
+                    .tool_range
+                    .max_angle_rad
+                    .min(cfg.data.tool_range.max_angle_rad),
+            },
             judge: cfg.trials.rule(),
         })
 }

@@ -11,7 +11,9 @@ use stick_tool::{GraspMorphology, Stick, Tool, ToolConfigRange};
 use tool_use::arm::{
     ICUB_LOWER_POSTURE_DEG, ICUB_REST_POSTURE_DEG, ICUB_UPPER_POSTURE_DEG, PANDA_REST_POSTURE_DEG,
 };
-use tool_use::choose::{PlacementScanConfig, choose_placement, choose_rest_posture};
+use tool_use::choose::{
+    PlacementScanConfig, choose_placement, choose_rest_posture, choose_turn_centres,
+};
 use tool_use::{ArmDescription, ArmSource, ArmSpec, ToolUseError};
 
 fn fixtures() -> PathBuf {
@@ -467,6 +469,25 @@ fn a_model_of_an_arm_file_is_served_from_the_model_file_alone() {
     let (hand, _) = s.arm.grasp_of(&q).unwrap();
     let pos: [f64; 3] = serde_json::from_value(answer["position"].clone()).unwrap();
     assert!((hand.position - glam::DVec3::from_array(pos)).length() < 1e-12);
+    // A q0 a turn away on a wide joint is the rest posture itself: the same answer.
+    let mut q0 = s.arm.rest_posture().to_vec();
+    q0[0] += std::f64::consts::TAU;
+    let mut turned = Vec::new();
+    served
+        .respond(
+            1,
+            &format!(r#"{{"tool_pose": [0.01, 0, 0, 0, 0, 0.05], "q0": {q0:?}}}"#),
+            &tool_use::serve::ServeOptions::default(),
+            &mut |l| turned.push(l),
+        )
+        .unwrap();
+    let turned: serde_json::Value = serde_json::from_str(&turned[0]).unwrap();
+    // The same to the rounding of adding and taking away 2 pi.
+    let turned_q: Vec<f64> = serde_json::from_value(turned["q"].clone()).unwrap();
+    for (a, b) in turned_q.iter().zip(&q) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+    assert_eq!(turned["success"], answer["success"]);
     // A description that names another arm than the file's `arm` is refused.
     let mut bad = v.clone();
     bad["arm"] = serde_json::json!("panda");
@@ -561,4 +582,58 @@ fn the_pipeline_names_the_arm_file_in_what_the_arm_refuses() {
             other => panic!("{tag}: expected an arm file error, got {other:?}"),
         }
     }
+}
+
+#[test]
+fn a_continuous_joint_gets_a_window_and_a_served_q0_is_taken_modulo_a_turn() {
+    use std::f64::consts::TAU;
+    let mut source = ArmSource::load(&fixtures().join("arms/ur5.json")).unwrap();
+    source.urdf_text = source.urdf_text.replace(
+        r#"name="wrist_3_joint" type="revolute""#,
+        r#"name="wrist_3_joint" type="continuous""#,
+    );
+    let limits = source.urdf_limits().unwrap();
+    assert!(limits[5].lower.is_infinite() && limits[5].upper.is_infinite());
+    let wide = source.wide_joints().unwrap();
+    assert!(wide[5]);
+    let arm = source.build().unwrap();
+    let placement = tool_use::Placement::through(
+        glam::DVec3::new(0.45, -0.2, 0.4),
+        glam::DVec3::NEG_Y,
+        glam::DVec3::Z,
+    )
+    .unwrap();
+    let stick = Stick {
+        length_m: 0.3,
+        morphology: GraspMorphology {
+            indifference_half_width_m: 0.075,
+            ..GraspMorphology::paper()
+        },
+    };
+    let mut data = tool_use::data::GraspDataConfig::standard(
+        ToolConfigRange {
+            max_translation_m: 0.02,
+            max_angle_rad: 0.1,
+        },
+        3,
+    );
+    data.rest_gain = 1.0;
+    // Finishes (a continuous joint's infinite limits once made this loop forever) and gives a
+    // finite centre for every joint.
+    let centres = choose_turn_centres(&arm, &stick, &placement, &data, &wide, &limits, 40).unwrap();
+    assert!(centres.iter().all(|c| c.is_finite()), "{centres:?}");
+    let arm = source
+        .with_turn_centres_rad(centres.clone())
+        .build()
+        .unwrap();
+    let l = arm.limits()[5];
+    assert!(
+        (l.upper - l.lower - TAU).abs() < 1e-9
+            && (0.5 * (l.lower + l.upper) - centres[5]).abs() < 1e-9
+    );
+    // A posture a turn away on a wide joint is the same posture: wrapped into the window.
+    let mut q = arm.rest_posture().to_vec();
+    q[0] += TAU;
+    let w = tool_use::arm_file::wrap_into(&q, arm.limits(), arm.chain().joint_kinds());
+    assert!((w[0] - arm.rest_posture()[0]).abs() < 1e-9);
 }
