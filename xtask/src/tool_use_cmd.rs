@@ -197,10 +197,7 @@ pub fn run(arm_name: &str, tool_name: &str, file: Option<&Path>, out: &Path) -> 
             seed,
             summary: st.grasp_trials.summary,
             trials: st.grasp_trials.trials,
-            corners: st.grasp_trials_corners.map(|g| pipeline::CornerRun {
-                summary: g.summary,
-                trials: g.trials,
-            }),
+            corners: st.grasp_trials_corners,
         };
         if st.grasp_trials_from_d2.is_some() || st.fig9_left_arm.is_some() {
             extra.push(SeedExtra {

@@ -74,13 +74,25 @@ pub struct FamiliesSpec {
 
 /// An arm file read from disk with the text of its URDF: everything a model file needs to
 /// serve the arm again ([`ArmSource::build`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Two sources are equal when their contents are; where they were read from is not compared.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSource {
     /// The file's contents.
     pub spec: ArmSpec,
     /// The URDF's text.
     pub urdf_text: String,
+    /// The arm file it was read from ([`ArmSource::load`]); [`ArmSource::build`]'s refusals
+    /// then name it. Not written to model files.
+    #[serde(skip)]
+    pub origin: Option<PathBuf>,
+}
+
+impl PartialEq for ArmSource {
+    fn eq(&self, other: &Self) -> bool {
+        self.spec == other.spec && self.urdf_text == other.urdf_text
+    }
 }
 
 /// The presets: (name, arm file, URDF), embedded at compile time.
@@ -143,6 +155,7 @@ impl ArmSource {
         Ok(Self {
             spec: ArmSpec::from_json(json, &path)?,
             urdf_text: (*urdf).to_owned(),
+            origin: None,
         })
     }
 
@@ -166,7 +179,11 @@ impl ArmSource {
                 format!("cannot read {}: {e}", urdf_path.display()),
             )
         })?;
-        Ok(Self { spec, urdf_text })
+        Ok(Self {
+            spec,
+            urdf_text,
+            origin: Some(path.to_path_buf()),
+        })
     }
 
     /// A preset name or a path to an arm file: a string naming an existing file, or ending in
@@ -186,9 +203,25 @@ impl ArmSource {
     /// The arm: [`ArmSpec::build`] on the URDF text.
     ///
     /// # Errors
-    /// As [`ArmSpec::build`].
+    /// As [`ArmSpec::build`]; for a source read from a file ([`ArmSource::origin`]) its
+    /// refusals are [`ToolUseError::ArmFile`] naming the file and the key (the URDF's under
+    /// `urdf`).
     pub fn build(&self) -> Result<ArmDescription, ToolUseError> {
-        Ok(self.spec.build(&self.urdf_text)?.with_source(self.clone()))
+        let built = self.spec.build(&self.urdf_text).map_err(|e| {
+            let Some(path) = &self.origin else {
+                return e;
+            };
+            match e {
+                ToolUseError::Arm { field, reason } => file_error(path, field, reason),
+                ToolUseError::Kinematics(k) => file_error(
+                    path,
+                    "urdf",
+                    format!("{} (with `root_link` and `tip_link`): {k}", self.spec.urdf),
+                ),
+                other => other,
+            }
+        })?;
+        Ok(built.with_source(self.clone()))
     }
 
     /// This source with the rest posture `q` (rad), as the pipeline records a posture it chose.

@@ -686,28 +686,15 @@ impl BimanualModel {
                 file.format, file.version
             )));
         }
-        if (file.version >= 3) != file.arm_descriptions.is_some() {
-            return Err(fail(format!(
-                "version {} {} `arm_descriptions` (version 3 on have them, older versions none)",
-                file.version,
-                if file.arm_descriptions.is_some() {
-                    "has"
-                } else {
-                    "lacks"
-                }
-            )));
-        }
-        if (file.version >= 2) != file.domain.is_some() {
-            return Err(fail(format!(
-                "version {} {} a `domain` (version 2 on have one, version 1 none)",
-                file.version,
-                if file.domain.is_some() {
-                    "has"
-                } else {
-                    "lacks"
-                }
-            )));
-        }
+        use crate::coupled::key_of_version;
+        key_of_version(file.version, 2, "domain", file.domain.is_some()).map_err(fail)?;
+        key_of_version(
+            file.version,
+            3,
+            "arm_descriptions",
+            file.arm_descriptions.is_some(),
+        )
+        .map_err(fail)?;
         let names = [arms.left.name().to_owned(), arms.right.name().to_owned()];
         if file.arms != names || file.dof != [arms.left.dof(), arms.right.dof()] {
             return Err(fail(format!(

@@ -447,6 +447,26 @@ pub(crate) fn read_model<T>(
     })
 }
 
+/// Checks that a model file of format version `version` holds `key` exactly when the format
+/// has it, from version `since` on (`present`: whether the file holds it).
+///
+/// # Errors
+/// The reason, for a [`ToolUseError::ModelFile`].
+pub(crate) fn key_of_version(
+    version: u32,
+    since: u32,
+    key: &str,
+    present: bool,
+) -> Result<(), String> {
+    if (version >= since) == present {
+        return Ok(());
+    }
+    Err(format!(
+        "version {version} {} `{key}` (version {since} on have it, older versions not)",
+        if present { "has" } else { "lacks" }
+    ))
+}
+
 /// Writes a model file atomically (a temporary file in the same directory, then a rename),
 /// creating the directory.
 pub(crate) fn write_model(path: &Path, text: &str) -> Result<(), ToolUseError> {
@@ -947,28 +967,14 @@ impl CoupledModel {
                 file.version
             )));
         }
-        if (file.version >= 3) != file.domain.is_some() {
-            return Err(fail(format!(
-                "version {} {} a `domain` (version 3 on have one, older versions none)",
-                file.version,
-                if file.domain.is_some() {
-                    "has"
-                } else {
-                    "lacks"
-                }
-            )));
-        }
-        if (file.version >= 4) != file.arm_description.is_some() {
-            return Err(fail(format!(
-                "version {} {} an `arm_description` (version 4 on have one, older versions none)",
-                file.version,
-                if file.arm_description.is_some() {
-                    "has"
-                } else {
-                    "lacks"
-                }
-            )));
-        }
+        key_of_version(file.version, 3, "domain", file.domain.is_some()).map_err(fail)?;
+        key_of_version(
+            file.version,
+            4,
+            "arm_description",
+            file.arm_description.is_some(),
+        )
+        .map_err(fail)?;
         if file.arm != arm.name() || file.dof != arm.dof() {
             return Err(fail(format!(
                 "made for arm `{}` ({} joints), not `{}` ({} joints)",

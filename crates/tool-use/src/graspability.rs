@@ -122,6 +122,12 @@ impl LineScan {
     /// The longest run of consecutive scanned points where `pick` holds, as [first, last]
     /// coordinate; `None` if it holds nowhere.
     pub fn longest_run(&self, pick: impl Fn(usize) -> bool) -> Option<Span> {
+        self.longest_run_indices(pick)
+            .map(|(a, b)| [self.t_m[a], self.t_m[b]])
+    }
+
+    /// [`LineScan::longest_run`] as the first and last index (the first of equally long runs).
+    pub fn longest_run_indices(&self, pick: impl Fn(usize) -> bool) -> Option<(usize, usize)> {
         let mut best: Option<(usize, usize)> = None;
         let mut start = None;
         for i in 0..=self.t_m.len() {
@@ -137,7 +143,7 @@ impl LineScan {
                 _ => {}
             }
         }
-        best.map(|(a, b)| [self.t_m[a], self.t_m[b]])
+        best
     }
 
     /// Longest run with the thumb along +axis reachable.

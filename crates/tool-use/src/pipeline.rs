@@ -615,27 +615,31 @@ fn preset_range() -> ToolConfigRange {
 }
 
 /// How much wider than the served range the presets' training data reach: 1.5 times each
-/// half-width. With data on the served range itself the range's corners (every component at
-/// its bound) lay at the data's edge: on the Panda's stick 45-62% of the 64 corner trials
-/// succeeded against 100% of the uniform ones; with the data 1.3 times wider 89-91%, 1.5 times
-/// 97-100% (`docs/arms.md`).
+/// half-width, so that the served range's corners (every component at its bound) lie inside
+/// the data rather than at their edge. What it is worth is measured in `docs/REPRODUCTION.md`
+/// (`fixtures/configs/data_on_tested_range.json` turns it off).
 pub const DATA_RANGE_FACTOR: f64 = 1.5;
 
 /// The tool-pose range a model of `cfg` serves, recorded in its file's domain: the trials'
-/// range within the data's (each half-width the smaller of the two), so that a pose called
-/// inside it lies inside what the model was trained on and tested over.
+/// range within the data's ([`narrower`]), so that a pose called inside it lies inside what the
+/// model was trained on and tested over.
 pub fn served_range(cfg: &PipelineConfig) -> ToolConfigRange {
+    narrower(cfg.trials.tool_range, cfg.data.tool_range)
+}
+
+/// Each half-width the smaller of `a`'s and `b`'s.
+pub fn narrower(a: ToolConfigRange, b: ToolConfigRange) -> ToolConfigRange {
     ToolConfigRange {
-        max_translation_m: cfg
-            .trials
-            .tool_range
-            .max_translation_m
-            .min(cfg.data.tool_range.max_translation_m),
-        max_angle_rad: cfg
-            .trials
-            .tool_range
-            .max_angle_rad
-            .min(cfg.data.tool_range.max_angle_rad),
+        max_translation_m: a.max_translation_m.min(b.max_translation_m),
+        max_angle_rad: a.max_angle_rad.min(b.max_angle_rad),
+    }
+}
+
+/// The presets' data range for a served range: each half-width times [`DATA_RANGE_FACTOR`].
+pub fn data_range_for(served: ToolConfigRange) -> ToolConfigRange {
+    ToolConfigRange {
+        max_translation_m: DATA_RANGE_FACTOR * served.max_translation_m,
+        max_angle_rad: DATA_RANGE_FACTOR * served.max_angle_rad,
     }
 }
 
@@ -735,10 +739,7 @@ impl PipelineConfig {
     /// attractor runs), which hold for every arm.
     pub fn defaults(tool: ToolSpec) -> Self {
         let range = preset_range();
-        let data_range = ToolConfigRange {
-            max_translation_m: DATA_RANGE_FACTOR * range.max_translation_m,
-            max_angle_rad: DATA_RANGE_FACTOR * range.max_angle_rad,
-        };
+        let data_range = data_range_for(range);
         let mut tool_net = crate::coupled::tool_net_preset();
         let wheel = matches!(tool, ToolSpec::Wheel(_));
         let large = match &tool {
@@ -897,24 +898,7 @@ pub fn arm(cfg: &PipelineConfig) -> Result<ArmDescription, ToolUseError> {
     if let Some(q) = &cfg.rest_posture {
         source = source.with_rest_posture_rad(q.clone());
     }
-    // An arm file's refusals name the file: its fields, and the URDF it names.
-    let file = !ArmDescription::PRESETS.contains(&cfg.arm.as_str());
-    source.build().map_err(|e| match e {
-        ToolUseError::Arm { field, reason } if file => ToolUseError::ArmFile {
-            path: cfg.arm.clone().into(),
-            field,
-            reason,
-        },
-        ToolUseError::Kinematics(k) if file => ToolUseError::ArmFile {
-            path: cfg.arm.clone().into(),
-            field: "urdf".into(),
-            reason: format!(
-                "{} (with `root_link` and `tip_link`): {k}",
-                source.spec.urdf
-            ),
-        },
-        other => other,
-    })
+    source.build()
 }
 
 /// Trains the coupled model of network seed `seed` on `samples`; the model records its domain:
@@ -1050,20 +1034,10 @@ pub struct SeedRun {
     pub summary: GraspTrialSummary,
     /// Every trial, with the hand's FK position and axis in the root frame.
     pub trials: Vec<GraspTrial>,
-    /// The trials at the 64 corners of the trained range ([`crate::trials::run_corner_trials`],
-    /// from rest), if `trials.corners`.
+    /// The trials at the 64 corners of the served range ([`corner_trials`], from rest), if
+    /// `trials.corners`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub corners: Option<CornerRun>,
-}
-
-/// The corner trials of one network seed.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CornerRun {
-    /// Their summary.
-    #[serde(flatten)]
-    pub summary: GraspTrialSummary,
-    /// Every trial.
-    pub trials: Vec<GraspTrial>,
+    pub corners: Option<GraspTrials>,
 }
 
 /// The grasp data of a run.
@@ -1095,21 +1069,7 @@ pub fn run_trials(
     };
     let trials =
         crate::trials::run_grasp_trials(model, arm, &cfg.tool, &trials_cfg, &StartPostures::Rest)?;
-    let corners = if cfg.trials.corners {
-        let trials = crate::trials::run_corner_trials(
-            model,
-            arm,
-            &cfg.tool,
-            &trials_cfg,
-            &StartPostures::Rest,
-        )?;
-        Some(CornerRun {
-            summary: GraspTrialSummary::of(&trials),
-            trials,
-        })
-    } else {
-        None
-    };
+    let corners = corner_trials(cfg, arm, model, seed)?;
     Ok(SeedRun {
         seed,
         summary: GraspTrialSummary::of(&trials),
@@ -1205,11 +1165,8 @@ pub fn expand_tool_range(patch: &mut serde_json::Value, prefix: &str) -> Result<
             format!("not a range (`max_translation_m`, `max_angle_rad`): {e}"),
         )
     })?;
-    let widened = serde_json::to_value(ToolConfigRange {
-        max_translation_m: DATA_RANGE_FACTOR * served.max_translation_m,
-        max_angle_rad: DATA_RANGE_FACTOR * served.max_angle_rad,
-    })
-    .map_err(|e| ToolUseError::config(format!("{prefix}tool_range"), e.to_string()))?;
+    let widened = serde_json::to_value(data_range_for(served))
+        .map_err(|e| ToolUseError::config(format!("{prefix}tool_range"), e.to_string()))?;
     for (part, value) in [("data", widened), ("trials", range)] {
         let entry = object
             .entry(part)
@@ -1289,6 +1246,34 @@ pub fn run_trials_from(
     })
 }
 
+/// The trials from rest at the 64 corners of `trials.tool_range`
+/// ([`crate::trials::run_corner_trials`], trial seed `trials.seed + seed`), if
+/// `trials.corners`; named [`TRIAL_STARTS`]`[2]`.
+///
+/// # Errors
+/// The trials' errors.
+pub fn corner_trials(
+    cfg: &PipelineConfig,
+    arm: &ArmDescription,
+    model: &CoupledModel,
+    seed: u64,
+) -> Result<Option<GraspTrials>, ToolUseError> {
+    if !cfg.trials.corners {
+        return Ok(None);
+    }
+    let trials_cfg = GraspTrialConfig {
+        seed: cfg.trials.seed.wrapping_add(seed),
+        ..cfg.trials.clone()
+    };
+    let trials =
+        crate::trials::run_corner_trials(model, arm, &cfg.tool, &trials_cfg, &StartPostures::Rest)?;
+    Ok(Some(GraspTrials {
+        start: TRIAL_STARTS[2].to_owned(),
+        summary: GraspTrialSummary::of(&trials),
+        trials,
+    }))
+}
+
 /// What [`run_seed`] runs for one trained model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SeedTrials {
@@ -1355,26 +1340,7 @@ pub fn run_seed(
         }
         (None, _) => None,
     };
-    let grasp_trials_corners = if cfg.trials.corners {
-        let trials_cfg = GraspTrialConfig {
-            seed: cfg.trials.seed.wrapping_add(seed),
-            ..cfg.trials.clone()
-        };
-        let trials = crate::trials::run_corner_trials(
-            model,
-            arm,
-            &cfg.tool,
-            &trials_cfg,
-            &StartPostures::Rest,
-        )?;
-        Some(GraspTrials {
-            start: TRIAL_STARTS[2].to_owned(),
-            summary: GraspTrialSummary::of(&trials),
-            trials,
-        })
-    } else {
-        None
-    };
+    let grasp_trials_corners = corner_trials(cfg, arm, model, seed)?;
     Ok(SeedTrials {
         grasp_trials,
         grasp_trials_from_d2,

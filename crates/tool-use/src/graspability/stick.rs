@@ -120,23 +120,7 @@ fn walk_zone(scan: &LineScan, mut indices: impl Iterator<Item = usize>) -> Optio
 
 /// The longest run (first of equals) of points with both directions reachable, as indices.
 fn both_run(scan: &LineScan) -> Option<(usize, usize)> {
-    let mut best: Option<(usize, usize)> = None;
-    let mut start = None;
-    let n = scan.t_m.len();
-    for i in 0..=n {
-        let on = i < n && scan.plus[i].reached && scan.minus[i].reached;
-        match (on, start) {
-            (true, None) => start = Some(i),
-            (false, Some(s)) => {
-                if best.is_none_or(|(a, b)| i - 1 - s > b - a) {
-                    best = Some((s, i - 1));
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    best
+    scan.longest_run_indices(|i| scan.plus[i].reached && scan.minus[i].reached)
 }
 
 /// The scan's step (m): the mean spacing of its coordinates; `None` for fewer than two.

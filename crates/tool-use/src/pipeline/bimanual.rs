@@ -117,10 +117,7 @@ impl BimanualPipelineConfig {
             max_translation_m: 0.02,
             max_angle_rad: 5f64.to_radians(),
         };
-        let data_range = ToolConfigRange {
-            max_translation_m: super::DATA_RANGE_FACTOR * tool_range.max_translation_m,
-            max_angle_rad: super::DATA_RANGE_FACTOR * tool_range.max_angle_rad,
-        };
+        let data_range = super::data_range_for(tool_range);
         Self {
             placement: bimanual_placement(),
             tool: bimanual_tool(),
@@ -228,18 +225,7 @@ pub fn train_bimanual(
         .with_domain(crate::ModelDomain {
             tool: cfg.tool,
             // The served range: the trials' within the data's (as the one-arm model's).
-            tool_range: stick_tool::ToolConfigRange {
-                max_translation_m: cfg
-                    .trials
-                    .tool_range
-                    .max_translation_m
-                    .min(cfg.data.tool_range.max_translation_m),
-                max_angle_rad: cfg
-                    .trials
-                    .tool_range
-                    .max_angle_rad
-                    .min(cfg.data.tool_range.max_angle_rad),
-            },
+            tool_range: super::narrower(cfg.trials.tool_range, cfg.data.tool_range),
             judge: cfg.trials.rule(),
         })
 }
@@ -255,19 +241,10 @@ pub struct BimanualTrials {
     /// Every trial.
     pub trials: Vec<BimanualTrial>,
     /// The same from both rest postures at the 64 corners of the trials' range
-    /// ([`crate::bimanual::run_corner_trials`]), if `trials.corners`.
+    /// ([`crate::bimanual::run_corner_trials`]), if `trials.corners` (itself without
+    /// `corners`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub corners: Option<BimanualCorners>,
-}
-
-/// Bimanual trials at the corners of the tool-pose range.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct BimanualCorners {
-    /// Their summary.
-    #[serde(flatten)]
-    pub summary: BimanualSummary,
-    /// Every trial.
-    pub trials: Vec<BimanualTrial>,
+    pub corners: Option<Box<BimanualTrials>>,
 }
 
 /// The bimanual trials of one trained model from both rest postures (trial seed
@@ -295,10 +272,12 @@ pub fn run_bimanual_trials(
             &trials_cfg,
             &StartPostures::Rest,
         )?;
-        Some(BimanualCorners {
+        Some(Box::new(BimanualTrials {
+            start: "rest postures, the 64 corners of the tool-pose range".to_owned(),
             summary: BimanualSummary::of(&trials),
             trials,
-        })
+            corners: None,
+        }))
     } else {
         None
     };

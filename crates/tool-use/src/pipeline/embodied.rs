@@ -118,10 +118,7 @@ impl PipelineConfig {
         };
         // The data reach 1.5 times as far as the trials test, so that the range's corners lie
         // inside them (DATA_RANGE_FACTOR).
-        let data_range = ToolConfigRange {
-            max_translation_m: super::DATA_RANGE_FACTOR * tool_range.max_translation_m,
-            max_angle_rad: super::DATA_RANGE_FACTOR * tool_range.max_angle_rad,
-        };
+        let data_range = super::data_range_for(tool_range);
         Self {
             arm: "icub-left-torso".to_owned(),
             rest_posture: None,

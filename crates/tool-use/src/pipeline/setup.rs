@@ -215,7 +215,15 @@ fn pilot(cfg: &PipelineConfig, arm: &ArmDescription) -> Result<f64, ToolUseError
     c.trials.n_trials = PILOT_TRIALS;
     let (samples, _) = super::generate_data(&c, arm)?;
     let model = super::train(&c, arm, &samples, PILOT_SEED)?;
-    let run = super::run_trials(&c, arm, &model, PILOT_SEED)?;
+    // From rest only: the corners do not enter the choice.
+    let run = super::run_trials_from(
+        &c,
+        arm,
+        &model,
+        PILOT_SEED,
+        super::TRIAL_STARTS[0],
+        &crate::trials::StartPostures::Rest,
+    )?;
     let rate = run.summary.success_rate;
     Ok(if rate.is_finite() { rate } else { 0.0 })
 }

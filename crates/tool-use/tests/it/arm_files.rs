@@ -158,9 +158,7 @@ fn file_error(path: &Path) -> (String, String) {
             assert_eq!(p, path);
             (field, reason)
         }
-        Err(ToolUseError::Arm { field, reason }) => (field, reason),
-        Err(ToolUseError::Kinematics(e)) => ("kinematics".into(), e.to_string()),
-        other => panic!("expected an arm file error, got {other:?}"),
+        other => panic!("expected an arm file error naming the file, got {other:?}"),
     }
 }
 
@@ -188,7 +186,7 @@ fn bad_arm_files_name_the_file_and_the_field() {
         (
             "link",
             Box::new(|v| v["tip_link"] = serde_json::json!("gripper")),
-            "kinematics",
+            "urdf",
         ),
         (
             "rest_len",
