@@ -345,8 +345,8 @@ pub struct ToolInputScales {
 impl ToolInputScales {
     /// The largest scale [`ToolInputScales::validate`] takes: 100, several hundred times the
     /// preset's; beyond it the hidden neurons saturate for the smallest move of the tool (a net
-    /// of steps, not an attractor). With 1e300 on the rotation the Panda's tool ELM sent every
-    /// trial's grasp metres away, the oracle reached none and the success rate was 0/0.
+    /// of steps, not an attractor), the tool ELM's grasps land metres away, the oracle reaches
+    /// none and the success rate is 0/0.
     pub const MAX_SCALE: f64 = 100.0;
 
     /// Checks that every scale is finite, > 0 and at most [`ToolInputScales::MAX_SCALE`].
