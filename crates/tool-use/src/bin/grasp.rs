@@ -47,7 +47,7 @@ fn run(args: &Args) -> Result<Result<bool>> {
     if !model.domain_known() {
         if args.strict {
             anyhow::bail!(
-                "{}: the file records no domain (format 1 or 2, which cannot be judged): --strict \
+                "{}: the file records no domain (an older format; its answers cannot be judged): --strict \
                  refuses it",
                 args.model.display()
             );
